@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.18)
+project(rockshed_dem LANGUAGES CXX)
+
+# The stock Debian LIGGGHTS 3.8 library (packages liggghts, libliggghts-dev),
+# built with Open MPI. LIGGGHTS itself is never built here.
+find_package(MPI REQUIRED COMPONENTS CXX)
+find_path(LIGGGHTS_INCLUDE_DIR lammps.h PATH_SUFFIXES liggghts
+  DOC "directory holding LIGGGHTS' headers (libliggghts-dev: /usr/include/liggghts)")
+find_library(LIGGGHTS_LIBRARY NAMES liggghts
+  DOC "the LIGGGHTS shared library (libliggghts-dev)")
+find_program(LIGGGHTS_STOCK_EXECUTABLE liggghts DOC "the stock liggghts executable, for comparison tests")
+if(NOT LIGGGHTS_INCLUDE_DIR OR NOT LIGGGHTS_LIBRARY)
+  message(FATAL_ERROR "LIGGGHTS 3.8 not found: install it with "
+    "'apt-get install liggghts libliggghts-dev' (see README.md)")
+endif()
+
+set(CMAKE_CXX_STANDARD 11)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+add_library(rockshed_styles STATIC
+  plugin/fix_damping_local.cpp
+  plugin/register_styles.cpp)
+# LIGGGHTS' headers are not warning-clean; SYSTEM keeps -Wall -Wextra for our code.
+target_include_directories(rockshed_styles SYSTEM PUBLIC ${LIGGGHTS_INCLUDE_DIR})
+target_include_directories(rockshed_styles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plugin)
+target_link_libraries(rockshed_styles PUBLIC ${LIGGGHTS_LIBRARY} MPI::MPI_CXX)
+target_compile_options(rockshed_styles PRIVATE -Wall -Wextra)
+
+add_executable(liggghts-pfc plugin/main.cpp)
+target_link_libraries(liggghts-pfc PRIVATE rockshed_styles)
+target_compile_options(liggghts-pfc PRIVATE -Wall -Wextra)
+
+enable_testing()
+add_subdirectory(tests)

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Installs what the project needs from Debian (bookworm) and builds it.
+# Usage: bash scripts/setup.sh        (uses sudo for apt-get when not root)
+# Works from any directory; safe to run again.
+set -euo pipefail
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+
+packages=(
+  # LIGGGHTS 3.8 (executable, library, headers, manual) and Open MPI
+  liggghts libliggghts-dev liggghts-doc openmpi-bin libopenmpi-dev
+  # build and C++ tests
+  cmake g++ make googletest libgtest-dev
+  # post-processing and Python tests, for /usr/bin/python3
+  python3 python3-numpy python3-matplotlib python3-scipy python3-pytest
+  # coreutils' stdbuf keeps LIGGGHTS' messages when a rank aborts; flock for bed caches
+  coreutils util-linux
+)
+
+sudo=""
+if [ "$(id -u)" -ne 0 ]; then sudo="sudo"; fi
+echo "== installing Debian packages"
+$sudo apt-get update -q
+DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -q "${packages[@]}"
+
+echo "== building $repo/build"
+cmake -S "$repo" -B "$repo/build" -DCMAKE_BUILD_TYPE=Release
+cmake --build "$repo/build" -j "$(nproc)"
+echo "== built $repo/build/liggghts-pfc"

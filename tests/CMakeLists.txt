@@ -1,0 +1,30 @@
+# Tests. Run them all with: ctest --test-dir build --output-on-failure
+
+# Scripts run under Debian's interpreter, which has numpy and matplotlib; the
+# first python3 on PATH may be another one (FACTS.md section 1).
+set(ROCKSHED_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with numpy, matplotlib and pytest")
+execute_process(COMMAND ${ROCKSHED_PYTHON} -c "import numpy, matplotlib, pytest"
+  RESULT_VARIABLE _py_ok OUTPUT_QUIET ERROR_QUIET)
+if(NOT _py_ok EQUAL 0)
+  message(FATAL_ERROR "${ROCKSHED_PYTHON} cannot import numpy, matplotlib and pytest: install "
+    "python3-numpy python3-matplotlib python3-pytest (see README.md)")
+endif()
+
+# Unit tests of the damping arithmetic (GoogleTest, milliseconds).
+find_package(GTest REQUIRED)
+add_executable(test_damping_kernel unit/test_damping_kernel.cpp)
+target_link_libraries(test_damping_kernel PRIVATE rockshed_styles GTest::gtest_main)
+target_compile_options(test_damping_kernel PRIVATE -Wall -Wextra)
+include(GoogleTest)
+gtest_discover_tests(test_damping_kernel TEST_PREFIX "unit." PROPERTIES LABELS unit)
+
+# fix damping/local against exact results, one LIGGGHTS check per test.
+foreach(check free_fall oscillator rotation order restart mpi stock bad_input reference)
+  add_test(NAME damping.${check}
+    COMMAND ${ROCKSHED_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/damping/damping_checks.py ${check}
+      --exe $<TARGET_FILE:liggghts-pfc>
+      --stock ${LIGGGHTS_STOCK_EXECUTABLE}
+      --mpiexec ${MPIEXEC_EXECUTABLE}
+      --workdir ${CMAKE_CURRENT_BINARY_DIR}/damping/${check})
+  set_tests_properties(damping.${check} PROPERTIES LABELS damping TIMEOUT 600)
+endforeach()

@@ -1,0 +1,546 @@
+#!/usr/bin/python3
+"""Checks of fix damping/local against exact results.
+
+One check per CTest test:
+
+    damping_checks.py CHECK --exe build/liggghts-pfc [--stock /usr/bin/liggghts]
+                      [--mpiexec mpirun] [--workdir DIR] [--regenerate]
+
+Each check runs small decks from decks/ with the project's executable and
+compares what they print with a closed-form result (free fall, linear
+oscillator, sliding spin), with another run that must agree (fix order,
+restart, MPI ranks, stock LIGGGHTS), or with stored reference data
+(reference/, rewritten by --regenerate). Tolerances are stated where they are
+used, with the reason for their size.
+"""
+
+import argparse
+import json
+import math
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+DECKS = os.path.join(HERE, "decks")
+REFERENCE = os.path.join(HERE, "reference")
+
+G = 9.81
+RHO = 2500.0
+R = 0.05
+MASS = 4.0 / 3.0 * math.pi * R**3 * RHO
+INERTIA = 0.4 * MASS * R**2
+
+# Round-off: a few hundred to a few thousand steps of double arithmetic on
+# numbers of order 1-10 accumulate errors of order 1e-13.
+ROUNDOFF = 1e-11
+
+
+class CheckFailed(Exception):
+    pass
+
+
+def expect(condition, message):
+    if not condition:
+        raise CheckFailed(message)
+    print("ok   " + message)
+
+
+class Runner:
+    def __init__(self, args):
+        self.exe = os.path.abspath(args.exe)
+        self.stock = args.stock
+        self.mpiexec = args.mpiexec
+        self.workdir = args.workdir
+        self.count = 0
+
+    def run(self, deck, variables=(), nprocs=1, exe=None, expect_error=False, tag=None):
+        """Run a deck in a fresh folder; return (folder, completed process)."""
+        self.count += 1
+        folder = os.path.join(self.workdir, tag or "run%02d" % self.count)
+        shutil.rmtree(folder, ignore_errors=True)
+        os.makedirs(folder)
+        cmd = []
+        if nprocs > 1:
+            cmd += [self.mpiexec, "--allow-run-as-root", "-np", str(nprocs)]
+        # Line buffering keeps LIGGGHTS' messages when a rank aborts.
+        cmd += ["stdbuf", "-oL", "-eL", exe or self.exe, "-in", deck, "-log", "log.lammps",
+                "-var", "decks", DECKS]
+        for name, value in variables:
+            cmd += ["-var", name, str(value)]
+        proc = subprocess.run(cmd, cwd=folder, stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, universal_newlines=True, errors="replace",
+                              timeout=600)
+        with open(os.path.join(folder, "output.txt"), "w") as out:
+            out.write(" ".join(cmd) + "\n" + proc.stdout)
+        if not expect_error and proc.returncode != 0:
+            tail = "\n".join(proc.stdout.splitlines()[-15:])
+            raise CheckFailed("%s exited with status %d:\n%s" % (deck, proc.returncode, tail))
+        return folder, proc
+
+
+def load_table(path):
+    data = np.loadtxt(path, comments="#", ndmin=2)
+    if data.size == 0:
+        raise CheckFailed("%s holds no data" % path)
+    return data
+
+
+def result_line(proc):
+    """Values printed by a deck's `print "RESULT ..."` line."""
+    for line in proc.stdout.splitlines():
+        if line.startswith("RESULT "):
+            return np.array([float(v) for v in line.split()[1:]])
+    raise CheckFailed("no RESULT line in the output")
+
+
+def load_atoms(folder, name):
+    """Per-atom state written by write_dump, sorted by id."""
+    path = os.path.join(folder, name)
+    with open(path) as dump:
+        lines = dump.read().splitlines()
+    start = lines.index(next(l for l in lines if l.startswith("ITEM: ATOMS"))) + 1
+    atoms = np.array([[float(v) for v in l.split()] for l in lines[start:]])
+    return atoms[np.argsort(atoms[:, 0])]
+
+
+# ---------------------------------------------------------------------------
+# free fall
+
+
+def check_free_fall(runner):
+    a = 0.3
+    deck = os.path.join(DECKS, "free_fall.lmp")
+    folder, _ = runner.run(deck, [("a1", a), ("out", "free_fall.txt")], tag="free_fall")
+    d = load_table(os.path.join(folder, "free_fall.txt"))
+    t, z, vz, e, e1, e2 = d[:, 0], d[:, 1:5], d[:, 5:9], d[:, 9], d[:, 10], d[:, 11]
+
+    expected = {
+        0: (-1.0, -G * (1 - a), "falling, damped: a = -g(1-alpha)"),
+        1: (5.0, -G * (1 + a), "thrown upwards, damped: a = -g(1+alpha)"),
+        2: (-1.0, -G, "type with alpha = 0 untouched: a = -g"),
+        3: (-1.0, -G, "atom outside the group untouched: a = -g"),
+    }
+    for i, (v0, acc, what) in expected.items():
+        err_v = np.max(np.abs(vz[:, i] - (v0 + acc * t)))
+        # All four start at z = 0; the first output row is after one step.
+        err_z = np.max(np.abs(z[:, i] - (v0 * t + 0.5 * acc * t**2)))
+        expect(err_v < ROUNDOFF and err_z < ROUNDOFF,
+               "%s (max error: velocity %.1e m/s, position %.1e m)" % (what, err_v, err_z))
+    expect(np.all(vz[:, 1] > 0), "the thrown sphere still rises at the end (the check spans no apex)")
+
+    # Damping does work alpha m g |dz| on each damped, moving sphere of type 1.
+    lost = a * MASS * G * (np.abs(z[:, 0]) + np.abs(z[:, 1]))
+    err = np.max(np.abs(e - lost))
+    expect(err < ROUNDOFF * MASS * G * 10, "f_ID = alpha m g |dz| summed (max error %.1e J)" % err)
+    expect(np.max(np.abs(e1 - e)) < ROUNDOFF and np.max(np.abs(e2)) == 0.0,
+           "per-type energies: all of it on type 1, exactly 0 on type 2")
+
+
+# ---------------------------------------------------------------------------
+# linear oscillator
+
+
+def extremes(t, x):
+    """Times and values of the local extremes of a sampled signal, refined by
+    a parabola through the three samples around each one."""
+    out = []
+    for i in range(1, len(x) - 1):
+        if (x[i] - x[i - 1]) * (x[i + 1] - x[i]) < 0:
+            y0, y1, y2 = x[i - 1], x[i], x[i + 1]
+            denom = y0 - 2 * y1 + y2
+            s = 0.5 * (y0 - y2) / denom
+            out.append((t[i] + s * (t[1] - t[0]), y1 - 0.25 * (y0 - y2) * s))
+    return np.array(out)
+
+
+def check_oscillator(runner):
+    deck = os.path.join(DECKS, "oscillator.lmp")
+    ratios = {}
+    for a in (0.3, 0.6):
+        for k in (1e4, 4e4):
+            folder, _ = runner.run(deck, [("a", a), ("k", k), ("out", "osc.txt")],
+                                   tag="oscillator_a%g_k%g" % (a, k))
+            d = load_table(os.path.join(folder, "osc.txt"))
+            t, z, vz, e = d[:, 0], d[:, 1], d[:, 2], d[:, 3]
+            zeq = R - MASS * G / k
+            ext = extremes(t, z - zeq)
+            amp = np.abs(ext[:6, 1])
+            expect(len(amp) == 6, "a=%g k=%g: 6 turning points observed" % (a, k))
+            r = amp[1:] / amp[:-1]
+            exact = math.sqrt((1 - a) / (1 + a))
+            # The discrete scheme switches the damping at the half step where v
+            # changes sign, half a step away from the true turning point; the
+            # energy error this makes is of order alpha (omega dt)^2 per half
+            # cycle, about 1e-5 here. 2e-4 leaves a margin of 10.
+            err = np.max(np.abs(r - exact))
+            expect(err < 2e-4, "a=%g k=%g: amplitude ratio per half cycle %s = "
+                   "sqrt((1-a)/(1+a)) = %.6f (max error %.1e)"
+                   % (a, k, np.array2string(r, precision=6), exact, err))
+            ratios[(a, k)] = r
+
+            # Energy: f_ID is the mechanical energy lost. Velocity Verlet does
+            # not conserve energy exactly: its error oscillates with an
+            # amplitude of order (omega dt)^2 of the oscillation energy
+            # (measured 8e-7 at k = 1e4 and 3e-6 at 4e4, i.e. x4 for omega x2).
+            # Released from rest at z0 (the first output row is one step later).
+            z0 = zeq + 0.5 * MASS * G / k
+            emech = 0.5 * MASS * vz**2 + MASS * G * z + 0.5 * k * (R - z) ** 2
+            lost = MASS * G * z0 + 0.5 * k * (R - z0) ** 2 - emech
+            eosc = 0.5 * k * (z0 - zeq) ** 2
+            err = np.max(np.abs(lost - e)) / eosc
+            expect(err < 1e-5, "a=%g k=%g: f_ID = mechanical energy lost (max error %.1e of "
+                   "the initial oscillation energy)" % (a, k, err))
+    for a in (0.3, 0.6):
+        diff = np.max(np.abs(ratios[(a, 1e4)] - ratios[(a, 4e4)]))
+        expect(diff < 2e-4, "a=%g: the ratio does not depend on the frequency (stiffness x4: "
+               "max difference %.1e)" % (a, diff))
+
+
+# ---------------------------------------------------------------------------
+# rotation
+
+
+def sliding_phase(runner, a, b, tag):
+    deck = os.path.join(DECKS, "rotation.lmp")
+    folder, _ = runner.run(deck, [("a", a), ("b", b), ("out", "rot.txt")], tag=tag)
+    d = load_table(os.path.join(folder, "rot.txt"))
+    t = d[:, 0]
+    # Well inside the sliding phase: after the tangential spring has reached
+    # the Coulomb limit (a few steps) and before the sphere starts to roll
+    # (t > 0.11 s for every case here).
+    w = (t >= 0.01) & (t <= 0.08)
+    return {"t": t[w], "vy": d[w, 2], "omega": d[w, 3], "e": d[w, 4], "e_force": d[w, 5],
+            "e_moment": d[w, 6], "z": d[w, 1]}
+
+
+def slope(x, y, what):
+    p = np.polyfit(x, y, 1)
+    resid = np.max(np.abs(np.polyval(p, x) - y))
+    expect(resid < 1e-9 * max(1.0, np.max(np.abs(y))), "%s varies linearly in time (residual %.1e)"
+           % (what, resid))
+    return p[0]
+
+
+def check_rotation(runner):
+    mu, kn = 0.5, 1e5
+    free = sliding_phase(runner, 0.0, 0.0, "rotation_undamped")
+    damped = sliding_phase(runner, 0.3, 0.1, "rotation_a0.3_b0.1")
+    default = sliding_phase(runner, 0.3, -1, "rotation_a0.3_default")
+
+    # Undamped: Coulomb force mu N at the contact, lever arm = LIGGGHTS'
+    # contact radius R - delta/2, N = m g at the static overlap delta = m g / kn.
+    delta = MASS * G / kn
+    dw0 = -mu * MASS * G * (R - 0.5 * delta) / INERTIA
+    dv0 = -mu * G
+    s_w = slope(free["t"], free["omega"], "undamped spin")
+    s_v = slope(free["t"], free["vy"], "undamped sideways velocity")
+    expect(abs(s_w / dw0 - 1) < 1e-9, "undamped spin-down = -mu N (R - delta/2) / I = %.6f rad/s^2 "
+           "(got %.6f)" % (dw0, s_w))
+    expect(abs(s_v / dv0 - 1) < 1e-9, "undamped sideways acceleration = -mu g (got %.6f)" % s_v)
+
+    # Damped: the moment opposes the spin (factor 1 + b); the force drives the
+    # motion it is aligned with (factor 1 - a).
+    for case, a, b, name in ((damped, 0.3, 0.1, "rotation 0.1"), (default, 0.3, 0.3, "no keyword")):
+        sw = slope(case["t"], case["omega"], "damped spin (%s)" % name)
+        sv = slope(case["t"], case["vy"], "damped sideways velocity (%s)" % name)
+        expect(abs(sw / s_w - (1 + b)) < 1e-9, "%s: spin-down x (1 + b) = %.2f (got %.12f)"
+               % (name, 1 + b, sw / s_w))
+        expect(abs(sv / s_v - (1 - a)) < 1e-9, "%s: sideways acceleration x (1 - a) = %.2f "
+               "(got %.12f)" % (name, 1 - a, sv / s_v))
+
+        # Energy by part: with constant forces the damping takes a fixed share
+        # of the kinetic-energy change, b/(1+b) of the rotational loss and
+        # a/(1-a) of the translational gain.
+        d_rot = 0.5 * INERTIA * (case["omega"][0] ** 2 - case["omega"][-1] ** 2)
+        d_tr = 0.5 * MASS * (case["vy"][-1] ** 2 - case["vy"][0] ** 2)
+        em = case["e_moment"][-1] - case["e_moment"][0]
+        ef = case["e_force"][-1] - case["e_force"][0]
+        expect(abs(em / (b / (1 + b) * d_rot) - 1) < 1e-9,
+               "%s: energy dissipated by moments = b/(1+b) of the rotational loss (%.9f J)"
+               % (name, em))
+        expect(abs(ef / (a / (1 - a) * d_tr) - 1) < 1e-9,
+               "%s: energy dissipated by forces = a/(1-a) of the translational gain (%.9f J)"
+               % (name, ef))
+
+
+# ---------------------------------------------------------------------------
+# fix order
+
+
+def check_order(runner):
+    deck = os.path.join(DECKS, "free_fall.lmp")
+    f1, _ = runner.run(deck, [("order", 1), ("out", "ff.txt")], tag="order_free_fall_before")
+    f2, _ = runner.run(deck, [("order", 2), ("out", "ff.txt")], tag="order_free_fall_after")
+    d1 = load_table(os.path.join(f1, "ff.txt"))
+    d2 = load_table(os.path.join(f2, "ff.txt"))
+    expect(np.array_equal(d1, d2), "free fall: damping before or after fix gravity, same "
+           "trajectory and energy to the last digit")
+
+    deck = os.path.join(DECKS, "pile.lmp")
+    p1, r1 = runner.run(deck, [("order", 1), ("nsteps", 1000)], tag="order_pile_before")
+    p2, r2 = runner.run(deck, [("order", 2), ("nsteps", 1000)], tag="order_pile_after")
+    a1, a2 = load_atoms(p1, "pile.atoms"), load_atoms(p2, "pile.atoms")
+    expect(np.array_equal(a1, a2), "pile with five walls: damping before or after the walls "
+           "and gravity, same positions, velocities and spins to the last digit")
+    expect(np.array_equal(result_line(r1), result_line(r2)), "pile: same f_ID and energies")
+    p0, r0 = runner.run(deck, [("order", 0), ("nsteps", 1000)], tag="order_pile_none")
+    diff = np.max(np.abs(load_atoms(p0, "pile.atoms")[:, 2:5] - a1[:, 2:5]))
+    expect(diff > 1e-3, "control: without damping the pile ends elsewhere (by %.3f m)" % diff)
+
+
+# ---------------------------------------------------------------------------
+# restart
+
+
+def check_restart(runner):
+    # Frictionless: LIGGGHTS 3.8 itself does not continue a run with tangential
+    # history bit for bit (measured: kinetic energy differs by 1e-5 100 steps
+    # after `run N` + `run N` without any damping), so friction would hide what
+    # this check looks for.
+    deck = os.path.join(DECKS, "pile.lmp")
+    common = [("mu", 0), ("order", 1)]
+    full, rfull = runner.run(deck, common + [("nsteps", 2000), ("out", "full")], tag="restart_full")
+    part, _ = runner.run(deck, common + [("nsteps", 1000), ("save", 1), ("rfile", "pile.restart")],
+                         tag="restart_first")
+    rfile = os.path.join(part, "pile.restart")
+    second, rsecond = runner.run(deck, common + [("nsteps", 1000), ("start", "read"),
+                                                ("rfile", rfile), ("out", "second")],
+                                 tag="restart_second")
+    a_full = load_atoms(full, "full.atoms")
+    a_second = load_atoms(second, "second.atoms")
+    # Forces after read_restart are summed in another order (new neighbour
+    # lists), so agreement is to round-off amplified over 1000 steps of a
+    # collisional pile, not bit for bit.
+    diff = np.max(np.abs(a_full[:, 2:] - a_second[:, 2:]))
+    expect(diff < 1e-9, "N + restart + N steps = 2N steps: positions, velocities, spins "
+           "(max difference %.1e)" % diff)
+    e_full, e_second = result_line(rfull), result_line(rsecond)
+    expect(abs(e_full[0] - e_second[0]) < 1e-9 * e_full[0],
+           "same f_ID across the restart (%.12g J and %.12g J)" % (e_full[0], e_second[0]))
+
+    # Negative control: without the remembered signs the first half step after
+    # the restart damps with the sign of the on-step velocity instead, and the
+    # run drifts away. This proves the check can see forgotten state.
+    forgot, _ = runner.run(deck, common + [("nsteps", 1000), ("start", "read"), ("rfile", rfile),
+                                           ("forget", 1), ("out", "forgot")],
+                           tag="restart_forget")
+    drift = np.max(np.abs(a_full[:, 2:] - load_atoms(forgot, "forgot.atoms")[:, 2:]))
+    expect(drift > 1e3 * max(diff, 1e-12), "control: forgetting the signs at the restart is "
+           "detected (difference %.1e)" % drift)
+
+
+# ---------------------------------------------------------------------------
+# MPI
+
+
+def check_mpi(runner):
+    deck = os.path.join(DECKS, "pile.lmp")
+    one, r1 = runner.run(deck, [("nsteps", 1500), ("out", "np1")], tag="mpi_np1")
+    two, r2 = runner.run(deck, [("nsteps", 1500), ("out", "np2")], nprocs=2, tag="mpi_np2")
+    log = open(os.path.join(two, "log.lammps")).read()
+    m = re.search(r"Nlocal:\s+(\S+) ave (\S+) max (\S+) min", log)
+    expect(m is not None and float(m.group(3)) > 0, "2 ranks: atoms on both subdomains "
+           "(Nlocal min %s, max %s)" % (m.group(3), m.group(2)) if m else "Nlocal line in log")
+    v1, v2 = result_line(r1), result_line(r2)
+    rel = np.max(np.abs(v1 - v2) / np.abs(v1))
+    # Ghost atoms change the order of force sums: round-off, amplified by
+    # collisions over 1500 steps.
+    expect(rel < 1e-8, "1 and 2 ranks: same f_ID, kinetic and rotational energy (max relative "
+           "difference %.1e; f_ID = %.9g J)" % (rel, v1[0]))
+    # create_atoms numbers the atoms by rank, so match them by position.
+    a1, a2 = load_atoms(one, "np1.atoms"), load_atoms(two, "np2.atoms")
+    dist = np.linalg.norm(a1[:, None, 2:5] - a2[None, :, 2:5], axis=2)
+    match = np.argmin(dist, axis=1)
+    expect(len(set(match)) == len(a1), "1 and 2 ranks: every atom has its counterpart")
+    diff = np.max(np.abs(a1[:, 1:] - a2[match, 1:]))
+    expect(diff < 1e-8, "1 and 2 ranks: same final types, positions, velocities and spins (max "
+           "difference %.1e)" % diff)
+
+
+# ---------------------------------------------------------------------------
+# stock LIGGGHTS
+
+
+def thermo_lines(folder):
+    """Thermo rows of a log: lines that start with a step number."""
+    rows = []
+    for line in open(os.path.join(folder, "log.lammps")):
+        if re.match(r"^\s+\d+\s+\d+\s", line):
+            rows.append(line.split())
+    return rows
+
+
+def check_stock(runner):
+    if not runner.stock or not os.path.exists(runner.stock):
+        raise CheckFailed("stock liggghts executable not found (--stock %s)" % runner.stock)
+    deck = os.path.join(DECKS, "pile.lmp")
+    ours, r_ours = runner.run(deck, [("order", 0), ("nsteps", 1000)], tag="stock_ours")
+    stock, r_stock = runner.run(deck, [("order", 0), ("nsteps", 1000)], exe=runner.stock,
+                                tag="stock_liggghts")
+    expect(thermo_lines(ours) == thermo_lines(stock) and len(thermo_lines(ours)) > 5,
+           "deck without our styles: same thermo output as %s" % runner.stock)
+    expect(np.array_equal(load_atoms(ours, "pile.atoms"), load_atoms(stock, "pile.atoms")),
+           "deck without our styles: same final state, bit for bit")
+    expect(np.array_equal(result_line(r_ours), result_line(r_stock)), "same RESULT line")
+
+
+# ---------------------------------------------------------------------------
+# bad input
+
+BAD_DECK = """atom_style {style}
+units si
+boundary f f f
+region box block -1 1 -1 1 -1 1 units box
+create_box 2 box
+fix damp all damping/local {args}
+"""
+
+BAD_CASES = [
+    # name, atom_style, arguments, message that must appear
+    ("no coefficients", "sphere", "",
+     "Fix damping/local damp: expected 2 force coefficients (one per atom type, the box has 2 "
+     "types), got 0"),
+    ("too few", "sphere", "0.3",
+     "expected 2 force coefficients (one per atom type, the box has 2 types), got 1"),
+    ("too many", "sphere", "0.3 0.05 0.1",
+     "unexpected argument '0.1' after the 2 force coefficients (one per atom type); the only "
+     "keyword is 'rotation'"),
+    ("misspelt keyword", "sphere", "0.3 0.05 rotaton 0.1 0.1",
+     "unexpected argument 'rotaton' after the 2 force coefficients"),
+    ("not a number", "sphere", "0.3 abc",
+     "force coefficient for atom type 2 is 'abc', which is not a number (allowed range [0, 1])"),
+    ("number with junk", "sphere", "0.3x 0.1",
+     "force coefficient for atom type 1 is '0.3x', which is not a number"),
+    ("above range", "sphere", "0.3 1.5",
+     "force coefficient for atom type 2 is 1.5, outside the allowed range [0, 1]"),
+    ("below range", "sphere", "-0.1 0.3",
+     "force coefficient for atom type 1 is -0.1, outside the allowed range [0, 1]"),
+    ("nan", "sphere", "nan 0.3",
+     "force coefficient for atom type 1 is nan, outside the allowed range [0, 1]"),
+    ("rotation count", "sphere", "0.3 0.05 rotation 0.1",
+     "expected 2 rotation coefficients after keyword 'rotation' (one per atom type, the box has "
+     "2 types), got 1"),
+    ("rotation too many", "sphere", "0.3 0.05 rotation 0.1 0.1 0.1",
+     "unexpected argument '0.1' after the 2 rotation coefficients"),
+    ("rotation twice", "sphere", "0.3 0.05 rotation 0.1 rotation 0.1",
+     "keyword 'rotation' given twice"),
+    ("rotation not a number", "sphere", "0.3 0.05 rotation x 0.1",
+     "rotation coefficient for atom type 1 is 'x', which is not a number"),
+    ("rotation range", "sphere", "0.3 0.05 rotation 0.1 2",
+     "rotation coefficient for atom type 2 is 2, outside the allowed range [0, 1]"),
+    ("no rotational state", "atomic", "0.3 0.05",
+     "Fix damping/local requires atom attributes radius, rmass, omega and torque"),
+]
+
+
+def check_bad_input(runner):
+    seen = set()
+    for i, (name, style, args, message) in enumerate(BAD_CASES):
+        deck = os.path.join(runner.workdir, "bad_%02d.lmp" % i)
+        os.makedirs(runner.workdir, exist_ok=True)
+        with open(deck, "w") as out:
+            out.write(BAD_DECK.format(style=style, args=args))
+        nprocs = 2 if i == 0 else 1
+        folder, proc = runner.run(deck, nprocs=nprocs, expect_error=True, tag="bad_%02d" % i)
+        errors = [l for l in proc.stdout.splitlines() if l.startswith("ERROR")]
+        expect(proc.returncode == 1 and len(errors) == 1 and message in errors[0],
+               "%s (%s%s): exit status 1, one message: %s"
+               % (name, "fix damping/local " + args if args else "no arguments",
+                  ", 2 ranks" if nprocs == 2 else "", errors[0] if errors else proc.stdout[-300:]))
+        seen.add(errors[0] if errors else "")
+    expect(len(seen) == len(BAD_CASES), "each bad input has its own message")
+
+
+# ---------------------------------------------------------------------------
+# stored reference (LAMMPS unittest style)
+
+
+def check_reference(runner, regenerate=False):
+    """A frictional pile with both types, walls and rotation, compared with
+    stored numbers. The epsilon allows for another compiler's round-off, far
+    below any change of the model."""
+    deck = os.path.join(DECKS, "pile.lmp")
+    folder, proc = runner.run(deck, [("nsteps", 2000)], tag="reference")
+    values = result_line(proc)
+    atoms = load_atoms(folder, "pile.atoms")
+    current = {
+        "deck": "decks/pile.lmp with default variables (2000 steps)",
+        "epsilon_relative": 1e-7,
+        "f_damp_J": values[0],
+        "ke_J": values[1],
+        "erotate_J": values[2],
+        "mean_z_m": float(np.mean(atoms[:, 4])),
+        "max_z_m": float(np.max(atoms[:, 4])),
+    }
+    path = os.path.join(REFERENCE, "pile.json")
+    if regenerate:
+        os.makedirs(REFERENCE, exist_ok=True)
+        with open(path, "w") as out:
+            json.dump(current, out, indent=2)
+            out.write("\n")
+        print("wrote " + path)
+        return
+    ref = json.load(open(path))
+    eps = ref["epsilon_relative"]
+    for key in ("f_damp_J", "ke_J", "erotate_J", "mean_z_m", "max_z_m"):
+        rel = abs(current[key] - ref[key]) / abs(ref[key])
+        expect(rel < eps, "%s = %.12g, reference %.12g (relative difference %.1e < %g)"
+               % (key, current[key], ref[key], rel, eps))
+
+
+CHECKS = {
+    "free_fall": check_free_fall,
+    "oscillator": check_oscillator,
+    "rotation": check_rotation,
+    "order": check_order,
+    "restart": check_restart,
+    "mpi": check_mpi,
+    "stock": check_stock,
+    "bad_input": check_bad_input,
+    "reference": check_reference,
+}
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("check", choices=sorted(CHECKS) + ["all"])
+    parser.add_argument("--exe", required=True, help="liggghts-pfc executable")
+    parser.add_argument("--stock", default=shutil.which("liggghts"),
+                        help="stock liggghts executable (check 'stock')")
+    parser.add_argument("--mpiexec", default=shutil.which("mpirun") or "mpirun")
+    parser.add_argument("--workdir", help="folder for the runs (default: a temporary one)")
+    parser.add_argument("--regenerate", action="store_true",
+                        help="rewrite the stored reference data instead of comparing")
+    args = parser.parse_args()
+    temp = None
+    if not args.workdir:
+        temp = tempfile.mkdtemp(prefix="damping_checks_")
+        args.workdir = temp
+    runner = Runner(args)
+    names = sorted(CHECKS) if args.check == "all" else [args.check]
+    failed = []
+    for name in names:
+        print("== " + name)
+        try:
+            if name == "reference":
+                check_reference(runner, args.regenerate)
+            else:
+                CHECKS[name](runner)
+        except CheckFailed as exc:
+            print("FAIL " + str(exc))
+            failed.append(name)
+    if temp and not failed:
+        shutil.rmtree(temp, ignore_errors=True)
+    elif failed:
+        print("run folders kept in " + args.workdir)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
