@@ -28,6 +28,10 @@ target_include_directories(rockshed_styles SYSTEM PUBLIC ${LIGGGHTS_INCLUDE_DIR}
 target_include_directories(rockshed_styles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plugin)
 target_link_libraries(rockshed_styles PUBLIC ${LIGGGHTS_LIBRARY} MPI::MPI_CXX)
 target_compile_options(rockshed_styles PRIVATE -Wall -Wextra)
+option(ROCKSHED_TARGET_CLONES "also build an AVX2 variant of the damping loop (x86-64, GCC)" ON)
+if(NOT ROCKSHED_TARGET_CLONES)
+  target_compile_definitions(rockshed_styles PRIVATE DAMPING_LOCAL_NO_TARGET_CLONES)
+endif()
 
 add_executable(liggghts-pfc plugin/main.cpp)
 target_link_libraries(liggghts-pfc PRIVATE rockshed_styles)

@@ -29,6 +29,7 @@
 #include "fix_property_atom.h"
 #include "force.h"
 #include "modify.h"
+#include "neighbor.h"
 #include "output.h"
 #include "update.h"
 
@@ -49,11 +50,14 @@ FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg) :
   Fix(lmp, narg, arg),
   ntypes_(0),
   alpha_(NULL), beta_(NULL), e_trans_(NULL), e_rot_(NULL), e_all_(NULL),
-  pending_trans_(NULL), pending_rot_(NULL), de_trans_(NULL), de_rot_(NULL),
   setup_pending_(false),
   signs_step_(-1),
   signs_id_(NULL),
-  signs_(NULL)
+  signs_(NULL),
+  ncomp_(0), maxcomp_(0), cache_valid_(false), cache_dt_(0.0), masses_vary_(false),
+  cum_empty_(true),
+  ca_(NULL), cb_(NULL), cm_(NULL), ci_(NULL),
+  cum_a_(NULL), cum_b_(NULL), last_a_(NULL), last_b_(NULL)
 {
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     fail("Fix damping/local requires atom attributes radius, rmass, omega and torque: use "
@@ -66,14 +70,7 @@ FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg) :
   e_trans_ = new double[ntypes_ + 1];
   e_rot_ = new double[ntypes_ + 1];
   e_all_ = new double[2 * (ntypes_ + 1)];
-  pending_trans_ = new double[ntypes_ + 1];
-  pending_rot_ = new double[ntypes_ + 1];
-  de_trans_ = new double[ntypes_ + 1];
-  de_rot_ = new double[ntypes_ + 1];
-  for (int t = 0; t <= ntypes_; t++) {
-    alpha_[t] = beta_[t] = e_trans_[t] = e_rot_[t] = 0.0;
-    pending_trans_[t] = pending_rot_[t] = de_trans_[t] = de_rot_[t] = 0.0;
-  }
+  for (int t = 0; t <= ntypes_; t++) alpha_[t] = beta_[t] = e_trans_[t] = e_rot_[t] = 0.0;
 
   parse_coefficients(narg - 3, &arg[3]);
 
@@ -99,11 +96,8 @@ FixDampingLocal::~FixDampingLocal()
   delete[] e_trans_;
   delete[] e_rot_;
   delete[] e_all_;
-  delete[] pending_trans_;
-  delete[] pending_rot_;
-  delete[] de_trans_;
-  delete[] de_rot_;
   delete[] signs_id_;
+  free_components();
 }
 
 /* ----------------------------------------------------------------------
@@ -207,8 +201,10 @@ void FixDampingLocal::fail(const char *msg)
 int FixDampingLocal::setmask()
 {
   int mask = 0;
+  mask |= PRE_EXCHANGE;
   mask |= PRE_INITIAL_INTEGRATE;
   mask |= PRE_FINAL_INTEGRATE;
+  mask |= POST_RUN;
   return mask;
 }
 
@@ -258,6 +254,10 @@ void FixDampingLocal::init()
   const int isigns = modify->find_fix(signs_id_);
   signs_ = isigns >= 0 ? static_cast<FixPropertyAtom *>(modify->fix[isigns]) : NULL;
 
+  masses_vary_ = false;
+  for (int i = 0; i < modify->nfix; i++)
+    if (modify->fix[i]->rad_mass_vary_flag) masses_vary_ = true;
+
   const int me = modify->find_fix(id);
   if (comm->me == 0) {
     for (int i = me + 1; i < modify->nfix; i++) {
@@ -272,35 +272,67 @@ void FixDampingLocal::init()
   }
 }
 
-/* ---------------------------------------------------------------------- */
+/* ----------------------------------------------------------------------
+   Energy book-keeping.
+
+   The damping force Fd(t) acts through the half kick before t and the one
+   after it; its work over each is dt/2 Fd(t).v(t), with v(t) the on-step
+   velocity. Summed, this is the trapezoidal rule of velocity Verlet: exact
+   for constant forces, and otherwise off from the measured mechanical energy
+   only by the scheme's O(dt^2) energy error.
+
+   To keep the per-type sums out of the loop of every step, the work is kept
+   per force component: cum_ holds dt P for each point since the last flush,
+   last_ the power P of the latest point, whose second half is not done yet
+   at an output time. The arrays follow LIGGGHTS' atom order, so they are
+   flushed into the per-type totals before the atoms are reordered
+   (pre_exchange, which precedes every exchange and sort) and at the end of
+   every run (post_run: the next setup recomputes, and counts, the pending
+   second half).
+------------------------------------------------------------------------- */
 
 void FixDampingLocal::setup(int /*vflag*/)
 {
   // Other fixes may still add setup forces after this one; wait for all.
   setup_pending_ = true;
+  cache_valid_ = false;
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDampingLocal::setup_pre_exchange()
+{
+  flush(false);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDampingLocal::pre_exchange()
+{
+  flush(true);
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDampingLocal::post_run()
+{
+  flush(false);
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixDampingLocal::pre_initial_integrate()
 {
-  if (!setup_pending_) {
-    // Second half of the last point: its work belongs to the half kick that
-    // initial_integrate is about to make.
-    for (int t = 1; t <= ntypes_; t++) {
-      e_trans_[t] += pending_trans_[t];
-      e_rot_[t] += pending_rot_[t];
-      pending_trans_[t] = pending_rot_[t] = 0.0;
-    }
-    return;
-  }
+  if (!setup_pending_) return;
   setup_pending_ = false;
-  // The forces were recomputed by the setup: they replace the pending half
-  // of the previous run's last point. Verlet::run has already advanced
-  // ntimestep, so the forces belong to the step before.
-  for (int t = 1; t <= ntypes_; t++) pending_trans_[t] = pending_rot_[t] = 0.0;
-  apply(signs_step_ == update->ntimestep - 1, false, true);
-  accumulate(false);
+  // The forces of the setup, complete now. Verlet::run has already advanced
+  // ntimestep, so they belong to the step before. The first half of their
+  // work was counted by the previous run; count the second half.
+  prepare_components();
+  if (signs_ && signs_step_ == update->ntimestep - 1)
+    damp_components<true, false>(0.5, 0.0);
+  else
+    damp_components<false, false>(0.5, 0.0);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -308,100 +340,209 @@ void FixDampingLocal::pre_initial_integrate()
 void FixDampingLocal::pre_final_integrate()
 {
   const bigint step = update->ntimestep;
-  const bool store = (step == update->laststep) || output->restart_requested(step);
-  apply(false, store, false);
-  accumulate(true);
-  if (store) signs_step_ = step;
-}
-
-/* ----------------------------------------------------------------------
-   Energy: the damping force Fd(t) acts through the half kick before t and
-   the one after it; its work over those two is dt/2 Fd(t).v(t) each, with
-   v(t) the on-step velocity. The first half is counted at once, the second
-   at the start of the next step, so that f_ID at an output time matches the
-   on-step state there. Summed, this is the trapezoidal rule of the
-   velocity-Verlet scheme: exact for constant forces, and otherwise off from
-   the measured mechanical energy only by the scheme's O(dt^2) error.
-------------------------------------------------------------------------- */
-
-void FixDampingLocal::accumulate(bool keep_second_half)
-{
-  const double half = 0.5 * update->dt;
-  for (int t = 1; t <= ntypes_; t++) {
-    e_trans_[t] += half * de_trans_[t];
-    e_rot_[t] += half * de_rot_[t];
-    pending_trans_[t] = keep_second_half ? half * de_trans_[t] : 0.0;
-    pending_rot_[t] = keep_second_half ? half * de_rot_[t] : 0.0;
+  if (neighbor->ago == 0 || masses_vary_ || cache_dt_ != update->dt) cache_valid_ = false;
+  prepare_components();
+  if (signs_ && (step == update->laststep || output->restart_requested(step))) {
+    damp_components<false, true>(1.0, 1.0);
+    signs_step_ = step;
+  } else {
+    damp_fast();
   }
 }
 
 /* ----------------------------------------------------------------------
-   F_i += -a |F_i| sign(v_i),  M_i += -b |M_i| sign(omega_i)
-
-   Also sums, per type, the power -Fd.v(t) with the on-step velocity v(t):
-   at pre_final_integrate the one final_integrate will produce,
-   v(t+dt/2) + dt/2 F/m; after a setup the velocity held (on_step_velocity).
+   Per-component arrays: coefficients (0 outside the group), dt/2 over the
+   mass or the moment of inertia, and the energy arrays.
 ------------------------------------------------------------------------- */
 
-void FixDampingLocal::apply(bool use_stored_signs, bool store_signs, bool on_step_velocity)
+void FixDampingLocal::free_components()
 {
-  double **f = atom->f;
-  double **v = atom->v;
-  double **torque = atom->torque;
-  double **omega = atom->omega;
-  const double *radius = atom->radius;
-  const double *rmass = atom->rmass;
-  const int *type = atom->type;
-  const int *mask = atom->mask;
+  double **arrays[8] = {&ca_, &cb_, &cm_, &ci_, &cum_a_, &cum_b_, &last_a_, &last_b_};
+  for (int k = 0; k < 8; k++) {
+    delete[] *arrays[k];
+    *arrays[k] = NULL;
+  }
+  maxcomp_ = 0;
+}
+
+void FixDampingLocal::prepare_components()
+{
   const int nlocal = atom->nlocal;
+  const int n = 3 * nlocal;
+  if (cache_valid_ && n == ncomp_) return;
 
+  // Energies still held per component belong to the old order: keep them.
+  if (n != ncomp_) flush(true);
+  if (n > maxcomp_) {
+    free_components();
+    maxcomp_ = n + n / 4 + 3;
+    double **arrays[8] = {&ca_, &cb_, &cm_, &ci_, &cum_a_, &cum_b_, &last_a_, &last_b_};
+    for (int k = 0; k < 8; k++) *arrays[k] = new double[maxcomp_];
+    for (int j = 0; j < maxcomp_; j++) cum_a_[j] = cum_b_[j] = last_a_[j] = last_b_[j] = 0.0;
+  }
+
+  const int *mask = atom->mask;
+  const int *type = atom->type;
+  const double *rmass = atom->rmass;
+  const double *radius = atom->radius;
+  const double dtf = 0.5 * update->dt * force->ftm2v;
+  const double inertia = domain->dimension == 2 ? INERTIA_DISC : INERTIA_SPHERE;
+  for (int i = 0; i < nlocal; i++) {
+    const bool in = (mask[i] & groupbit) != 0;
+    const double a = in ? alpha_[type[i]] : 0.0;
+    const double b = in ? beta_[type[i]] : 0.0;
+    const double dtfm = dtf / rmass[i];
+    const double dtirot = dtf / (inertia * rmass[i] * radius[i] * radius[i]);
+    for (int k = 0; k < 3; k++) {
+      ca_[3 * i + k] = a;
+      cb_[3 * i + k] = b;
+      cm_[3 * i + k] = dtfm;
+      ci_[3 * i + k] = dtirot;
+    }
+  }
+  ncomp_ = n;
+  cache_dt_ = update->dt;
+  cache_valid_ = true;
+}
+
+/* ----------------------------------------------------------------------
+   -a |x| sign(s), sign(0) = 0, as arithmetic without a branch, so that the
+   loops over it vectorise.
+------------------------------------------------------------------------- */
+
+namespace {
+
+inline double damping_of(double a, double x, double s)
+{
+  const double sgn = static_cast<double>(s > 0.0) - static_cast<double>(s < 0.0);
+  return -a * std::fabs(x) * sgn;
+}
+
+}  // namespace
+
+/* ----------------------------------------------------------------------
+   The ordinary step: damping and power over flat arrays (LIGGGHTS keeps its
+   per-atom 3-vectors contiguous), with the signs of the half-step velocity.
+   P = -Fd.(v + dtf F/m) is the power at the on-step velocity that
+   final_integrate will produce.
+------------------------------------------------------------------------- */
+
+namespace {
+
+// One flat loop over force (or moment) components. restrict on parameters is
+// what lets GCC vectorise it without run-time alias checks. On x86-64, GCC
+// also builds an AVX2 variant, picked at load time where the processor has
+// it (4 components per instruction instead of 2, measured in
+// docs/benchmarks.md); elsewhere the plain build is used.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && __GNUC__ >= 6 && \
+    !defined(DAMPING_LOCAL_NO_TARGET_CLONES)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void damp_flat(int n, double dt, const double *__restrict coef,
+               const double *__restrict kick, const double *__restrict vel,
+               double *__restrict force, double *__restrict cum, double *__restrict last)
+{
+  for (int j = 0; j < n; j++) {
+    const double fd = damping_of(coef[j], force[j], vel[j]);
+    const double fnew = force[j] + fd;
+    force[j] = fnew;
+    const double p = -fd * (vel[j] + kick[j] * fnew);
+    cum[j] += dt * p;
+    last[j] = p;
+  }
+}
+
+}  // namespace
+
+void FixDampingLocal::damp_fast()
+{
+  const int n = 3 * atom->nlocal;
+  if (n == 0) return;
+  damp_flat(n, update->dt, ca_, cm_, atom->v[0], atom->f[0], cum_a_, last_a_);
+  damp_flat(n, update->dt, cb_, ci_, atom->omega[0], atom->torque[0], cum_b_, last_b_);
+  cum_empty_ = false;
+}
+
+/* ----------------------------------------------------------------------
+   The general case, atom by atom: signs remembered from the end of the last
+   run (USE_STORED) or stored for the next one (STORE). weight is the share
+   of dt this point counts now; kick = 1 where the half kick to the on-step
+   velocity is still to come, 0 where the velocity is on-step already (after
+   a setup).
+------------------------------------------------------------------------- */
+
+template <bool USE_STORED, bool STORE>
+void FixDampingLocal::damp_components(double weight, double kick)
+{
+  const int nlocal = atom->nlocal;
+  double **f = atom->f;
+  double **torque = atom->torque;
+  double **v = atom->v;
+  double **omega = atom->omega;
   double *code = signs_ ? signs_->vector_atom : NULL;
-  if (!code) use_stored_signs = store_signs = false;
-
-  // The half kick still to come; none where v is already on-step.
-  const double dtf = on_step_velocity ? 0.0 : 0.5 * update->dt * force->ftm2v;
-  const double dtfrot = dtf / (domain->dimension == 2 ? INERTIA_DISC : INERTIA_SPHERE);
-  for (int t = 1; t <= ntypes_; t++) de_trans_[t] = de_rot_[t] = 0.0;
+  const double dt = update->dt;
 
   for (int i = 0; i < nlocal; i++) {
-    if (!(mask[i] & groupbit)) continue;
-
     double s[6];
-    if (use_stored_signs && code[i] >= 0.0) {
+    if (USE_STORED && code[i] >= 0.0) {
       DampingLocal::decode_signs(code[i], s);
     } else {
-      for (int k = 0; k < 3; k++) s[k] = DampingLocal::sign(v[i][k]);
-      for (int k = 0; k < 3; k++) s[3 + k] = DampingLocal::sign(omega[i][k]);
+      for (int k = 0; k < 3; k++) s[k] = v[i][k];
+      for (int k = 0; k < 3; k++) s[3 + k] = omega[i][k];
     }
-    if (store_signs) code[i] = DampingLocal::encode_signs(v[i], omega[i]);
+    if (STORE) code[i] = DampingLocal::encode_signs(v[i], omega[i]);
 
-    const int t = type[i];
-    const double a = alpha_[t];
-    const double b = beta_[t];
-    const double inv_m = 1.0 / rmass[i];
-    const double dtfm = dtf * inv_m;
-    const double dtirot = dtfrot * inv_m / (radius[i] * radius[i]);
-
-    double de_trans = 0.0, de_rot = 0.0;
     for (int k = 0; k < 3; k++) {
-      const double fk = f[i][k];
-      const double fd = -a * std::fabs(fk) * s[k];
-      const double fnew = fk + fd;
-      f[i][k] = fnew;
-      de_trans -= fd * (v[i][k] + dtfm * fnew);
-
-      const double mk = torque[i][k];
-      const double md = -b * std::fabs(mk) * s[3 + k];
-      const double mnew = mk + md;
-      torque[i][k] = mnew;
-      de_rot -= md * (omega[i][k] + dtirot * mnew);
+      const int j = 3 * i + k;
+      const double fd = damping_of(ca_[j], f[i][k], s[k]);
+      f[i][k] += fd;
+      const double pa = -fd * (v[i][k] + kick * cm_[j] * f[i][k]);
+      const double md = damping_of(cb_[j], torque[i][k], s[3 + k]);
+      torque[i][k] += md;
+      const double pb = -md * (omega[i][k] + kick * ci_[j] * torque[i][k]);
+      cum_a_[j] += weight * dt * pa;
+      cum_b_[j] += weight * dt * pb;
+      last_a_[j] = weight == 1.0 ? pa : 0.0;
+      last_b_[j] = weight == 1.0 ? pb : 0.0;
     }
-    de_trans_[t] += de_trans;
-    de_rot_[t] += de_rot;
+  }
+  cum_empty_ = false;
+}
+
+/* ----------------------------------------------------------------------
+   Energy held per component, summed per type into out_trans, out_rot
+   (indices 1..ntypes). keep_full: count the latest point whole (its second
+   half kick is done); otherwise only its first half.
+------------------------------------------------------------------------- */
+
+void FixDampingLocal::sum_components(bool keep_full, double *out_trans, double *out_rot)
+{
+  const int natoms = ncomp_ / 3 < atom->nlocal ? ncomp_ / 3 : atom->nlocal;
+  const int *type = atom->type;
+  const double half = keep_full ? 0.0 : 0.5 * update->dt;
+  for (int i = 0; i < natoms; i++) {
+    double ea = 0.0, eb = 0.0;
+    for (int k = 0; k < 3; k++) {
+      ea += cum_a_[3 * i + k] - half * last_a_[3 * i + k];
+      eb += cum_b_[3 * i + k] - half * last_b_[3 * i + k];
+    }
+    out_trans[type[i]] += ea;
+    out_rot[type[i]] += eb;
   }
 }
 
-/* ---------------------------------------------------------------------- */
+void FixDampingLocal::flush(bool keep_full)
+{
+  if (cum_empty_) return;
+  sum_components(keep_full, e_trans_, e_rot_);
+  for (int j = 0; j < maxcomp_; j++) cum_a_[j] = cum_b_[j] = last_a_[j] = last_b_[j] = 0.0;
+  cum_empty_ = true;
+}
+
+/* ----------------------------------------------------------------------
+   e_all_ = MPI sum of the energies up to now: [1..N] by forces per type,
+   [N+2..2N+1] by moments per type.
+------------------------------------------------------------------------- */
 
 void FixDampingLocal::sum_energies()
 {
@@ -411,6 +552,7 @@ void FixDampingLocal::sum_energies()
     local[t] = e_trans_[t];
     local[n + t] = e_rot_[t];
   }
+  if (!cum_empty_) sum_components(false, local, local + n);
   MPI_Allreduce(local, e_all_, 2 * n, MPI_DOUBLE, MPI_SUM, world);
   delete[] local;
 }

@@ -65,8 +65,11 @@ class FixDampingLocal : public Fix {
   void pre_delete(bool);
   void init();
   void setup(int);
+  void setup_pre_exchange();
+  void pre_exchange();
   void pre_initial_integrate();
   void pre_final_integrate();
+  void post_run();
   double compute_scalar();
   double compute_vector(int);
   void write_restart(FILE *);
@@ -77,22 +80,40 @@ class FixDampingLocal : public Fix {
   double *alpha_;        // force coefficient per type, [1..ntypes]
   double *beta_;         // moment coefficient per type, [1..ntypes]
   double *e_trans_;      // energy dissipated on this rank, per type, by forces
-  double *e_rot_;        // likewise by moments
+  double *e_rot_;        // likewise by moments (both: flushed part)
   double *e_all_;        // scratch for the MPI sums, 2*(ntypes+1)
-  double *pending_trans_, *pending_rot_;  // second half of the last point's work
-  double *de_trans_, *de_rot_;            // power summed by the last apply()
 
   bool setup_pending_;   // forces of a new setup are not damped yet
   bigint signs_step_;    // step at which the per-atom signs were stored
   char *signs_id_;       // id of the internal fix property/atom holding them
   class FixPropertyAtom *signs_;
 
+  // Per force component, in LIGGGHTS' atom order (see the .cpp): copies of
+  // the coefficients (0 outside the group), dt/2 over mass and moment of
+  // inertia, and the energy not yet summed per type. Rebuilt when the atoms
+  // are reordered (neighbour-list builds), at setup, or when dt or the masses
+  // change, so that the loop of an ordinary step runs over flat arrays.
+  int ncomp_;            // 3 * nlocal the arrays were built for
+  int maxcomp_;
+  bool cache_valid_;
+  double cache_dt_;
+  bool masses_vary_;     // some fix changes radii or masses: rebuild every step
+  bool cum_empty_;       // nothing held per component
+  double *ca_, *cb_;     // force and moment coefficients
+  double *cm_, *ci_;     // dt/2 / m and dt/2 / I
+  double *cum_a_, *cum_b_;    // dissipated energy since the last flush
+  double *last_a_, *last_b_;  // power of the latest point
+
   void parse_coefficients(int narg, char **arg);
   double parse_one(const char *text, const char *what, int type);
-  void apply(bool use_stored_signs, bool store_signs, bool on_step_velocity);
-  void accumulate(bool keep_second_half);
-  void sum_energies();
   void fail(const char *msg);
+  void free_components();
+  void prepare_components();
+  void damp_fast();
+  template <bool USE_STORED, bool STORE> void damp_components(double weight, double kick);
+  void sum_components(bool keep_full, double *out_trans, double *out_rot);
+  void flush(bool keep_full);
+  void sum_energies();
 };
 
 }  // namespace LAMMPS_NS

@@ -28,3 +28,9 @@ foreach(check free_fall oscillator rotation order restart mpi stock bad_input re
       --workdir ${CMAKE_CURRENT_BINARY_DIR}/damping/${check})
   set_tests_properties(damping.${check} PROPERTIES LABELS damping TIMEOUT 600)
 endforeach()
+
+# Post-processing (pytest on synthetic run folders, seconds).
+add_test(NAME post.pytest
+  COMMAND ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(post.pytest PROPERTIES LABELS post TIMEOUT 600)

@@ -1,0 +1,214 @@
+"""rockshed-post: the command line of the post-processing (docs/postprocessing.md).
+
+Exit status: 0 success, 1 a comparison outside tolerance, 2 unusable input
+(reported in one line naming the file and the problem).
+"""
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from . import compare as compare_mod
+from . import experiments, paths
+from .energy import DEFAULT_TOLERANCE
+from .errors import InputFileError
+from .summary import software_versions, summarize, write_json
+
+
+def _experiments_dir(args):
+    return None if args.no_experiments else Path(args.experiments)
+
+
+def _add_figure_options(p):
+    p.add_argument("--experiments", default=str(paths.EXPERIMENTS_DIR),
+                   help="folder of experimental CSV series to overlay (default: results-ref/experiments)")
+    p.add_argument("--no-experiments", action="store_true", help="overlay no experimental series")
+    p.add_argument("--me-kpa", type=float, nargs="+", default=[],
+                   help="plate modulus M_E [kPa] values for the Labiouse et al. (1996) curves")
+
+
+def _warn(summary):
+    for w in summary.get("warnings", []):
+        print(f"rockshed-post: warning: {w}", file=sys.stderr)
+
+
+def cmd_summarize(args):
+    summary, _ = summarize(args.rundir, args.energy_tol)
+    _warn(summary)
+    print(Path(args.rundir) / "summary.json")
+    return 0
+
+
+def cmd_figures(args):
+    from .analysis import analyze
+    from .figures import make_figures
+    from .readers import load_run
+    analysis = analyze(load_run(args.rundir), args.energy_tol)
+    for p in make_figures(analysis, _experiments_dir(args), args.me_kpa):
+        print(p)
+    return 0
+
+
+def cmd_run(args):
+    from .figures import make_figures
+    summary, analysis = summarize(args.rundir, args.energy_tol)
+    _warn(summary)
+    print(Path(args.rundir) / "summary.json")
+    for p in make_figures(analysis, _experiments_dir(args), args.me_kpa):
+        print(p)
+    return 0
+
+
+def cmd_sweep(args):
+    from .report import write_sweep_outputs
+    records, _ = write_sweep_outputs(args.outdir, args.me_kpa, args.recompute)
+    counts = {}
+    for r in records:
+        counts[r.status] = counts.get(r.status, 0) + 1
+        if r.status != "done":
+            print(f"rockshed-post: {r.name}: {r.status}: {r.reason}", file=sys.stderr)
+    print(f"{len(records)} cases ({', '.join(f'{v} {k}' for k, v in sorted(counts.items()))}); "
+          f"wrote {Path(args.outdir) / 'summary.csv'}, table2.csv, table2.md, figures/")
+    return 0
+
+
+def cmd_report(args):
+    from .report import is_run_folder, run_report, sweep_report
+    d = Path(args.dir)
+    if not d.is_dir():
+        raise InputFileError(d, "not a directory")
+    if is_run_folder(d):
+        out = run_report(d, _experiments_dir(args), args.me_kpa, args.refresh, args.html)
+    else:
+        out = sweep_report(d, args.me_kpa, args.refresh, args.html)
+    for p in out:
+        print(p)
+    return 0
+
+
+def cmd_compare(args):
+    sp, rp, checks = compare_mod.compare(args.summary, args.reference)
+    print(compare_mod.format_report(sp, rp, checks))
+    return 0 if all(c.ok for c in checks) else 1
+
+
+def cmd_check_experiments(args):
+    d = Path(args.dir)
+    files = experiments.csv_files(d)
+    if not files:
+        print(f"{d}: no experimental series (*.csv); see {d / 'README.md'}")
+        return 0
+    bad = 0
+    for f in files:
+        try:
+            series = experiments.read_experiments(f)
+        except InputFileError as e:
+            print(f"rockshed-post: error: {e}", file=sys.stderr)
+            bad += 1
+            continue
+        print(f"{f}: ok, {len(series)} series: " + ", ".join(f"{s.test_id}/{s.quantity}/{s.kind}" for s in series))
+    return 2 if bad else 0
+
+
+def _git_commit():
+    try:
+        r = subprocess.run(["git", "-C", str(paths.REPO_ROOT), "rev-parse", "HEAD"],
+                           capture_output=True, text=True, timeout=10)
+        return r.stdout.strip() if r.returncode == 0 else None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def cmd_reference(args):
+    """Store a run's summary as a regression reference with its provenance."""
+    rundir = Path(args.rundir)
+    src = rundir / "summary.json"
+    if not src.is_file():
+        summarize(rundir, args.energy_tol)
+    dest = Path(args.dest) if args.dest else paths.RESULTS_REF_DIR / args.name
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copyfile(src, dest / "summary.json")
+    summary = json.loads(src.read_text())
+    meta = json.loads((rundir / "metadata.json").read_text())
+    prov = {
+        "run_command": meta.get("command"),
+        "run_git_commit": meta.get("git_commit"),
+        "liggghts_version": meta.get("liggghts_version"),
+        "np": meta.get("np"),
+        "postprocessing_command": f"scripts/rockshed-post summarize {rundir.name}",
+        "postprocessing_git_commit": _git_commit(),
+        "postprocessing_versions": software_versions(),
+        "case": summary.get("case"),
+        "parameters": summary.get("parameters"),
+    }
+    write_json(dest / "provenance.json", prov)
+    print(dest)
+    return 0
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog="rockshed-post", description=__doc__.splitlines()[0])
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    def energy_opt(p):
+        p.add_argument("--energy-tol", type=float, default=DEFAULT_TOLERANCE,
+                       help="relative energy-balance tolerance (default %(default)s)")
+
+    p = sub.add_parser("summarize", help="write RUNDIR/summary.json")
+    p.add_argument("rundir")
+    energy_opt(p)
+    p.set_defaults(func=cmd_summarize)
+
+    p = sub.add_parser("figures", help="write RUNDIR/figures/*.png")
+    p.add_argument("rundir")
+    energy_opt(p)
+    _add_figure_options(p)
+    p.set_defaults(func=cmd_figures)
+
+    p = sub.add_parser("run", help="summarize and figures (called at the end of scripts/run_case.sh)")
+    p.add_argument("rundir")
+    energy_opt(p)
+    _add_figure_options(p)
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("sweep", help="OUTDIR/summary.csv, table2.csv/.md, figures/ from case folders")
+    p.add_argument("outdir")
+    p.add_argument("--me-kpa", type=float, nargs="+", default=[], help="plate modulus M_E [kPa] values")
+    p.add_argument("--recompute", action="store_true", help="recompute summary.json of every finished case")
+    p.set_defaults(func=cmd_sweep)
+
+    p = sub.add_parser("report", help="DIR/report.md (and .html) of a run folder or a sweep folder")
+    p.add_argument("dir")
+    p.add_argument("--html", action="store_true", help="also write report.html")
+    p.add_argument("--refresh", action="store_true", help="recompute summaries and figures first")
+    _add_figure_options(p)
+    p.set_defaults(func=cmd_report)
+
+    p = sub.add_parser("compare", help="compare a summary.json with a reference summary")
+    p.add_argument("summary", help="summary.json or a run folder")
+    p.add_argument("reference", help="reference summary.json or its folder under results-ref/")
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("check-experiments", help="validate experimental CSV files")
+    p.add_argument("dir", nargs="?", default=str(paths.EXPERIMENTS_DIR))
+    p.set_defaults(func=cmd_check_experiments)
+
+    p = sub.add_parser("reference", help="store RUNDIR's summary as results-ref/NAME with provenance")
+    p.add_argument("rundir")
+    p.add_argument("name")
+    p.add_argument("--dest", help="folder to write instead of results-ref/NAME")
+    energy_opt(p)
+    p.set_defaults(func=cmd_reference)
+    return ap
+
+
+def main(argv=None):
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except InputFileError as e:
+        print(f"rockshed-post: error: {e}", file=sys.stderr)
+        return 2

@@ -1,0 +1,109 @@
+"""Energy budget of a drop (definitions: docs/postprocessing.md, 'Energy budget').
+
+LIGGGHTS reports kinetic, potential, elastic and damping energy but not the
+work done by Coulomb sliding, so friction is obtained as what is left over.
+That residual also holds every numerical error, which is why it is checked:
+friction can only remove energy, so the residual may never fall.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import signals
+
+MECHANICAL = ("ke_block", "ke_soil", "pe_block", "pe_soil", "e_elastic")
+
+# Relative to energy_input_J: a residual falling by more than this is energy
+# created by the numerics and is flagged.
+DEFAULT_TOLERANCE = 0.01
+
+
+def is_frictionless(parameters):
+    """True when every friction coefficient among the parameters (names
+    starting with 'mu') is zero, and there is at least one (mu_soil, mu_block,
+    any mu_wall). Without any mu parameter the run is taken as frictional,
+    which uses the weaker of the two checks."""
+    mus = {k: v for k, v in parameters.items() if k.lower().startswith("mu")}
+    if not mus:
+        return False
+    try:
+        return all(float(v) == 0.0 for v in mus.values())
+    except (TypeError, ValueError):
+        return False
+
+
+@dataclass
+class EnergyBudget:
+    t: np.ndarray
+    e_mech: np.ndarray
+    e_damp: np.ndarray          # dissipated by damping since t[0]
+    residual: np.ndarray        # R(t) = E_mech(0) - E_mech(t) - e_damp(t)
+    components: dict            # each mechanical term minus its value at t[0]
+    energy_input_J: float
+    energy_dissipated_damping_J: float
+    energy_dissipated_friction_J: float
+    energy_residual_end_J: float
+    energy_residual_min_J: float
+    energy_negative_residual_rel: float
+    energy_balance_error: float
+    energy_balance_definition: str
+    frictionless: bool
+    tolerance: float
+    warnings: list = field(default_factory=list)
+
+    @property
+    def ok(self):
+        return bool(np.isfinite(self.energy_balance_error) and self.energy_balance_error <= self.tolerance)
+
+
+def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
+    t = table["time"]
+    e_mech = sum(table[k] for k in MECHANICAL)
+    e_damp = table["e_damp"] - table["e_damp"][0]
+    residual = e_mech[0] - e_mech - e_damp
+    components = {k: table[k] - table[k][0] for k in MECHANICAL}
+
+    # What the drop puts in: the block's kinetic energy at release plus the
+    # potential energy the block and the soil lose by the end of the record.
+    e_in = float(table["ke_block"][0]
+                 + (table["pe_block"][0] - table["pe_block"][-1])
+                 + (table["pe_soil"][0] - table["pe_soil"][-1]))
+    frictionless = is_frictionless(parameters)
+    warnings = []
+    if e_in > 0:
+        neg_rel = max(0.0, -float(residual.min())) / e_in
+        if frictionless:
+            definition = "max|R|/E_in (frictionless: R must vanish)"
+            err = float(np.max(np.abs(residual))) / e_in
+        else:
+            definition = "max drawdown of R/E_in (friction work never decreases)"
+            err = signals.max_drawdown(residual) / e_in
+    else:
+        neg_rel = err = float("nan")
+        definition = "undefined: energy input <= 0"
+        warnings.append(f"energy input {e_in:g} J is not positive: energy balance undefined")
+
+    if np.isfinite(neg_rel) and neg_rel > tolerance:
+        k = int(np.argmin(residual))
+        warnings.append(
+            f"energy created by the numerics: residual R = {residual[k]:.4g} J at t = {t[k]:.6g} s "
+            f"({neg_rel:.2%} of the energy input, tolerance {tolerance:.2%})")
+    if np.isfinite(err) and err > tolerance:
+        warnings.append(f"energy balance error {err:.3g} exceeds tolerance {tolerance:g} ({definition})")
+
+    friction = 0.0 if frictionless else float(residual[-1])
+    return EnergyBudget(
+        t=t, e_mech=e_mech, e_damp=e_damp, residual=residual, components=components,
+        energy_input_J=e_in,
+        energy_dissipated_damping_J=float(e_damp[-1]),
+        energy_dissipated_friction_J=friction,
+        energy_residual_end_J=float(residual[-1]),
+        energy_residual_min_J=float(residual.min()),
+        energy_negative_residual_rel=neg_rel,
+        energy_balance_error=err,
+        energy_balance_definition=definition,
+        frictionless=frictionless,
+        tolerance=tolerance,
+        warnings=warnings,
+    )

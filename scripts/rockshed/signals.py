@@ -1,0 +1,92 @@
+"""Operations on sampled signals: contact detection, peaks, derivatives, integrals.
+
+All functions take plain numpy arrays so that they can be tested on analytic
+signals without a run folder.
+"""
+
+import numpy as np
+
+
+def first_contact(t, force):
+    """(index, time) of first contact, or None if the force never becomes positive.
+
+    index is the first sample with force > 0. The contact instant lies between
+    that sample and the previous one; it is estimated by extending the force
+    linearly back to zero through samples index and index+1 (a contact force
+    rises from zero roughly linearly), clipped to [t[index-1], t[index]] so it
+    can never move by more than one output interval.
+    """
+    t = np.asarray(t, dtype=float)
+    force = np.asarray(force, dtype=float)
+    hits = np.flatnonzero(force > 0)
+    if hits.size == 0:
+        return None
+    i = int(hits[0])
+    if i == 0:
+        return 0, float(t[0])
+    tc = float(t[i])
+    if i + 1 < len(t) and force[i + 1] > force[i]:
+        slope = (force[i + 1] - force[i]) / (t[i + 1] - t[i])
+        tc = float(np.clip(t[i] - force[i] / slope, t[i - 1], t[i]))
+    return i, tc
+
+
+def value_at(t, y, tq):
+    return float(np.interp(tq, t, y))
+
+
+def peak(t, y, start_index=0):
+    """(value, time, index) of the maximum of y over samples start_index.."""
+    y = np.asarray(y, dtype=float)
+    k = start_index + int(np.argmax(y[start_index:]))
+    return float(y[k]), float(t[k]), k
+
+
+def first_rise_to(t, y, level, start_index=0):
+    """First time at or after sample start_index when y reaches level (linear
+    interpolation between samples), or None."""
+    y = np.asarray(y, dtype=float)
+    idx = np.flatnonzero(y[start_index:] >= level)
+    if idx.size == 0:
+        return None
+    j = start_index + int(idx[0])
+    if j == start_index:
+        # Already at the level when the search starts: no crossing to locate.
+        return float(t[j])
+    frac = (level - y[j - 1]) / (y[j] - y[j - 1])
+    return float(t[j - 1] + frac * (t[j] - t[j - 1]))
+
+
+def derivative(t, y):
+    """dy/dt by second-order central differences on the samples (one-sided
+    second-order at both ends), valid for uneven spacing; no smoothing, so
+    that the result is what the seed's 'deriving the velocity data' gives."""
+    return np.gradient(np.asarray(y, dtype=float), np.asarray(t, dtype=float), edge_order=2)
+
+
+def integral(t, y, t0=None, t1=None):
+    """Trapezoidal integral of y over [t0, t1], the end values interpolated."""
+    t = np.asarray(t, dtype=float)
+    y = np.asarray(y, dtype=float)
+    t0 = t[0] if t0 is None else t0
+    t1 = t[-1] if t1 is None else t1
+    inside = (t > t0) & (t < t1)
+    tt = np.concatenate(([t0], t[inside], [t1]))
+    yy = np.concatenate(([np.interp(t0, t, y)], y[inside], [np.interp(t1, t, y)]))
+    return float(np.trapz(yy, tt))
+
+
+def window_mean(t, y, t0, t1):
+    """(mean, n) of the samples with t0 <= t < t1; (nan, 0) if there are none."""
+    t = np.asarray(t)
+    sel = (t >= t0) & (t < t1)
+    n = int(sel.sum())
+    if n == 0:
+        return float("nan"), 0
+    return float(np.mean(np.asarray(y)[sel])), n
+
+
+def max_drawdown(y):
+    """Largest fall of y below its running maximum (0 for a non-decreasing y)."""
+    y = np.asarray(y, dtype=float)
+    return float(np.max(np.maximum.accumulate(y) - y))

@@ -1,0 +1,103 @@
+"""summary.json of one run folder: every scalar result, in SI units.
+
+Key names end in their unit (_m, _s, _N, _J, _m_s, _m_s2, _kg); keys without
+a unit suffix are dimensionless or counts. NaN (undefined) is written as null.
+"""
+
+import json
+import math
+import platform
+from pathlib import Path
+
+import numpy as np
+
+from . import __version__
+from .analysis import analyze, slab_frame_at
+from .energy import DEFAULT_TOLERANCE
+from .readers import load_run
+
+SCHEMA = "rockshed-summary/1"
+
+
+def _clean(v):
+    """JSON-safe value: numpy scalars to Python, NaN and inf to None."""
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    if isinstance(v, (np.bool_, bool)):
+        return bool(v)
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        return v if math.isfinite(v) else None
+    return v
+
+
+def software_versions():
+    import matplotlib
+    return {"rockshed": __version__, "python": platform.python_version(),
+            "numpy": np.__version__, "matplotlib": matplotlib.__version__}
+
+
+def build_summary(analysis):
+    run = analysis.run
+    meta = run.metadata
+    s = analysis.scalars
+    out = {
+        "schema": SCHEMA,
+        "case": run.case,
+        "seed": meta.get("seed"),
+        "particles": meta.get("particles"),
+        "bed_thickness_m": meta.get("bed_thickness_m"),
+        "dt_s": meta["dt_s"],
+        "drop_height_m": meta.get("drop_height_m", meta["parameters"].get("h")),
+        "block_mass_kg": run.mass,
+        "block_radius_m": meta.get("block_radius_m"),
+        "gravity_m_s2": run.gravity,
+        "release_velocity_m_s": meta.get("impact_velocity_m_s"),
+    }
+    out.update(s)
+    peak_frame = slab_frame_at(run, s["time_of_peak_slab_force_s"])
+    if peak_frame is not None:
+        out["slab_map_time_s"] = peak_frame.time_s
+        out["slab_map_total_force_N"] = float(np.sum(peak_frame.fz))
+    out["wall_time_s"] = meta.get("wall_time_s")
+    out["warnings"] = list(analysis.warnings)
+    out["parameters"] = dict(meta["parameters"])
+    out["provenance"] = {
+        "liggghts_version": meta.get("liggghts_version"),
+        "git_commit": meta.get("git_commit"),
+        "command": meta.get("command"),
+        "np": meta.get("np"),
+        "postprocessing": software_versions(),
+        "definitions": "docs/postprocessing.md",
+    }
+    return _clean(out)
+
+
+def summarize(rundir, energy_tolerance=DEFAULT_TOLERANCE, write=True):
+    """Analyse a run folder; write RUNDIR/summary.json; return (summary, analysis)."""
+    run = load_run(rundir)
+    analysis = analyze(run, energy_tolerance)
+    summary = build_summary(analysis)
+    if write:
+        write_json(Path(rundir) / "summary.json", summary)
+    return summary, analysis
+
+
+def write_json(path, obj):
+    Path(path).write_text(json.dumps(_clean(obj), indent=2, allow_nan=False) + "\n")
+
+
+def flatten(d, prefix=""):
+    """{'a': {'b': 1}} -> {'a.b': 1}; lists are dropped (not scalars)."""
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(flatten(v, key + "."))
+        elif not isinstance(v, (list, tuple)):
+            out[key] = v
+    return out

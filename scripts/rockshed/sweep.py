@@ -1,0 +1,234 @@
+"""Many run folders: status, summary table, varied parameters and their groups.
+
+A sweep folder holds one sub-folder per case (each a run folder of
+docs/run-outputs.md). The packing seed (metadata 'seed', or a 'seed'
+parameter) marks replicates of the same case, not a parameter.
+"""
+
+import csv
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputFileError
+from .readers import read_metadata, run_status
+from .summary import flatten, summarize
+
+SEED_KEYS = ("seed",)
+# The seed's parameters come first wherever varied parameters are listed.
+ORDER = ("alpha_soil", "mu_soil", "kn", "ks", "h", "alpha_block", "mu_block")
+
+
+@dataclass
+class CaseRecord:
+    name: str
+    path: Path
+    status: str          # done | failed | incomplete | error
+    reason: str
+    metadata: object     # dict or None
+    summary: object      # dict or None
+
+    @property
+    def parameters(self):
+        return (self.metadata or {}).get("parameters", {})
+
+    @property
+    def seed(self):
+        meta = self.metadata or {}
+        return meta.get("seed", self.parameters.get("seed"))
+
+
+def discover(outdir):
+    outdir = Path(outdir)
+    if not outdir.is_dir():
+        raise InputFileError(outdir, "not a directory")
+    markers = ("metadata.json", "DONE", "FAILED", "raw")
+    cases = sorted(p for p in outdir.iterdir() if p.is_dir() and any((p / m).exists() for m in markers))
+    if not cases:
+        # Almost always a wrong path; an empty table would hide that.
+        raise InputFileError(outdir, "no case folders (sub-folders with metadata.json, DONE, FAILED or raw/)")
+    return cases
+
+
+def collect(outdir, recompute=False, energy_tolerance=None):
+    """One CaseRecord per case folder. Finished cases without summary.json (or
+    all, with recompute) are summarised; a case whose files cannot be read
+    becomes status 'error' with the reason, so one bad case does not stop the
+    sweep."""
+    records = []
+    for p in discover(outdir):
+        status, reason = run_status(p)
+        meta = summ = None
+        try:
+            if (p / "metadata.json").is_file():
+                meta = read_metadata(p / "metadata.json")
+            if status == "done":
+                sj = p / "summary.json"
+                if recompute or not sj.is_file():
+                    kw = {} if energy_tolerance is None else {"energy_tolerance": energy_tolerance}
+                    summ, _ = summarize(p, **kw)
+                else:
+                    summ = json.loads(sj.read_text())
+        except InputFileError as e:
+            status, reason = "error", str(e)
+        except ValueError as e:
+            status, reason = "error", f"{p / 'summary.json'}: {e}"
+        records.append(CaseRecord(p.name, p, status, reason, meta, summ))
+    return records
+
+
+def _is_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def summary_scalars(summary):
+    flat = flatten({k: v for k, v in summary.items() if k not in ("parameters", "provenance", "warnings")})
+    return {k: v for k, v in flat.items() if v is None or isinstance(v, (int, float, bool, str))}
+
+
+def table_rows(records):
+    """(columns, rows) of the sweep summary table, one row per case."""
+    params, scalars = [], []
+    for r in records:
+        for k in r.parameters:
+            if k not in params:
+                params.append(k)
+        if r.summary:
+            for k in summary_scalars(r.summary):
+                if k not in scalars and k not in ("case", "seed"):
+                    scalars.append(k)
+    columns = ["case", "status", "reason", "seed"] + [f"param.{k}" for k in params] + scalars
+    rows = []
+    for r in records:
+        row = {"case": r.name, "status": r.status, "reason": r.reason, "seed": r.seed}
+        for k in params:
+            row[f"param.{k}"] = r.parameters.get(k)
+        if r.summary:
+            row.update({k: v for k, v in summary_scalars(r.summary).items() if k in scalars})
+        rows.append(row)
+    return columns, rows
+
+
+def _cell(v):
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ""
+    return str(v)
+
+
+def write_summary_csv(path, columns, rows):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(columns)
+        for row in rows:
+            w.writerow([_cell(row.get(c)) for c in columns])
+
+
+def _parse_cell(text):
+    if text == "":
+        return None
+    if text in ("True", "False"):
+        return text == "True"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+def read_summary_csv(path):
+    path = Path(path)
+    if not path.is_file():
+        raise InputFileError(path, "file not found")
+    with open(path, newline="") as fh:
+        data = list(csv.reader(fh))
+    if not data:
+        raise InputFileError(path, "empty file")
+    columns = data[0]
+    if "case" not in columns:
+        raise InputFileError(path, "missing column 'case'", 1)
+    rows = []
+    for k, cells in enumerate(data[1:], start=2):
+        if len(cells) != len(columns):
+            raise InputFileError(path, f"expected {len(columns)} fields, found {len(cells)}", k)
+        rows.append({c: _parse_cell(x) for c, x in zip(columns, cells)})
+    return columns, rows
+
+
+# ---------------------------------------------------------------- varied parameters
+
+def done(records):
+    return [r for r in records if r.status == "done" and r.summary]
+
+
+def varied_parameters(records):
+    """Classes of numeric parameters that take more than one value among the
+    finished cases. Parameters that vary together one-to-one (ks tied to kn,
+    say) cannot be told apart by the data, so they form one class, named by
+    its first member in ORDER."""
+    recs = done(records)
+    names = []
+    for r in recs:
+        for k, v in r.parameters.items():
+            if k in SEED_KEYS or k in names or not _is_number(v):
+                continue
+            names.append(k)
+    varied = [k for k in names if len({r.parameters.get(k) for r in recs}) > 1
+              and all(_is_number(r.parameters.get(k)) for r in recs)]
+    varied.sort(key=lambda k: (ORDER.index(k) if k in ORDER else len(ORDER), k))
+
+    def one_to_one(a, b):
+        fwd, back = {}, {}
+        for r in recs:
+            x, y = r.parameters[a], r.parameters[b]
+            if fwd.setdefault(x, y) != y or back.setdefault(y, x) != x:
+                return False
+        return True
+
+    classes = []
+    for k in varied:
+        for c in classes:
+            if one_to_one(c[0], k):
+                c.append(k)
+                break
+        else:
+            classes.append([k])
+    return classes
+
+
+def groups(records, pclass, all_classes):
+    """Cases grouped by the values of every other varied class; within a group
+    only the parameter (class) pclass and the seed change."""
+    others = [c[0] for c in all_classes if c is not pclass and c[0] != pclass[0]]
+    out = {}
+    for r in done(records):
+        key = tuple((k, r.parameters.get(k)) for k in others)
+        out.setdefault(key, []).append(r)
+    return out
+
+
+def response(record, key):
+    v = record.summary.get(key)
+    return float(v) if _is_number(v) else float("nan")
+
+
+def aggregate(group_records, param, key):
+    """Per value of param: (x, mean, sample std over seeds or nan, n, values)."""
+    by_x = {}
+    for r in group_records:
+        by_x.setdefault(r.parameters[param], []).append(response(r, key))
+    out = []
+    for x in sorted(by_x):
+        v = np.array([y for y in by_x[x] if np.isfinite(y)])
+        if v.size == 0:
+            continue
+        sd = float(np.std(v, ddof=1)) if v.size > 1 else float("nan")
+        out.append((float(x), float(np.mean(v)), sd, int(v.size), v))
+    return out

@@ -1,0 +1,96 @@
+"""Regression comparison against a reference summary."""
+
+import json
+import pytest
+
+import synthetic
+from rockshed.cli import main
+from rockshed.compare import compare, tolerance_for
+from rockshed.summary import summarize
+
+
+@pytest.fixture
+def pair(tmp_path):
+    d = tmp_path / "run"
+    synthetic.make_run(d, synthetic.Impact(T=0.02, rest=0.002), slab_frames=False)
+    s, _ = summarize(d)
+    ref = tmp_path / "ref"
+    ref.mkdir()
+    (ref / "summary.json").write_text(json.dumps(s))
+    return d, ref, s
+
+
+def rewrite(ref, **changes):
+    s = json.loads((ref / "summary.json").read_text())
+    s.update(changes)
+    (ref / "summary.json").write_text(json.dumps(s))
+
+
+def failing(checks):
+    return [c.key for c in checks if not c.ok]
+
+
+def test_identical_passes(pair):
+    d, ref, _ = pair
+    _, _, checks = compare(d / "summary.json", ref)
+    assert failing(checks) == []
+    assert any(c.key == "parameters.kn" for c in checks)
+
+
+def test_relative_tolerance_on_peak_force(pair):
+    d, ref, s = pair
+    assert tolerance_for("peak_slab_force_N") == (0.0, 0.05)
+    rewrite(ref, peak_slab_force_N=s["peak_slab_force_N"] / 1.04)
+    assert failing(compare(d, ref)[2]) == []
+    rewrite(ref, peak_slab_force_N=s["peak_slab_force_N"] / 1.06)
+    assert failing(compare(d, ref)[2]) == ["peak_slab_force_N"]
+
+
+def test_absolute_tolerance_and_exact_inputs(pair):
+    d, ref, s = pair
+    rewrite(ref, max_penetration_m=s["max_penetration_m"] + 0.0019, particles=5593,
+            parameters=dict(s["parameters"], kn=1.1e7), wall_time_s=999.0)
+    assert sorted(failing(compare(d, ref)[2])) == ["parameters.kn", "particles"]
+    # Allowed: |x - r| <= 2 mm + 3 % of |r|; place r just inside, then just outside.
+    assert tolerance_for("max_penetration_m") == (2e-3, 0.03)
+    x = s["max_penetration_m"]
+    rewrite(ref, max_penetration_m=(x - 2e-3) / 1.03 + 1e-5)
+    assert "max_penetration_m" not in failing(compare(d, ref)[2])
+    rewrite(ref, max_penetration_m=(x - 2e-3) / 1.03 - 1e-5)
+    assert "max_penetration_m" in failing(compare(d, ref)[2])
+
+
+def test_missing_key_and_changed_flag_fail(pair):
+    d, ref, s = pair
+    rewrite(ref, an_old_key=1.0, frictionless=True)
+    assert sorted(failing(compare(d, ref)[2])) == ["an_old_key", "frictionless"]
+
+
+def test_tolerances_json_overrides(pair):
+    d, ref, s = pair
+    rewrite(ref, peak_slab_force_N=s["peak_slab_force_N"] / 1.2)
+    (ref / "tolerances.json").write_text(json.dumps({"peak_slab_force_N": {"rel": 0.25}}))
+    assert failing(compare(d, ref)[2]) == []
+
+
+def test_cli_exit_status(pair, capsys):
+    d, ref, s = pair
+    assert main(["compare", str(d), str(ref)]) == 0
+    assert "0 outside tolerance" in capsys.readouterr().out
+    rewrite(ref, peak_block_force_N=2 * s["peak_block_force_N"])
+    assert main(["compare", str(d / "summary.json"), str(ref / "summary.json")]) == 1
+    assert "FAIL peak_block_force_N" in capsys.readouterr().out
+    (ref / "summary.json").write_text("{broken")
+    assert main(["compare", str(d), str(ref)]) == 2
+    err = capsys.readouterr().err
+    assert "invalid JSON" in err and err.count("\n") == 1
+
+
+def test_reference_command_writes_provenance(pair, tmp_path):
+    d, _, _ = pair
+    dest = tmp_path / "newref"
+    assert main(["reference", str(d), "x", "--dest", str(dest)]) == 0
+    prov = json.loads((dest / "provenance.json").read_text())
+    assert prov["run_command"].startswith("synthetic make_run")
+    assert prov["postprocessing_versions"]["numpy"]
+    assert json.loads((dest / "summary.json").read_text()) == json.loads((d / "summary.json").read_text())

@@ -1,0 +1,72 @@
+"""Energy budget: closes on the synthetic impact, and fails when it should."""
+
+import pytest
+
+import synthetic
+from rockshed.energy import energy_budget, is_frictionless
+from rockshed.readers import read_timeseries
+
+
+def budget(tmp_path, imp, **kw):
+    p = tmp_path / "ts.txt"
+    synthetic.write_table(p, imp.columns(), synthetic.UNITS)
+    return energy_budget(read_timeseries(p), imp.parameters(), **kw)
+
+
+def test_budget_closes_and_splits_damping_and_friction(tmp_path):
+    imp = synthetic.Impact(f_damp=0.4)
+    b = budget(tmp_path, imp)
+    e_in = imp.energy_input()
+    assert b.energy_input_J == pytest.approx(e_in, rel=1e-9)
+    assert b.energy_dissipated_damping_J == pytest.approx(0.4 * e_in, rel=1e-9)
+    assert b.energy_dissipated_friction_J == pytest.approx(0.6 * e_in, rel=1e-9)
+    assert b.energy_balance_error < 1e-9 and b.ok and not b.warnings
+    assert not b.frictionless
+
+
+def test_negative_residual_is_energy_made_by_the_numerics(tmp_path):
+    # 1 kJ (2 % of the input) appears in the soil before contact: the residual goes negative.
+    imp = synthetic.Impact(energy_glitch=(5e-5, 1000.0))
+    b = budget(tmp_path, imp)
+    assert b.energy_residual_min_J == pytest.approx(-1000.0, rel=1e-3)
+    assert b.energy_negative_residual_rel == pytest.approx(1000.0 / imp.energy_input(), rel=1e-3)
+    assert b.energy_balance_error >= b.energy_negative_residual_rel
+    assert not b.ok
+    assert any("energy created by the numerics" in w for w in b.warnings)
+
+
+def test_negative_residual_flag_in_summary(tmp_path):
+    from rockshed.summary import summarize
+    synthetic.make_run(tmp_path / "c", synthetic.Impact(T=0.01, rest=0.001, energy_glitch=(5e-5, 1000.0)),
+                       slab_frames=False, sensors=False)
+    s, _ = summarize(tmp_path / "c")
+    assert s["energy_created_by_numerics"] and not s["energy_balance_ok"]
+    assert any("energy created by the numerics" in w for w in s["warnings"])
+
+
+def test_energy_created_while_residual_stays_positive_still_fails(tmp_path):
+    # 2 kJ appear mid-impact, when friction has already dissipated far more:
+    # R stays positive but falls, which friction cannot do.
+    imp = synthetic.Impact(energy_glitch=(0.03, 2000.0))
+    b = budget(tmp_path, imp)
+    assert b.energy_residual_min_J >= 0 and b.energy_negative_residual_rel == 0
+    # The fall is 2 kJ less the friction work of the one output interval it spans.
+    assert b.energy_balance_error == pytest.approx(2000.0 / imp.energy_input(), rel=0.02)
+    assert not b.ok
+
+
+def test_frictionless_residual_is_the_error(tmp_path):
+    frictionless = {"mu_soil": 0.0, "mu_block": 0.0}
+    b = budget(tmp_path, synthetic.Impact(f_damp=0.4, params=frictionless))
+    assert b.frictionless and b.energy_dissipated_friction_J == 0.0
+    assert b.energy_balance_error == pytest.approx(0.6, rel=1e-9)
+    assert not b.ok
+    b = budget(tmp_path, synthetic.Impact(f_damp=1.0, params=frictionless))
+    assert b.energy_balance_error < 1e-9 and b.ok
+
+
+def test_is_frictionless():
+    assert is_frictionless({"mu_soil": 0, "mu_block": 0.0, "kn": 1e7})
+    assert not is_frictionless({"mu_soil": 0, "mu_block": 0.5})
+    assert not is_frictionless({"mu_soil": 0, "mu_block": 0, "mu_wall": 0.3})
+    assert not is_frictionless({"kn": 1e7})
