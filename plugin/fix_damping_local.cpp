@@ -106,57 +106,48 @@ FixDampingLocal::~FixDampingLocal()
 
 void FixDampingLocal::parse_coefficients(int narg, char **arg)
 {
-  char msg[512];
-  int iarg = 0;
-  int nforce = 0;
-
-  while (iarg < narg && strcmp(arg[iarg], "rotation") != 0) {
-    if (nforce == ntypes_) {
-      snprintf(msg, sizeof(msg),
-               "Fix damping/local %s: unexpected argument '%s' after the %d force coefficients "
-               "(one per atom type); the only keyword is 'rotation'", id, arg[iarg], ntypes_);
-      fail(msg);
-    }
-    nforce++;
-    alpha_[nforce] = parse_one(arg[iarg], "force", nforce);
-    iarg++;
-  }
-  if (nforce != ntypes_) {
-    snprintf(msg, sizeof(msg),
-             "Fix damping/local %s: expected %d force coefficients (one per atom type, the box "
-             "has %d types), got %d", id, ntypes_, ntypes_, nforce);
-    fail(msg);
-  }
-
+  int iarg = parse_list(narg, arg, 0, "force", alpha_);
   if (iarg == narg) {
     // Default: moments are damped like forces.
     for (int t = 1; t <= ntypes_; t++) beta_[t] = alpha_[t];
     return;
   }
+  parse_list(narg, arg, iarg + 1, "rotation", beta_);
+}
 
-  iarg++;  // skip 'rotation'
-  int nrot = 0;
-  while (iarg < narg) {
-    if (strcmp(arg[iarg], "rotation") == 0) {
-      snprintf(msg, sizeof(msg), "Fix damping/local %s: keyword 'rotation' given twice", id);
-      fail(msg);
-    }
-    if (nrot == ntypes_) {
+/* ----------------------------------------------------------------------
+   One coefficient per atom type from arg[iarg...] into coef[1..ntypes];
+   stops at the keyword 'rotation' and returns its index (or narg).
+------------------------------------------------------------------------- */
+
+int FixDampingLocal::parse_list(int narg, char **arg, int iarg, const char *what, double *coef)
+{
+  char msg[512];
+  const bool forces = strcmp(what, "force") == 0;
+  int n = 0;
+  for (; iarg < narg && strcmp(arg[iarg], "rotation") != 0; iarg++) {
+    if (n == ntypes_) {
       snprintf(msg, sizeof(msg),
-               "Fix damping/local %s: unexpected argument '%s' after the %d rotation "
-               "coefficients (one per atom type)", id, arg[iarg], ntypes_);
+               "Fix damping/local %s: unexpected argument '%s' after the %d %s coefficients "
+               "(one per atom type)%s", id, arg[iarg], ntypes_, what,
+               forces ? "; the only keyword is 'rotation'" : "");
       fail(msg);
     }
-    nrot++;
-    beta_[nrot] = parse_one(arg[iarg], "rotation", nrot);
-    iarg++;
+    n++;
+    coef[n] = parse_one(arg[iarg], what, n);
   }
-  if (nrot != ntypes_) {
-    snprintf(msg, sizeof(msg),
-             "Fix damping/local %s: expected %d rotation coefficients after keyword 'rotation' "
-             "(one per atom type, the box has %d types), got %d", id, ntypes_, ntypes_, nrot);
+  if (!forces && iarg < narg) {
+    snprintf(msg, sizeof(msg), "Fix damping/local %s: keyword 'rotation' given twice", id);
     fail(msg);
   }
+  if (n != ntypes_) {
+    snprintf(msg, sizeof(msg),
+             "Fix damping/local %s: expected %d %s coefficients%s (one per atom type, the box "
+             "has %d types), got %d", id, ntypes_, what,
+             forces ? "" : " after keyword 'rotation'", ntypes_, n);
+    fail(msg);
+  }
+  return iarg;
 }
 
 /* ---------------------------------------------------------------------- */

@@ -105,6 +105,7 @@ class FixDampingLocal : public Fix {
   double *last_a_, *last_b_;  // power of the latest point
 
   void parse_coefficients(int narg, char **arg);
+  int parse_list(int narg, char **arg, int iarg, const char *what, double *coef);
   double parse_one(const char *text, const char *what, int type);
   void fail(const char *msg);
   void free_components();
