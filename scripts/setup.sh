@@ -12,8 +12,9 @@ packages=(
   cmake g++ make googletest libgtest-dev
   # post-processing and Python tests, for /usr/bin/python3
   python3 python3-numpy python3-matplotlib python3-scipy python3-pytest
-  # coreutils' stdbuf keeps LIGGGHTS' messages when a rank aborts; flock for bed caches
-  coreutils util-linux
+  # coreutils' stdbuf keeps LIGGGHTS' messages when a rank aborts; flock for bed
+  # caches; pgrep to stop a sweep's cases
+  coreutils util-linux procps
 )
 
 sudo=""

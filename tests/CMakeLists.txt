@@ -34,3 +34,10 @@ add_test(NAME post.pytest
   COMMAND ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(post.pytest PROPERTIES LABELS post TIMEOUT 600)
+
+# Sweep machinery (scripts/sweep.sh with a stand-in for run_case.sh, seconds).
+add_test(NAME sweep.machinery
+  COMMAND ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider
+    ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_machinery.py
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(sweep.machinery PROPERTIES LABELS sweep TIMEOUT 600)

@@ -149,6 +149,15 @@ def cmd_reference(args):
     return 0
 
 
+def cmd_sweep_cases(args):
+    """Print the cases of a sweep table for scripts/sweep.sh: one line each,
+    the case name, a tab, then its NAME=VALUE arguments separated by spaces."""
+    from .sweeptable import read_table
+    for case in read_table(args.table):
+        print(case.name + "\t" + " ".join(case.arguments()))
+    return 0
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="rockshed-post", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -195,6 +204,10 @@ def build_parser():
     p = sub.add_parser("check-experiments", help="validate experimental CSV files")
     p.add_argument("dir", nargs="?", default=str(paths.EXPERIMENTS_DIR))
     p.set_defaults(func=cmd_check_experiments)
+
+    p = sub.add_parser("sweep-cases", help="list the cases of a sweep table (read by scripts/sweep.sh)")
+    p.add_argument("table")
+    p.set_defaults(func=cmd_sweep_cases)
 
     p = sub.add_parser("reference", help="store RUNDIR's summary as results-ref/NAME with provenance")
     p.add_argument("rundir")

@@ -1,0 +1,110 @@
+"""scripts/sweep.sh with a stand-in for run_case.sh (fake_run_case.py): the
+machinery alone, in seconds. The real cases are in test_sweep_real.py."""
+
+import os
+import signal
+import subprocess
+import time
+
+import pytest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+SWEEP = os.path.join(REPO, "scripts", "sweep.sh")
+FAKE = os.path.join(HERE, "fake_run_case.py")
+
+
+def write(path, text):
+    with open(path, "w") as out:
+        out.write(text)
+    return str(path)
+
+
+def sweep(table, outdir, *options, wait=True):
+    env = dict(os.environ, ROCKSHED_RUN_CASE=FAKE)
+    cmd = ["bash", SWEEP, str(table), str(outdir)] + list(options)
+    if not wait:
+        return subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                universal_newlines=True, start_new_session=True)
+    return subprocess.run(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          universal_newlines=True, timeout=300)
+
+
+def test_malformed_tables_are_refused_before_anything_runs(tmp_path):
+    cases = {
+        "unknown name": ("h bogus\n1 2\n", "case 'h=1_bogus=2': unknown parameter 'bogus'"),
+        "not a number": ("h\n1\nten\n", "line 3: value 'ten' of column 'h' is not a number"),
+        "short row": ("h mu_soil\n1\n", "line 2: 1 values for the 2 columns"),
+        "empty": ("# only a comment\n", "no header line"),
+        "duplicate case": ("case h\na 1\na 2\n", "case 'a' appears twice"),
+    }
+    for name, (text, message) in cases.items():
+        table = write(tmp_path / "table.txt", text)
+        out = tmp_path / ("out_" + name.replace(" ", "_"))
+        r = sweep(table, out)
+        assert r.returncode == 2, (name, r.stdout)
+        assert message in r.stdout, (name, r.stdout)
+        assert not out.exists(), name  # nothing ran, nothing was written
+
+
+def test_parallel_jobs_failure_recorded_and_tables(tmp_path):
+    table = write(tmp_path / "table.txt",
+                  "# four cases, one fails on purpose\n"
+                  "case  h   sleep  fail\n"
+                  "a     1   1.0    0\n"
+                  "b     4   1.0    0\n"
+                  "c     7   0.2    1\n"
+                  "d     10  1.0    0\n")
+    out = tmp_path / "out"
+    r = sweep(table, out, "-j", "2")
+    assert r.returncode == 1, r.stdout
+    assert "4 cases, 3 done, 1 failed" in r.stdout
+    assert "failed: c: deliberate failure (fail=1)" in r.stdout
+    for name in "abd":
+        assert (out / name / "DONE").exists() and (out / name / "summary.json").exists()
+    assert (out / "c" / "FAILED").exists() and not (out / "c" / "DONE").exists()
+
+    # Two jobs at a time: some cases ran during the same interval.
+    spans = [tuple(map(float, open(out / n / "interval.txt").read().split())) for n in "abd"]
+    overlaps = sum(1 for i in range(3) for j in range(i + 1, 3)
+                   if spans[i][0] < spans[j][1] and spans[j][0] < spans[i][1])
+    assert overlaps >= 1, spans
+
+    rows = open(out / "summary.csv").read().splitlines()
+    assert len(rows) == 5  # header + 4 cases, the failed one included
+    assert any(row.startswith("c,") and "failed" in row for row in rows), rows
+
+
+def test_a_killed_sweep_resumes(tmp_path):
+    table = write(tmp_path / "table.txt", "case h sleep\nfirst 1 0.1\nslow 4 30\nlast 7 0.1\n")
+    out = tmp_path / "out"
+    proc = sweep(table, out, wait=False)
+    deadline = time.time() + 60
+    while not (out / "slow" / "run_case.log").exists():
+        assert time.time() < deadline and proc.poll() is None
+        time.sleep(0.1)
+    os.killpg(proc.pid, signal.SIGTERM)
+    proc.wait(timeout=30)
+    assert proc.returncode != 0
+    # The running case was stopped with the sweep, not left behind.
+    left = subprocess.run(["pgrep", "-f", str(out / "slow")], stdout=subprocess.PIPE)
+    assert left.returncode == 1, left.stdout
+    assert (out / "first" / "DONE").exists()
+    assert not (out / "slow" / "DONE").exists()  # partial: nothing that looks complete
+    assert not (out / "last").exists()
+
+    faster = write(tmp_path / "table.txt", "case h sleep\nfirst 1 0.1\nslow 4 0.1\nlast 7 0.1\n")
+    r = sweep(faster, out)
+    assert r.returncode == 0, r.stdout
+    assert "skip   first (done before)" in r.stdout
+    assert "start  slow" in r.stdout and "start  last" in r.stdout
+    assert all((out / n / "DONE").exists() for n in ("first", "slow", "last"))
+
+
+def test_bad_options_are_refused(tmp_path):
+    table = write(tmp_path / "table.txt", "h\n1\n")
+    for options, message in ((["-j", "0"], "-j: '0' is not a whole number"),
+                             (["--np", "two"], "--np: 'two' is not a whole number"),
+                             (["--fast"], "unknown option '--fast'")):
+        r = sweep(table, tmp_path / "out", *options)
+        assert r.returncode == 2 and message in r.stdout, (options, r.stdout)
