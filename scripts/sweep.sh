@@ -74,33 +74,6 @@ start=$(date +%s)
 } >> "$log"
 cp "$table" "$outdir/table.txt"
 
-run_one() {  # run_one NAME ARGS: runs one case, records its outcome
-  local name=$1 rest=$2 dir="$outdir/$1" t0 rc
-  if [ -f "$dir/DONE" ]; then
-    echo "skip   $name (done before)" | tee -a "$log"
-    return 0
-  fi
-  rm -rf "$dir"
-  mkdir -p "$dir"
-  t0=$(date +%s)
-  echo "start  $name" | tee -a "$log"
-  # shellcheck disable=SC2086
-  if "$run_case" "$dir" $rest np="$np" > "$dir/run_case.log" 2>&1; then
-    rc=0
-  else
-    rc=$?
-  fi
-  if [ "$rc" -eq 0 ] && [ -f "$dir/DONE" ]; then
-    echo "done   $name ($(( $(date +%s) - t0 )) s)" | tee -a "$log"
-  else
-    # run_case.sh writes FAILED with its reason; a case killed from outside
-    # has none, so say so here.
-    [ -f "$dir/FAILED" ] || echo "run_case.sh exited with status $rc (see run_case.log)" > "$dir/FAILED"
-    rm -f "$dir/DONE"
-    echo "FAILED $name: $(head -n 1 "$dir/FAILED")" | tee -a "$log"
-  fi
-}
-
 # 2. JOBS cases at a time. A Ctrl-C or a kill stops the running cases too
 # (with everything they started); their folders have no DONE, so the next call
 # runs them again.
@@ -120,7 +93,7 @@ stop() {
 trap stop INT TERM
 for i in "${!names[@]}"; do
   while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || true; done
-  run_one "${names[$i]}" "${args[$i]}" &
+  "$repo/scripts/sweep_case.sh" "$table" "$outdir" "$((i + 1))" "$np" &
   pids+=($!)
 done
 wait || true
