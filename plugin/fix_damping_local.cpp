@@ -397,21 +397,6 @@ void FixDampingLocal::prepare_components()
 }
 
 /* ----------------------------------------------------------------------
-   -a |x| sign(s), sign(0) = 0, as arithmetic without a branch, so that the
-   loops over it vectorise.
-------------------------------------------------------------------------- */
-
-namespace {
-
-inline double damping_of(double a, double x, double s)
-{
-  const double sgn = static_cast<double>(s > 0.0) - static_cast<double>(s < 0.0);
-  return -a * std::fabs(x) * sgn;
-}
-
-}  // namespace
-
-/* ----------------------------------------------------------------------
    The ordinary step: damping and power over flat arrays (LIGGGHTS keeps its
    per-atom 3-vectors contiguous), with the signs of the half-step velocity.
    P = -Fd.(v + dtf F/m) is the power at the on-step velocity that
@@ -434,7 +419,7 @@ void damp_flat(int n, double dt, const double *__restrict coef,
                double *__restrict force, double *__restrict cum, double *__restrict last)
 {
   for (int j = 0; j < n; j++) {
-    const double fd = damping_of(coef[j], force[j], vel[j]);
+    const double fd = DampingLocal::force(coef[j], force[j], vel[j]);
     const double fnew = force[j] + fd;
     force[j] = fnew;
     const double p = -fd * (vel[j] + kick[j] * fnew);
@@ -485,10 +470,10 @@ void FixDampingLocal::damp_components(double weight, double kick)
 
     for (int k = 0; k < 3; k++) {
       const int j = 3 * i + k;
-      const double fd = damping_of(ca_[j], f[i][k], s[k]);
+      const double fd = DampingLocal::force(ca_[j], f[i][k], s[k]);
       f[i][k] += fd;
       const double pa = -fd * (v[i][k] + kick * cm_[j] * f[i][k]);
-      const double md = damping_of(cb_[j], torque[i][k], s[3 + k]);
+      const double md = DampingLocal::force(cb_[j], torque[i][k], s[3 + k]);
       torque[i][k] += md;
       const double pb = -md * (omega[i][k] + kick * ci_[j] * torque[i][k]);
       cum_a_[j] += weight * dt * pa;

@@ -29,7 +29,8 @@ inline double sign(double v)
   return static_cast<double>((v > 0.0) - (v < 0.0));
 }
 
-// Damping force of one component: -a |f| sign(v).
+// Damping force of one component: -a |f| sign(v). Plain arithmetic, no
+// branch, so that the fix's loops over it vectorise.
 inline double force(double a, double f, double v)
 {
   return -a * (f < 0.0 ? -f : f) * sign(v);
