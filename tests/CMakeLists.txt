@@ -41,3 +41,11 @@ add_test(NAME sweep.machinery
     ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_machinery.py
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(sweep.machinery PROPERTIES LABELS sweep TIMEOUT 600)
+
+# Scene decks and run_case.sh on a tiny bed (LIGGGHTS runs, about a minute).
+# ROCKSHED_LONG=1 in the environment adds the full reference case.
+add_test(NAME scene.pytest
+  COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
+    ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/scene
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(scene.pytest PROPERTIES LABELS scene TIMEOUT 1200)

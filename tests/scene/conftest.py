@@ -1,0 +1,90 @@
+"""Shared pieces of the scene tests (issue 3): paths, a runner for
+scripts/run_case.sh and the tiny cases the tests look at.
+
+Run:  /usr/bin/python3 -m pytest tests/scene -q      (about a minute here)
+The binary is $LIGGGHTS_PFC or <repo>/build/liggghts-pfc. Every test uses its
+own bed cache under pytest's temporary directory, never the user's.
+ROCKSHED_LONG=1 adds the full reference case (test_reference.py).
+"""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+RUN_CASE = REPO / "scripts" / "run_case.sh"
+RUN_CALIBRATION = REPO / "scripts" / "run_calibration.sh"
+LMP = Path(os.environ.get("LIGGGHTS_PFC", REPO / "build" / "liggghts-pfc"))
+
+sys.path.insert(0, str(REPO / "scripts" / "lib"))
+
+# A tiny bed: the seed's radii and contact law, a 0.8 m square (about 300
+# spheres), a smaller block (R = 0.15 m, 36 kg). With alpha_block = 0.5 and a
+# 0.2 m drop the block comes to rest within 0.4 s (a rolling block on the
+# small bed takes much longer with 0.05).
+TINY_BED = ["L=0.8"]
+TINY_DROP = ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=1.0", "rest_v=0.01", "alpha_block=0.5"]
+
+
+@pytest.fixture(scope="session", autouse=True)
+def liggghts_driver():
+    if not LMP.exists():
+        pytest.fail(f"LIGGGHTS driver {LMP} not found: build it (cmake -S . -B build && "
+                    "cmake --build build) or set LIGGGHTS_PFC", pytrace=False)
+    return LMP
+
+
+def run_case(outdir, args, cache, check=True, timeout=600):
+    """Run scripts/run_case.sh OUTDIR ARGS with the bed cache CACHE; returns
+    the CompletedProcess (stdout and stderr as text)."""
+    env = dict(os.environ, ROCKSHED_BED_CACHE=str(cache), LIGGGHTS_PFC=str(LMP))
+    p = subprocess.run([str(RUN_CASE), str(outdir), *args], env=env, capture_output=True, text=True,
+                       timeout=timeout, cwd="/")
+    if check and p.returncode != 0:
+        failed = Path(outdir, "FAILED")
+        reason = failed.read_text() if failed.exists() else ""
+        raise AssertionError(f"run_case.sh {outdir} {' '.join(args)} failed ({p.returncode}):\n"
+                             f"{p.stderr[-3000:]}\n{reason[-2000:]}")
+    return p
+
+
+def read_table(path):
+    """{name: column} and {name: unit} of a '# name[unit] ...' file."""
+    lines = Path(path).read_text().splitlines()
+    header = lines[0]
+    assert header.startswith("#"), f"{path}: first line is not a header"
+    fields = header[1:].split()
+    names = [f.split("[")[0] for f in fields]
+    units = {f.split("[")[0]: f.split("[")[1].rstrip("]") for f in fields}
+    data = np.array([[float(t) for t in l.split()] for l in lines[1:] if l.strip()])
+    return {n: data[:, i] for i, n in enumerate(names)}, units
+
+
+class Case:
+    def __init__(self, path, proc):
+        self.path = Path(path)
+        self.proc = proc
+        self.meta = json.loads((self.path / "metadata.json").read_text())
+        self.ts, self.ts_units = read_table(self.path / "raw" / "timeseries.txt")
+
+    @property
+    def weight(self):
+        return self.meta["soil_mass_kg"] * self.meta["gravity_m_s2"]
+
+
+@pytest.fixture(scope="session")
+def cache(tmp_path_factory):
+    return tmp_path_factory.mktemp("beds")
+
+
+@pytest.fixture(scope="session")
+def tiny(tmp_path_factory, cache):
+    """The tiny frictional case on default soil: built once per session."""
+    out = tmp_path_factory.mktemp("cases") / "tiny"
+    proc = run_case(out, TINY_BED + TINY_DROP, cache)
+    return Case(out, proc)

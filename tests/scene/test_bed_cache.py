@@ -1,0 +1,47 @@
+"""The settled bed is built once per soil and reused, also by cases that run
+at the same time."""
+
+import json
+import os
+import subprocess
+
+from conftest import LMP, RUN_CASE, TINY_BED, run_case
+
+
+def test_second_case_reuses_the_bed(tiny, cache, tmp_path):
+    key = tiny.meta["bed"]["key"]
+    bed = cache / key
+    restart = bed / "bed.restart"
+    before = (restart.stat().st_mtime_ns, restart.stat().st_size)
+    out = tmp_path / "again"
+    p = run_case(out, TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.5", "t_max=0.01"], cache)
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["bed"]["key"] == key and meta["bed"]["reused"] is True
+    assert "reusing the settled bed" in p.stderr and "building" not in p.stderr
+    assert (restart.stat().st_mtime_ns, restart.stat().st_size) == before
+    assert meta["particles"] == tiny.meta["particles"]
+    # a drop parameter does not change the bed key, a soil parameter does
+    import params as P
+    base = P.case_parameters(P.parse_assignments(TINY_BED))
+    v = dict(base, h=7.0, alpha_soil=0.4, mu_block=0.1)
+    assert P.bed_key(v, meta["liggghts_version"]) == P.bed_key(base, meta["liggghts_version"])
+    for name, value in (("mu_soil", 0.5), ("kn", 2e7), ("seed", 15485863), ("r_max", 0.07)):
+        assert P.bed_key(dict(base, **{name: value}), "x") != P.bed_key(base, "x"), name
+
+
+def test_parallel_cases_build_one_bed(tmp_path):
+    """Two cases on a new soil started together: one builds, the other waits
+    for the lock and reuses; one bed in the cache."""
+    cache = tmp_path / "beds"
+    env = dict(os.environ, ROCKSHED_BED_CACHE=str(cache), LIGGGHTS_PFC=str(LMP))
+    args = ["L=0.6", "seed=49979687", "block_radius=0.12", "block_mass=18", "t_max=0.005"]
+    procs = [subprocess.Popen([str(RUN_CASE), str(tmp_path / f"c{k}"), *args, f"h={k + 1}"], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for k in range(2)]
+    errs = [p.communicate(timeout=600)[1] for p in procs]
+    assert [p.returncode for p in procs] == [0, 0], errs
+    assert sum("building the settled bed" in e for e in errs) == 1, errs
+    assert sum("reusing the settled bed" in e for e in errs) == 1, errs
+    beds = [d for d in cache.iterdir() if d.is_dir()]
+    assert len(beds) == 1 and (beds[0] / "bed.restart").is_file(), beds
+    keys = {json.loads((tmp_path / f"c{k}" / "metadata.json").read_text())["bed"]["key"] for k in range(2)}
+    assert keys == {beds[0].name}

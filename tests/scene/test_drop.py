@@ -1,0 +1,160 @@
+"""The tiny drop case: outputs as docs/run-outputs.md says, static slab load,
+block at rest, energy budget, sensors and slab maps consistent."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from conftest import TINY_BED, read_table, run_case
+
+REQUIRED = {
+    "time": "s", "block_z": "m", "block_vz": "m/s", "block_az": "m/s^2", "block_fz": "N",
+    "slab_fz": "N", "ke_block": "J", "ke_soil": "J", "pe_block": "J", "pe_soil": "J",
+    "e_damp": "J", "e_elastic": "J",
+}
+
+
+def test_run_folder_layout(tiny):
+    p = tiny.path
+    for f in ("metadata.json", "DONE", "raw/log.drop.lammps", "raw/timeseries.txt", "raw/sensors.txt",
+              "raw/vtk/before_particles.vtk", "raw/vtk/before_contacts.vtp",
+              "raw/vtk/peak_particles.vtk", "raw/vtk/peak_contacts.vtp"):
+        assert (p / f).is_file(), f
+    assert not (p / "FAILED").exists()
+    assert not (p / "raw" / "slab_lig").exists() and not (p / "raw" / "slab_peak").exists()
+    slabs = sorted((p / "raw" / "slab").glob("slab.*.txt"))
+    assert len(slabs) >= 3
+    for f in slabs:
+        lines = f.read_text().splitlines()
+        assert "ITEM: ATOMS id x y fz" in lines, f
+
+
+def test_timeseries_columns_and_interval(tiny):
+    for name, unit in REQUIRED.items():
+        assert name in tiny.ts, name
+        assert tiny.ts_units[name] == unit, (name, tiny.ts_units[name])
+    t = tiny.ts["time"]
+    assert t[0] == 0.0
+    assert np.all(np.diff(t) > 0) and np.diff(t).max() <= 1e-4 + 1e-12
+    sens, units = read_table(tiny.path / "raw" / "sensors.txt")
+    assert list(sens) == ["time", "P3", "P4", "P5", "P6", "P7"]
+    assert all(units[k] == "N" for k in sens if k != "time")
+    assert np.allclose(sens["time"], t)
+
+
+def test_metadata(tiny):
+    m = tiny.meta
+    for key in ("case", "parameters", "seed", "dt_s", "drop_start_step", "np", "particles",
+                "bed_thickness_m", "surface_z_m", "block_radius_m", "block_mass_kg", "drop_height_m",
+                "impact_velocity_m_s", "gravity_m_s2", "soil_mass_kg", "sensors", "liggghts_version",
+                "git_commit", "wall_time_s", "command"):
+        assert key in m, key
+    assert m["parameters"]["L"] == 0.8 and m["parameters"]["kn"] == 1e7
+    assert m["liggghts_version"].startswith("LIGGGHTS-PUBLIC 3.8")
+    assert [s["name"] for s in m["sensors"]] == ["P3", "P4", "P5", "P6", "P7"]
+    assert math.isclose(m["impact_velocity_m_s"], math.sqrt(2 * 9.81 * 0.2))
+    assert 0.4 < m["surface_z_m"] < 0.56
+    assert m["dt_s"] < 0.2 * m["dt_critical_s"]
+    # released at v0 downwards, lowest point just above the soil
+    assert math.isclose(tiny.ts["block_vz"][0], -m["impact_velocity_m_s"], rel_tol=1e-9)
+    assert m["block_start_z_m"] - m["block_radius_m"] > 0.45
+
+
+def test_static_slab_load_equals_soil_weight(tiny):
+    """At t = 0 (bed at rest, block not yet touching) the slab carries the
+    soil's weight within 1% (side walls are smooth)."""
+    w = tiny.weight
+    assert abs(tiny.ts["slab_fz"][0] / w - 1) < 0.01
+    assert abs(tiny.meta["bed"]["stats"]["slab_load_over_weight"] - 1) < 0.01
+    assert tiny.ts["block_fz"][0] == 0
+
+
+def test_block_ends_at_rest_carried_by_the_soil(tiny):
+    m = tiny.meta
+    assert m["end"]["reason"] == "rest", m["end"]
+    ts = tiny.ts
+    mg = m["block_mass_kg"] * m["gravity_m_s2"]
+    last = ts["time"] >= ts["time"][-1] - m["parameters"]["rest_time"]
+    speed = np.sqrt(ts["block_vz"] ** 2 + ts["block_vx"] ** 2 + ts["block_vy"] ** 2)
+    assert speed[last].max() < m["parameters"]["rest_v"]
+    # contact force = weight within 2% over the last 5 ms (earlier in the
+    # rest window the block may still be slowing down by a few mm/s)
+    final = ts["time"] >= ts["time"][-1] - 0.005
+    assert abs(ts["block_fz"][final].mean() / mg - 1) < 0.02
+    assert ts["block_z"][-1] < ts["block_z"][0]            # it has penetrated
+
+
+def test_energy_budget_frictional(tiny):
+    """R = E_mech(0) - E_mech(t) - e_damp is the friction work (not measured
+    by LIGGGHTS) plus the numerical error: it may not decrease by more than
+    1% of the energy put in (the post-processing's tolerance)."""
+    ts = tiny.ts
+    e = ts["ke_block"] + ts["ke_soil"] + ts["pe_block"] + ts["pe_soil"] + ts["e_elastic"]
+    r = e[0] - e - (ts["e_damp"] - ts["e_damp"][0])
+    e_in = ts["ke_block"][0] + (ts["pe_block"][0] - ts["pe_block"][-1]) + (ts["pe_soil"][0] - ts["pe_soil"][-1])
+    drawdown = float((np.maximum.accumulate(r) - r).max())
+    assert drawdown / e_in < 0.01
+    assert r.min() > -0.01 * e_in
+
+
+def test_sensors_and_slab_maps_agree_with_the_slab_force(tiny):
+    ts = tiny.ts
+    sens, _ = read_table(tiny.path / "raw" / "sensors.txt")
+    dt = tiny.meta["dt_s"]
+    checked = 0
+    for f in sorted((tiny.path / "raw" / "slab").glob("slab.*.txt")):
+        step = int(f.name.split(".")[1])
+        k = int(np.argmin(abs(ts["time"] - step * dt)))
+        if abs(ts["time"][k] - step * dt) > 1e-3 * dt:
+            continue
+        d = np.loadtxt(f, skiprows=9, ndmin=2)
+        assert np.isclose(d[:, 3].sum(), ts["slab_fz"][k], rtol=1e-6)
+        for s in tiny.meta["sensors"]:
+            inside = (abs(d[:, 1] - s["x"]) <= s["size"] / 2) & (abs(d[:, 2] - s["y"]) <= s["size"] / 2)
+            assert np.isclose(d[inside, 3].sum(), sens[s["name"]][k], rtol=1e-6, atol=1e-6), (f.name, s["name"])
+        checked += 1
+    assert checked >= 3
+    # the peak map is there and holds the largest slab load of the checks
+    peak = tiny.meta["peak_slab"]
+    assert (tiny.path / "raw" / "slab" / f"slab.{peak['step']}.txt").is_file()
+    assert np.isclose(peak["force_N"], ts["slab_fz"].max(), rtol=0.2)
+
+
+def test_normal_elastic_energy_is_exact(tmp_path, cache):
+    """e_elastic_normal (accumulator + virial, no per-contact loop) equals
+    sum Fn delta / 2 over the contacts LIGGGHTS lists (debug_pairs)."""
+    out = tmp_path / "pairs"
+    run_case(out, TINY_BED + ["block_radius=0.15", "block_mass=36", "h=1", "t_max=0.012", "debug_pairs=24"], cache)
+    ts, _ = read_table(out / "raw" / "timeseries.txt")
+    dt = json.loads((out / "metadata.json").read_text())["dt_s"]
+    files = sorted((out / "raw").glob("pairs.*.txt"), key=lambda f: int(f.name.split(".")[1]))
+    assert len(files) >= 10
+    worst = 0.0
+    for f in files:
+        step = int(f.name.split(".")[1])
+        d = np.loadtxt(f, skiprows=9, ndmin=2)
+        n = d[:, 0:3] - d[:, 3:6]
+        n /= np.linalg.norm(n, axis=1)[:, None]
+        exact = 0.5 * float(((d[:, 9:12] * n).sum(1) * np.clip(d[:, 12], 0, None)).sum())
+        k = int(np.argmin(abs(ts["time"] - step * dt)))
+        assert abs(ts["time"][k] - step * dt) < 1e-3 * dt
+        worst = max(worst, abs(ts["e_elastic_normal"][k] - exact) / max(exact, 1.0))
+    assert worst < 1e-6
+
+
+def test_energy_budget_closes_without_friction_and_damping(tmp_path):
+    """Frictionless, undamped: every term is measured, R must vanish. The bed
+    is only roughly settled (loose criteria, it is still moving: the budget
+    holds for any state)."""
+    out = tmp_path / "frictionless"
+    args = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=0.06", "mu_soil=0", "mu_block=0",
+                       "mu_slab=0", "alpha_soil=0", "alpha_block=0", "settle_v=0.5", "settle_f=0.5"]
+    run_case(out, args, tmp_path / "beds")
+    ts, _ = read_table(out / "raw" / "timeseries.txt")
+    e = ts["ke_block"] + ts["ke_soil"] + ts["pe_block"] + ts["pe_soil"] + ts["e_elastic"]
+    r = e[0] - e - ts["e_damp"]
+    e_in = ts["ke_block"][0] + (ts["pe_block"][0] - ts["pe_block"][-1]) + (ts["pe_soil"][0] - ts["pe_soil"][-1])
+    assert ts["e_elastic"].max() > 0.05 * e_in            # the contacts did store energy
+    assert np.abs(r).max() / e_in < 1e-3
