@@ -12,6 +12,14 @@
    next step, exactly as in PFC's central-difference scheme. After a setup
    (every `run`) the forces are computed anew, so they are damped once more in
    pre_initial_integrate, after every fix has finished its setup.
+
+   Energy: velocity Verlet changes the on-step kinetic energy over a step by
+   exactly sum over forces of dt/4 (F(t) + F(t+dt)).(v(t) + v(t+dt)), so that
+   is the work of the damping force over a step. It needs the damping force
+   and the on-step velocity of the step before, which are kept per atom (in
+   internal fix property/atom, so that they follow the atoms and go into
+   restart files). The sign of the kept damping force is also what a new run
+   needs to damp its recomputed forces exactly as an uninterrupted run would.
 ------------------------------------------------------------------------- */
 
 #include "fix_damping_local.h"
@@ -30,7 +38,6 @@
 #include "force.h"
 #include "modify.h"
 #include "neighbor.h"
-#include "output.h"
 #include "update.h"
 
 using namespace LAMMPS_NS;
@@ -42,6 +49,11 @@ namespace {
 const double INERTIA_SPHERE = 0.4;
 const double INERTIA_DISC = 0.5;
 
+// The per-atom state, one internal fix property/atom (3 values) each:
+// damping force and on-step velocity of the last point, for forces and for
+// moments.
+const char *const STATE_NAMES[DampingLocal::NSTATE] = {"fd", "v", "md", "omega"};
+
 }  // namespace
 
 /* ---------------------------------------------------------------------- */
@@ -51,14 +63,15 @@ FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg) :
   ntypes_(0),
   alpha_(NULL), beta_(NULL), e_trans_(NULL), e_rot_(NULL), e_all_(NULL),
   setup_pending_(false),
-  signs_step_(-1),
-  signs_id_(NULL),
-  signs_(NULL),
+  state_step_(-1),
   ncomp_(0), maxcomp_(0), cache_valid_(false), cache_dt_(0.0), masses_vary_(false),
   cum_empty_(true),
-  ca_(NULL), cb_(NULL), cm_(NULL), ci_(NULL),
-  cum_a_(NULL), cum_b_(NULL), last_a_(NULL), last_b_(NULL)
+  ca_(NULL), cb_(NULL), cm_(NULL), ci_(NULL), cum_a_(NULL), cum_b_(NULL)
 {
+  for (int k = 0; k < DampingLocal::NSTATE; k++) {
+    state_id_[k] = NULL;
+    state_[k] = NULL;
+  }
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     fail("Fix damping/local requires atom attributes radius, rmass, omega and torque: use "
          "atom_style sphere (or granular); the current atom_style has no angular velocity or "
@@ -82,9 +95,11 @@ FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg) :
   extvector = 1;
   restart_global = 1;
 
-  std::string sid = std::string("damping_local_signs_") + id;
-  signs_id_ = new char[sid.size() + 1];
-  strcpy(signs_id_, sid.c_str());
+  for (int k = 0; k < DampingLocal::NSTATE; k++) {
+    std::string sid = std::string("damping_local_") + STATE_NAMES[k] + "_" + id;
+    state_id_[k] = new char[sid.size() + 1];
+    strcpy(state_id_[k], sid.c_str());
+  }
 }
 
 /* ---------------------------------------------------------------------- */
@@ -96,7 +111,7 @@ FixDampingLocal::~FixDampingLocal()
   delete[] e_trans_;
   delete[] e_rot_;
   delete[] e_all_;
-  delete[] signs_id_;
+  for (int k = 0; k < DampingLocal::NSTATE; k++) delete[] state_id_[k];
   free_components();
 }
 
@@ -199,39 +214,52 @@ int FixDampingLocal::setmask()
   return mask;
 }
 
-/* ----------------------------------------------------------------------
-   The signs of the half-step velocity used at the last step of a run are the
-   one piece of state that positions and velocities do not carry: the next
-   run (or a run read from a restart file) needs them to damp the recomputed
-   forces exactly as an uninterrupted run would. They live in an internal
-   fix property/atom, which migrates with the atoms and goes into restart files.
-------------------------------------------------------------------------- */
+/* ---------------------------------------------------------------------- */
 
 void FixDampingLocal::post_create()
 {
-  const int ifix = modify->find_fix(signs_id_);
-  if (ifix >= 0) {
-    signs_ = static_cast<FixPropertyAtom *>(modify->fix[ifix]);
-    return;
+  for (int k = 0; k < DampingLocal::NSTATE; k++) {
+    if (modify->find_fix(state_id_[k]) >= 0) continue;
+    const char *fixarg[11];
+    fixarg[0] = state_id_[k];
+    fixarg[1] = "all";
+    fixarg[2] = "property/atom";
+    fixarg[3] = state_id_[k];
+    fixarg[4] = "vector";
+    fixarg[5] = "yes";   // written to restart files
+    fixarg[6] = "no";    // ghosts do not need it
+    fixarg[7] = "no";
+    fixarg[8] = "0";     // atoms created later: no damping force or velocity yet
+    fixarg[9] = "0";
+    fixarg[10] = "0";
+    modify->add_fix_property_atom(11, const_cast<char **>(fixarg), style);
   }
-  const char *fixarg[9];
-  fixarg[0] = signs_id_;
-  fixarg[1] = "all";
-  fixarg[2] = "property/atom";
-  fixarg[3] = signs_id_;
-  fixarg[4] = "scalar";
-  fixarg[5] = "yes";   // written to restart files
-  fixarg[6] = "no";    // ghosts do not need it
-  fixarg[7] = "no";
-  fixarg[8] = "-1";    // no stored signs yet
-  signs_ = modify->add_fix_property_atom(9, const_cast<char **>(fixarg), style);
+  find_state();
+}
+
+/* ---------------------------------------------------------------------- */
+
+void FixDampingLocal::find_state()
+{
+  for (int k = 0; k < DampingLocal::NSTATE; k++) {
+    const int ifix = modify->find_fix(state_id_[k]);
+    state_[k] = ifix >= 0 ? static_cast<FixPropertyAtom *>(modify->fix[ifix]) : NULL;
+    if (!state_[k]) {
+      char msg[512];
+      snprintf(msg, sizeof(msg), "Fix damping/local %s: its internal fix %s was deleted; "
+               "define fix damping/local again", id, state_id_[k]);
+      fail(msg);
+    }
+  }
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixDampingLocal::pre_delete(bool unfixflag)
 {
-  if (unfixflag && modify->find_fix(signs_id_) >= 0) modify->delete_fix(signs_id_);
+  if (!unfixflag) return;
+  for (int k = 0; k < DampingLocal::NSTATE; k++)
+    if (modify->find_fix(state_id_[k]) >= 0) modify->delete_fix(state_id_[k]);
 }
 
 /* ---------------------------------------------------------------------- */
@@ -241,9 +269,8 @@ void FixDampingLocal::init()
   if (strstr(update->integrate_style, "respa"))
     fail("Fix damping/local does not support run_style respa");
 
-  // The pointer may be stale if the internal fix was deleted or replaced.
-  const int isigns = modify->find_fix(signs_id_);
-  signs_ = isigns >= 0 ? static_cast<FixPropertyAtom *>(modify->fix[isigns]) : NULL;
+  // The pointers may be stale if the internal fixes were replaced.
+  find_state();
 
   masses_vary_ = false;
   for (int i = 0; i < modify->nfix; i++)
@@ -252,7 +279,7 @@ void FixDampingLocal::init()
   const int me = modify->find_fix(id);
   if (comm->me == 0) {
     for (int i = me + 1; i < modify->nfix; i++) {
-      if (!(modify->fmask[i] & PRE_FINAL_INTEGRATE) || i == isigns) continue;
+      if (!(modify->fmask[i] & PRE_FINAL_INTEGRATE)) continue;
       char msg[512];
       snprintf(msg, sizeof(msg),
                "Fix damping/local %s: fix %s (%s) acts at pre_final_integrate after it; forces "
@@ -264,22 +291,11 @@ void FixDampingLocal::init()
 }
 
 /* ----------------------------------------------------------------------
-   Energy book-keeping.
-
-   The damping force Fd(t) acts through the half kick before t and the one
-   after it; its work over each is dt/2 Fd(t).v(t), with v(t) the on-step
-   velocity. Summed, this is the trapezoidal rule of velocity Verlet: exact
-   for constant forces, and otherwise off from the measured mechanical energy
-   only by the scheme's O(dt^2) energy error.
-
-   To keep the per-type sums out of the loop of every step, the work is kept
-   per force component: cum_ holds dt P for each point since the last flush,
-   last_ the power P of the latest point, whose second half is not done yet
-   at an output time. The arrays follow LIGGGHTS' atom order, so they are
-   flushed into the per-type totals before the atoms are reordered
-   (pre_exchange, which precedes every exchange and sort) and at the end of
-   every run (post_run: the next setup recomputes, and counts, the pending
-   second half).
+   Energy book-keeping. The work of each step is kept per force component
+   (cum_, in LIGGGHTS' atom order), so that the loop of every step needs no
+   per-type sums. It is flushed into the per-type totals before the atoms are
+   reordered (pre_exchange, which precedes every exchange and sort), at the
+   end of every run, and when dt changes.
 ------------------------------------------------------------------------- */
 
 void FixDampingLocal::setup(int /*vflag*/)
@@ -289,25 +305,19 @@ void FixDampingLocal::setup(int /*vflag*/)
   cache_valid_ = false;
 }
 
-/* ---------------------------------------------------------------------- */
-
 void FixDampingLocal::setup_pre_exchange()
 {
-  flush(false);
+  flush();
 }
-
-/* ---------------------------------------------------------------------- */
 
 void FixDampingLocal::pre_exchange()
 {
-  flush(true);
+  flush();
 }
-
-/* ---------------------------------------------------------------------- */
 
 void FixDampingLocal::post_run()
 {
-  flush(false);
+  flush();
 }
 
 /* ---------------------------------------------------------------------- */
@@ -317,39 +327,32 @@ void FixDampingLocal::pre_initial_integrate()
   if (!setup_pending_) return;
   setup_pending_ = false;
   // The forces of the setup, complete now. Verlet::run has already advanced
-  // ntimestep, so they belong to the step before. The first half of their
-  // work was counted by the previous run; count the second half.
+  // ntimestep, so they belong to the step before; the kept state is of that
+  // step when the run continues the last one.
   prepare_components();
-  if (signs_ && signs_step_ == update->ntimestep - 1)
-    damp_components<true, false>(0.5, 0.0);
-  else
-    damp_components<false, false>(0.5, 0.0);
+  damp_setup(state_step_ == update->ntimestep - 1);
+  state_step_ = update->ntimestep - 1;
 }
 
 /* ---------------------------------------------------------------------- */
 
 void FixDampingLocal::pre_final_integrate()
 {
-  const bigint step = update->ntimestep;
   if (neighbor->ago == 0 || masses_vary_ || cache_dt_ != update->dt) cache_valid_ = false;
   prepare_components();
-  if (signs_ && (step == update->laststep || output->restart_requested(step))) {
-    damp_components<false, true>(1.0, 1.0);
-    signs_step_ = step;
-  } else {
-    damp_fast();
-  }
+  damp_step();
+  state_step_ = update->ntimestep;
 }
 
 /* ----------------------------------------------------------------------
    Per-component arrays: coefficients (0 outside the group), dt/2 over the
-   mass or the moment of inertia, and the energy arrays.
+   mass or the moment of inertia, and the work since the last flush.
 ------------------------------------------------------------------------- */
 
 void FixDampingLocal::free_components()
 {
-  double **arrays[8] = {&ca_, &cb_, &cm_, &ci_, &cum_a_, &cum_b_, &last_a_, &last_b_};
-  for (int k = 0; k < 8; k++) {
+  double **arrays[6] = {&ca_, &cb_, &cm_, &ci_, &cum_a_, &cum_b_};
+  for (int k = 0; k < 6; k++) {
     delete[] *arrays[k];
     *arrays[k] = NULL;
   }
@@ -362,14 +365,14 @@ void FixDampingLocal::prepare_components()
   const int n = 3 * nlocal;
   if (cache_valid_ && n == ncomp_) return;
 
-  // Energies still held per component belong to the old order: keep them.
-  if (n != ncomp_) flush(true);
+  // Work still held per component belongs to the old order and dt.
+  if (n != ncomp_ || cache_dt_ != update->dt) flush();
   if (n > maxcomp_) {
     free_components();
     maxcomp_ = n + n / 4 + 3;
-    double **arrays[8] = {&ca_, &cb_, &cm_, &ci_, &cum_a_, &cum_b_, &last_a_, &last_b_};
-    for (int k = 0; k < 8; k++) *arrays[k] = new double[maxcomp_];
-    for (int j = 0; j < maxcomp_; j++) cum_a_[j] = cum_b_[j] = last_a_[j] = last_b_[j] = 0.0;
+    double **arrays[6] = {&ca_, &cb_, &cm_, &ci_, &cum_a_, &cum_b_};
+    for (int k = 0; k < 6; k++) *arrays[k] = new double[maxcomp_];
+    for (int j = 0; j < maxcomp_; j++) cum_a_[j] = cum_b_[j] = 0.0;
   }
 
   const int *mask = atom->mask;
@@ -397,121 +400,106 @@ void FixDampingLocal::prepare_components()
 }
 
 /* ----------------------------------------------------------------------
-   The ordinary step: damping and power over flat arrays (LIGGGHTS keeps its
-   per-atom 3-vectors contiguous), with the signs of the half-step velocity.
-   P = -Fd.(v + dtf F/m) is the power at the on-step velocity that
-   final_integrate will produce.
+   The loop of an ordinary step, over flat arrays (LIGGGHTS keeps its per-atom
+   3-vectors contiguous, and so does fix property/atom). For each component:
+   damp with the sign of the half-step velocity, predict the on-step velocity
+   final_integrate will produce, add (Fd0 + Fd1)(v0 + v1) to the work sum and
+   keep Fd1, v1 for the next step. restrict on parameters is what lets GCC
+   vectorise it without run-time alias checks; on x86-64 GCC also builds an
+   AVX2 variant, picked at load time where the processor has it
+   (docs/benchmarks.md).
 ------------------------------------------------------------------------- */
 
 namespace {
 
-// One flat loop over force (or moment) components. restrict on parameters is
-// what lets GCC vectorise it without run-time alias checks. On x86-64, GCC
-// also builds an AVX2 variant, picked at load time where the processor has
-// it (4 components per instruction instead of 2, measured in
-// docs/benchmarks.md); elsewhere the plain build is used.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && __GNUC__ >= 6 && \
     !defined(DAMPING_LOCAL_NO_TARGET_CLONES)
 __attribute__((target_clones("avx2", "default")))
 #endif
-void damp_flat(int n, double dt, const double *__restrict coef,
-               const double *__restrict kick, const double *__restrict vel,
-               double *__restrict force, double *__restrict cum, double *__restrict last)
+void damp_flat(int n, const double *__restrict coef, const double *__restrict kick,
+               const double *__restrict vel, double *__restrict force,
+               double *__restrict fd_last, double *__restrict v_last, double *__restrict work)
 {
   for (int j = 0; j < n; j++) {
     const double fd = DampingLocal::force(coef[j], force[j], vel[j]);
     const double fnew = force[j] + fd;
     force[j] = fnew;
-    const double p = -fd * (vel[j] + kick[j] * fnew);
-    cum[j] += dt * p;
-    last[j] = p;
+    const double v_on = vel[j] + kick[j] * fnew;
+    work[j] += (fd_last[j] + fd) * (v_on + v_last[j]);
+    fd_last[j] = fd;
+    v_last[j] = v_on;
   }
 }
 
 }  // namespace
 
-void FixDampingLocal::damp_fast()
+void FixDampingLocal::damp_step()
 {
   const int n = 3 * atom->nlocal;
   if (n == 0) return;
-  damp_flat(n, update->dt, ca_, cm_, atom->v[0], atom->f[0], cum_a_, last_a_);
-  damp_flat(n, update->dt, cb_, ci_, atom->omega[0], atom->torque[0], cum_b_, last_b_);
+  damp_flat(n, ca_, cm_, atom->v[0], atom->f[0], state_[0]->array_atom[0],
+            state_[1]->array_atom[0], cum_a_);
+  damp_flat(n, cb_, ci_, atom->omega[0], atom->torque[0], state_[2]->array_atom[0],
+            state_[3]->array_atom[0], cum_b_);
   cum_empty_ = false;
 }
 
 /* ----------------------------------------------------------------------
-   The general case, atom by atom: signs remembered from the end of the last
-   run (USE_STORED) or stored for the next one (STORE). weight is the share
-   of dt this point counts now; kick = 1 where the half kick to the on-step
-   velocity is still to come, 0 where the velocity is on-step already (after
-   a setup).
+   After a setup: damp the recomputed forces. Where the run continues the
+   last one (continuing), the sign of the kept damping force is the sign the
+   uninterrupted run used; otherwise, or where it is 0, the sign of the
+   velocity held, which is on-step. No work is counted: it belongs to the
+   first step, which finds Fd and v of this point in the kept state.
 ------------------------------------------------------------------------- */
 
-template <bool USE_STORED, bool STORE>
-void FixDampingLocal::damp_components(double weight, double kick)
+void FixDampingLocal::damp_setup(bool continuing)
 {
-  const int nlocal = atom->nlocal;
-  double **f = atom->f;
-  double **torque = atom->torque;
-  double **v = atom->v;
-  double **omega = atom->omega;
-  double *code = signs_ ? signs_->vector_atom : NULL;
-  const double dt = update->dt;
-
-  for (int i = 0; i < nlocal; i++) {
-    double s[6];
-    if (USE_STORED && code[i] >= 0.0) {
-      DampingLocal::decode_signs(code[i], s);
-    } else {
-      for (int k = 0; k < 3; k++) s[k] = v[i][k];
-      for (int k = 0; k < 3; k++) s[3 + k] = omega[i][k];
-    }
-    if (STORE) code[i] = DampingLocal::encode_signs(v[i], omega[i]);
-
-    for (int k = 0; k < 3; k++) {
-      const int j = 3 * i + k;
-      const double fd = DampingLocal::force(ca_[j], f[i][k], s[k]);
-      f[i][k] += fd;
-      const double pa = -fd * (v[i][k] + kick * cm_[j] * f[i][k]);
-      const double md = DampingLocal::force(cb_[j], torque[i][k], s[3 + k]);
-      torque[i][k] += md;
-      const double pb = -md * (omega[i][k] + kick * ci_[j] * torque[i][k]);
-      cum_a_[j] += weight * dt * pa;
-      cum_b_[j] += weight * dt * pb;
-      last_a_[j] = weight == 1.0 ? pa : 0.0;
-      last_b_[j] = weight == 1.0 ? pb : 0.0;
+  const int n = 3 * atom->nlocal;
+  if (n == 0) return;
+  const double *coef[2] = {ca_, cb_};
+  double *force[2] = {atom->f[0], atom->torque[0]};
+  const double *vel[2] = {atom->v[0], atom->omega[0]};
+  for (int part = 0; part < 2; part++) {
+    double *fd_last = state_[2 * part]->array_atom[0];
+    double *v_last = state_[2 * part + 1]->array_atom[0];
+    for (int j = 0; j < n; j++) {
+      const double s = continuing ? DampingLocal::kept_sign(fd_last[j], vel[part][j])
+                                  : DampingLocal::sign(vel[part][j]);
+      const double fd = DampingLocal::force(coef[part][j], force[part][j], s);
+      force[part][j] += fd;
+      fd_last[j] = fd;
+      v_last[j] = vel[part][j];
     }
   }
-  cum_empty_ = false;
 }
 
 /* ----------------------------------------------------------------------
-   Energy held per component, summed per type into out_trans, out_rot
-   (indices 1..ntypes). keep_full: count the latest point whole (its second
-   half kick is done); otherwise only its first half.
+   Work held per component, as dissipated energy, summed per type into
+   out_trans, out_rot (indices 1..ntypes).
 ------------------------------------------------------------------------- */
 
-void FixDampingLocal::sum_components(bool keep_full, double *out_trans, double *out_rot)
+void FixDampingLocal::sum_components(double *out_trans, double *out_rot)
 {
   const int natoms = ncomp_ / 3 < atom->nlocal ? ncomp_ / 3 : atom->nlocal;
   const int *type = atom->type;
-  const double half = keep_full ? 0.0 : 0.5 * update->dt;
+  // dissipated = -(work of Fd) = -dt/4 sum (Fd0 + Fd1)(v0 + v1)
+  const double scale = -0.25 * cache_dt_;
   for (int i = 0; i < natoms; i++) {
     double ea = 0.0, eb = 0.0;
     for (int k = 0; k < 3; k++) {
-      ea += cum_a_[3 * i + k] - half * last_a_[3 * i + k];
-      eb += cum_b_[3 * i + k] - half * last_b_[3 * i + k];
+      ea += cum_a_[3 * i + k];
+      eb += cum_b_[3 * i + k];
     }
-    out_trans[type[i]] += ea;
-    out_rot[type[i]] += eb;
+    out_trans[type[i]] += scale * ea;
+    out_rot[type[i]] += scale * eb;
   }
 }
 
-void FixDampingLocal::flush(bool keep_full)
+void FixDampingLocal::flush()
 {
   if (cum_empty_) return;
-  sum_components(keep_full, e_trans_, e_rot_);
-  for (int j = 0; j < maxcomp_; j++) cum_a_[j] = cum_b_[j] = last_a_[j] = last_b_[j] = 0.0;
+  sum_components(e_trans_, e_rot_);
+  for (int j = 0; j < maxcomp_; j++) cum_a_[j] = cum_b_[j] = 0.0;
   cum_empty_ = true;
 }
 
@@ -528,7 +516,7 @@ void FixDampingLocal::sum_energies()
     local[t] = e_trans_[t];
     local[n + t] = e_rot_[t];
   }
-  if (!cum_empty_) sum_components(false, local, local + n);
+  if (!cum_empty_) sum_components(local, local + n);
   MPI_Allreduce(local, e_all_, 2 * n, MPI_DOUBLE, MPI_SUM, world);
   delete[] local;
 }
@@ -561,7 +549,7 @@ double FixDampingLocal::compute_vector(int n)
 }
 
 /* ----------------------------------------------------------------------
-   global restart: ntypes, step of the stored signs, energies per type
+   global restart: ntypes, step of the kept per-atom state, energies per type
 ------------------------------------------------------------------------- */
 
 void FixDampingLocal::write_restart(FILE *fp)
@@ -571,7 +559,7 @@ void FixDampingLocal::write_restart(FILE *fp)
   const int n = 2 + 2 * ntypes_;
   double *list = new double[n];
   list[0] = ntypes_;
-  list[1] = static_cast<double>(signs_step_);
+  list[1] = static_cast<double>(state_step_);
   for (int t = 1; t <= ntypes_; t++) {
     list[1 + t] = e_all_[t];
     list[1 + ntypes_ + t] = e_all_[off + t];
@@ -598,7 +586,7 @@ void FixDampingLocal::restart(char *buf)
     if (comm->me == 0) error->warning(FLERR, msg);
     return;
   }
-  signs_step_ = static_cast<bigint>(list[1]);
+  state_step_ = static_cast<bigint>(list[1]);
   // Rank 0 carries the whole restored sum so that the MPI sum stays right.
   for (int t = 1; t <= ntypes_; t++) {
     e_trans_[t] = comm->me == 0 ? list[1 + t] : 0.0;

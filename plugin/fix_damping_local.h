@@ -36,24 +36,17 @@ inline double force(double a, double f, double v)
   return -a * (f < 0.0 ? -f : f) * sign(v);
 }
 
-// Three-valued signs of the six velocity components, packed as a base-3
-// number in [0, 728] so that one double per atom remembers them.
-inline double encode_signs(const double *v, const double *omega)
+// The sign a run continued from the last one gives to a component: that of
+// the half-step velocity the last step used, which is minus the sign of the
+// damping force it kept; where that force was 0, the sign of v.
+inline double kept_sign(double fd_last, double v)
 {
-  double code = 0.0, weight = 1.0;
-  for (int k = 0; k < 3; k++, weight *= 3.0) code += (sign(v[k]) + 1.0) * weight;
-  for (int k = 0; k < 3; k++, weight *= 3.0) code += (sign(omega[k]) + 1.0) * weight;
-  return code;
+  return fd_last != 0.0 ? -sign(fd_last) : sign(v);
 }
 
-inline void decode_signs(double code, double *s)
-{
-  int c = static_cast<int>(code + 0.5);
-  for (int k = 0; k < 6; k++) {
-    s[k] = static_cast<double>(c % 3 - 1);
-    c /= 3;
-  }
-}
+// Per-atom vectors kept between steps: damping force and on-step velocity,
+// for forces and for moments.
+const int NSTATE = 4;
 
 }  // namespace DampingLocal
 
@@ -81,40 +74,40 @@ class FixDampingLocal : public Fix {
   double *alpha_;        // force coefficient per type, [1..ntypes]
   double *beta_;         // moment coefficient per type, [1..ntypes]
   double *e_trans_;      // energy dissipated on this rank, per type, by forces
-  double *e_rot_;        // likewise by moments (both: flushed part)
+  double *e_rot_;        // likewise by moments (both: the flushed part)
   double *e_all_;        // scratch for the MPI sums, 2*(ntypes+1)
 
   bool setup_pending_;   // forces of a new setup are not damped yet
-  bigint signs_step_;    // step at which the per-atom signs were stored
-  char *signs_id_;       // id of the internal fix property/atom holding them
-  class FixPropertyAtom *signs_;
+  bigint state_step_;    // step the kept per-atom state belongs to
+  char *state_id_[DampingLocal::NSTATE];  // ids of the internal fix property/atom
+  class FixPropertyAtom *state_[DampingLocal::NSTATE];
 
-  // Per force component, in LIGGGHTS' atom order (see the .cpp): copies of
-  // the coefficients (0 outside the group), dt/2 over mass and moment of
-  // inertia, and the energy not yet summed per type. Rebuilt when the atoms
-  // are reordered (neighbour-list builds), at setup, or when dt or the masses
-  // change, so that the loop of an ordinary step runs over flat arrays.
+  // Per force component, in LIGGGHTS' atom order: copies of the coefficients
+  // (0 outside the group), dt/2 over mass and moment of inertia, and the work
+  // not yet summed per type. Rebuilt when the atoms are reordered (neighbour
+  // list builds), at setup, or when dt or the masses change, so that the loop
+  // of an ordinary step runs over flat arrays.
   int ncomp_;            // 3 * nlocal the arrays were built for
   int maxcomp_;
   bool cache_valid_;
   double cache_dt_;
   bool masses_vary_;     // some fix changes radii or masses: rebuild every step
-  bool cum_empty_;       // nothing held per component
+  bool cum_empty_;       // no work held per component
   double *ca_, *cb_;     // force and moment coefficients
   double *cm_, *ci_;     // dt/2 / m and dt/2 / I
-  double *cum_a_, *cum_b_;    // dissipated energy since the last flush
-  double *last_a_, *last_b_;  // power of the latest point
+  double *cum_a_, *cum_b_;  // sum of (Fd0 + Fd1)(v0 + v1) since the last flush
 
   void parse_coefficients(int narg, char **arg);
   int parse_list(int narg, char **arg, int iarg, const char *what, double *coef);
   double parse_one(const char *text, const char *what, int type);
   void fail(const char *msg);
+  void find_state();
   void free_components();
   void prepare_components();
-  void damp_fast();
-  template <bool USE_STORED, bool STORE> void damp_components(double weight, double kick);
-  void sum_components(bool keep_full, double *out_trans, double *out_rot);
-  void flush(bool keep_full);
+  void damp_step();
+  void damp_setup(bool continuing);
+  void sum_components(double *out_trans, double *out_rot);
+  void flush();
   void sum_energies();
 };
 

@@ -324,9 +324,10 @@ def check_restart(runner):
     expect(abs(e_full[0] - e_second[0]) < 1e-9 * e_full[0],
            "same f_ID across the restart (%.12g J and %.12g J)" % (e_full[0], e_second[0]))
 
-    # Negative control: without the remembered signs the first half step after
-    # the restart damps with the sign of the on-step velocity instead, and the
-    # run drifts away. This proves the check can see forgotten state.
+    # Negative control: without the kept state the first half step after the
+    # restart damps with the sign of the on-step velocity instead of the
+    # half-step one, and the run drifts away. This proves the check can see
+    # forgotten state.
     forgot, _ = runner.run(deck, common + [("nsteps", 1000), ("start", "read"), ("rfile", rfile),
                                            ("forget", 1), ("out", "forgot")],
                            tag="restart_forget")

@@ -6,6 +6,7 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from conftest import TINY_BED, read_table, run_case
 
@@ -144,17 +145,21 @@ def test_normal_elastic_energy_is_exact(tmp_path, cache):
     assert worst < 1e-6
 
 
-def test_energy_budget_closes_without_friction_and_damping(tmp_path):
-    """Frictionless, undamped: every term is measured, R must vanish. The bed
-    is only roughly settled (loose criteria, it is still moving: the budget
-    holds for any state)."""
+@pytest.mark.parametrize("alpha_soil, alpha_block", [(0.0, 0.0), (0.3, 0.05)])
+def test_energy_budget_closes_without_friction(tmp_path, alpha_soil, alpha_block):
+    """Frictionless: every term is measured (e_damp by damping/local), R must
+    vanish, undamped and damped. The bed is only roughly settled (loose
+    criteria, it is still moving: the budget holds for any state)."""
     out = tmp_path / "frictionless"
     args = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=0.06", "mu_soil=0", "mu_block=0",
-                       "mu_slab=0", "alpha_soil=0", "alpha_block=0", "settle_v=0.5", "settle_f=0.5"]
+                       "mu_slab=0", f"alpha_soil={alpha_soil}", f"alpha_block={alpha_block}",
+                       "settle_v=0.5", "settle_f=0.5"]
     run_case(out, args, tmp_path / "beds")
     ts, _ = read_table(out / "raw" / "timeseries.txt")
     e = ts["ke_block"] + ts["ke_soil"] + ts["pe_block"] + ts["pe_soil"] + ts["e_elastic"]
     r = e[0] - e - ts["e_damp"]
     e_in = ts["ke_block"][0] + (ts["pe_block"][0] - ts["pe_block"][-1]) + (ts["pe_soil"][0] - ts["pe_soil"][-1])
     assert ts["e_elastic"].max() > 0.05 * e_in            # the contacts did store energy
+    if alpha_soil > 0:
+        assert ts["e_damp"][-1] > 0.1 * e_in              # and the damping did dissipate
     assert np.abs(r).max() / e_in < 1e-3

@@ -39,22 +39,16 @@ TEST(DampingLocalForce, LimitsOfAlpha)
   EXPECT_EQ(DL::force(1.0, 55.0, 0.0), 0.0);
 }
 
-TEST(DampingLocalSigns, EncodeDecodeAllCombinations)
+TEST(DampingLocalSigns, KeptSignIsTheSignOfTheHalfStepVelocity)
 {
-  const double values[3] = {-2.5, 0.0, 1e-12};
-  int count = 0;
-  for (int c = 0; c < 729; c++) {
-    double v[3], w[3], s[6];
-    int k = c;
-    for (int i = 0; i < 3; i++, k /= 3) v[i] = values[k % 3];
-    for (int i = 0; i < 3; i++, k /= 3) w[i] = values[k % 3];
-    const double code = DL::encode_signs(v, w);
-    EXPECT_GE(code, 0.0);
-    EXPECT_LE(code, 728.0);
-    DL::decode_signs(code, s);
-    for (int i = 0; i < 3; i++) EXPECT_EQ(s[i], DL::sign(v[i]));
-    for (int i = 0; i < 3; i++) EXPECT_EQ(s[3 + i], DL::sign(w[i]));
-    count++;
+  // A kept damping force opposes the half-step velocity of its step.
+  const double vhalf[3] = {-2.0, 3.0, 1e-300};
+  for (int i = 0; i < 3; i++) {
+    const double fd = DL::force(0.3, 5.0, vhalf[i]);
+    EXPECT_EQ(DL::kept_sign(fd, -vhalf[i]), DL::sign(vhalf[i]));  // not the current v
   }
-  EXPECT_EQ(count, 729);
+  // No kept force (a = 0, F = 0, v = 0, or a new atom): the current velocity decides.
+  EXPECT_EQ(DL::kept_sign(0.0, -4.0), -1.0);
+  EXPECT_EQ(DL::kept_sign(0.0, 4.0), 1.0);
+  EXPECT_EQ(DL::kept_sign(0.0, 0.0), 0.0);
 }
