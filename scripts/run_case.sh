@@ -16,7 +16,8 @@
 #
 # Environment: LIGGGHTS_PFC (default <repo>/build/liggghts-pfc),
 # ROCKSHED_BED_CACHE, ROCKSHED_PYTHON (default /usr/bin/python3),
-# ROCKSHED_MPIRUN (default mpirun).
+# ROCKSHED_MPIRUN (default mpirun; may carry options, e.g.
+# "mpirun --hostfile hosts" to spread the ranks over several nodes).
 set -uo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
@@ -107,7 +108,9 @@ run_lmp() {
     local extra=()
     [ "$(id -u)" = "0" ] && extra+=(--allow-run-as-root)
     [ "$n" -gt "$(nproc 2>/dev/null || echo 1)" ] && extra+=(--oversubscribe)
-    cmd=("$MPIRUN" "${extra[@]}" -np "$n" "$LMP")
+    local launcher
+    read -r -a launcher <<< "$MPIRUN"   # e.g. ROCKSHED_MPIRUN="mpirun --hostfile hosts"
+    cmd=("${launcher[@]}" "${extra[@]}" -np "$n" "$LMP")
   fi
   stdbuf -oL -eL "${cmd[@]}" -echo none "$@" > "$screen" 2>&1
 }

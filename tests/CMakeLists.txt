@@ -35,12 +35,17 @@ add_test(NAME post.pytest
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(post.pytest PROPERTIES LABELS post TIMEOUT 600)
 
-# Sweep machinery (scripts/sweep.sh with a stand-in for run_case.sh, seconds).
+# Sweeps: the machinery with a stand-in for run_case.sh (seconds), and a tiny
+# real sweep on the tiny bed (half a minute).
 add_test(NAME sweep.machinery
   COMMAND ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider
     ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_machinery.py
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(sweep.machinery PROPERTIES LABELS sweep TIMEOUT 600)
+add_test(NAME sweep.tiny
+  COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
+    ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_real.py
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(sweep.machinery sweep.tiny PROPERTIES LABELS sweep TIMEOUT 1200)
 
 # Scene decks and run_case.sh on a tiny bed (LIGGGHTS runs, about a minute).
 # ROCKSHED_LONG=1 in the environment adds the full reference case.
