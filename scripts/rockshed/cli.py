@@ -158,6 +158,38 @@ def cmd_sweep_cases(args):
     return 0
 
 
+def cmd_reference_sweep(args):
+    """Store a finished sweep's tables as results-ref/sweeps/NAME with the
+    command, commit, versions and wall times that made them."""
+    outdir = Path(args.outdir)
+    for name in ("summary.csv", "table.txt", "sweep.log"):
+        if not (outdir / name).is_file():
+            raise InputFileError(outdir / name, "missing: is this a folder written by scripts/sweep.sh?")
+    dest = Path(args.dest) if args.dest else paths.RESULTS_REF_DIR / "sweeps" / args.name
+    dest.mkdir(parents=True, exist_ok=True)
+    for name in ("summary.csv", "table.txt", "table2.md", "table2.csv", "sweep.log"):
+        if (outdir / name).is_file():
+            shutil.copyfile(outdir / name, dest / name)
+    cases = {}
+    for meta_path in sorted(outdir.glob("*/metadata.json")):
+        meta = json.loads(meta_path.read_text())
+        cases[meta_path.parent.name] = {
+            "command": meta.get("command"), "git_commit": meta.get("git_commit"),
+            "liggghts_version": meta.get("liggghts_version"), "np": meta.get("np"),
+            "wall_time_s": meta.get("wall_time_s"), "done": (meta_path.parent / "DONE").exists()}
+    log = (outdir / "sweep.log").read_text().splitlines()
+    prov = {
+        "sweep_command": next((l[len("# command: "):] for l in log if l.startswith("# command: ")), None),
+        "sweep_git_commit": next((l[len("# commit: "):] for l in log if l.startswith("# commit: ")), None),
+        "postprocessing_git_commit": _git_commit(),
+        "postprocessing_versions": software_versions(),
+        "cases": cases,
+    }
+    write_json(dest / "provenance.json", prov)
+    print(dest)
+    return 0
+
+
 def build_parser():
     ap = argparse.ArgumentParser(prog="rockshed-post", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="command", required=True)
@@ -204,6 +236,13 @@ def build_parser():
     p = sub.add_parser("check-experiments", help="validate experimental CSV files")
     p.add_argument("dir", nargs="?", default=str(paths.EXPERIMENTS_DIR))
     p.set_defaults(func=cmd_check_experiments)
+
+    p = sub.add_parser("reference-sweep",
+                       help="store a sweep's tables as results-ref/sweeps/NAME with provenance")
+    p.add_argument("outdir")
+    p.add_argument("name")
+    p.add_argument("--dest", help="folder to write instead of results-ref/sweeps/NAME")
+    p.set_defaults(func=cmd_reference_sweep)
 
     p = sub.add_parser("sweep-cases", help="list the cases of a sweep table (read by scripts/sweep.sh)")
     p.add_argument("table")

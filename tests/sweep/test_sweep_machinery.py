@@ -1,6 +1,7 @@
 """scripts/sweep.sh with a stand-in for run_case.sh (fake_run_case.py): the
 machinery alone, in seconds. The real cases are in test_sweep_real.py."""
 
+import json
 import os
 import signal
 import subprocess
@@ -73,6 +74,16 @@ def test_parallel_jobs_failure_recorded_and_tables(tmp_path):
     rows = open(out / "summary.csv").read().splitlines()
     assert len(rows) == 5  # header + 4 cases, the failed one included
     assert any(row.startswith("c,") and "failed" in row for row in rows), rows
+
+    # Stored as a reference, with what made it.
+    ref = tmp_path / "ref"
+    post = os.path.join(REPO, "scripts", "rockshed-post")
+    subprocess.run([post, "reference-sweep", str(out), "tiny", "--dest", str(ref)], check=True,
+                   stdout=subprocess.PIPE)
+    prov = json.load(open(ref / "provenance.json"))
+    assert prov["sweep_command"].endswith("-j 2 --np 1") and len(prov["sweep_git_commit"]) >= 7
+    assert sorted(prov["cases"]) == ["a", "b", "d"]  # c failed before writing metadata
+    assert open(ref / "summary.csv").read() == open(out / "summary.csv").read()
 
 
 def test_a_killed_sweep_resumes(tmp_path):
