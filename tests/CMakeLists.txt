@@ -19,7 +19,7 @@ include(GoogleTest)
 gtest_discover_tests(test_damping_kernel TEST_PREFIX "unit." PROPERTIES LABELS unit)
 
 # fix damping/local against exact results, one LIGGGHTS check per test.
-foreach(check free_fall oscillator rotation order restart mpi stock bad_input reference)
+foreach(check free_fall oscillator rotation order restart mpi stock bad_input reference extremes)
   add_test(NAME damping.${check}
     COMMAND ${ROCKSHED_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/damping/damping_checks.py ${check}
       --exe $<TARGET_FILE:liggghts-pfc>

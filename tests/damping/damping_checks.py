@@ -495,6 +495,32 @@ def check_reference(runner, regenerate=False):
                % (key, current[key], ref[key], rel, eps))
 
 
+# ---------------------------------------------------------------------------
+# extremes
+
+
+def check_extremes(runner):
+    deck = os.path.join(DECKS, "pile.lmp")
+    none, r_none = runner.run(deck, [("order", 0), ("nsteps", 1000)], tag="extremes_no_fix")
+    a_none = load_atoms(none, "pile.atoms")
+    zero, r_zero = runner.run(deck, [("a1", 0), ("a2", 0), ("b1", 0), ("b2", 0), ("nsteps", 1000)],
+                              tag="extremes_alpha0")
+    expect(np.array_equal(load_atoms(zero, "pile.atoms"), a_none) and result_line(r_zero)[0] == 0.0,
+           "alpha = 0 for every type: the same trajectory as without the fix, bit for bit, and "
+           "f_ID = 0 exactly")
+    empty, r_empty = runner.run(deck, [("dgroup", "empty"), ("nsteps", 1000)], tag="extremes_empty")
+    expect(np.array_equal(load_atoms(empty, "pile.atoms"), a_none) and result_line(r_empty)[0] == 0.0,
+           "an empty group: the same trajectory as without the fix, and f_ID = 0 exactly")
+    one, r_one = runner.run(deck, [("a1", 1), ("a2", 1), ("b1", 1), ("b2", 1), ("nsteps", 1000)],
+                            tag="extremes_alpha1")
+    a_one, v_one = load_atoms(one, "pile.atoms"), result_line(r_one)
+    expect(np.all(np.isfinite(a_one)) and np.all(np.isfinite(v_one)) and v_one[0] > 0,
+           "alpha = 1: finite state, f_ID = %.6g J > 0" % v_one[0])
+    expect(v_one[1] < result_line(r_none)[1],
+           "alpha = 1: less kinetic energy than without damping (%.4g J against %.4g J)"
+           % (v_one[1], result_line(r_none)[1]))
+
+
 CHECKS = {
     "free_fall": check_free_fall,
     "oscillator": check_oscillator,
@@ -505,6 +531,7 @@ CHECKS = {
     "stock": check_stock,
     "bad_input": check_bad_input,
     "reference": check_reference,
+    "extremes": check_extremes,
 }
 
 
