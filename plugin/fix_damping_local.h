@@ -26,7 +26,8 @@ namespace DampingLocal {
 // separates the scheme from LAMMPS' damping/cundall, where v = 0 counts as +1.
 inline double sign(double v)
 {
-  return static_cast<double>((v > 0.0) - (v < 0.0));
+  // Each comparison converted on its own: vectorises on plain SSE2 too.
+  return static_cast<double>(v > 0.0) - static_cast<double>(v < 0.0);
 }
 
 // Damping force of one component: -a |f| sign(v). Plain arithmetic, no
