@@ -142,6 +142,11 @@ E: Fix damping/local does not support run_style respa
 
 The damping is applied once per full step.
 
+E: Fix damping/local ...: its internal fix damping_local_..._ID was deleted
+
+The fix keeps per-atom state in four internal fix property/atom; unfix of
+one of them leaves it without. Define fix damping/local again.
+
 W: Fix damping/local: fix ... acts at pre_final_integrate after fix damping/local
 
 Forces that fix adds are not damped. Define fix damping/local after it.

@@ -9,11 +9,8 @@
 # fit window is CAL_FIT_STRAIN (default 5e-5).
 set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-repo="$(cd "$here/.." && pwd)"
-inputs="$repo/inputs"
-PY="${ROCKSHED_PYTHON:-/usr/bin/python3}"
-LMP="${LIGGGHTS_PFC:-$repo/build/liggghts-pfc}"
-MPIRUN="${ROCKSHED_MPIRUN:-mpirun}"
+# shellcheck source=lib/launch.sh
+. "$here/lib/launch.sh"
 
 if [ $# -lt 1 ] || [ "$1" = "-h" ] || [ "$1" = "--help" ]; then
   echo "usage: $(basename "$0") OUTDIR [NAME=VALUE ...]" >&2
@@ -40,16 +37,9 @@ fail() {
   echo "run_calibration.sh: FAILED: $1" >&2
   exit 1
 }
-cmd=("$LMP")
-if [ "$np" -gt 1 ]; then
-  extra=()
-  [ "$(id -u)" = "0" ] && extra+=(--allow-run-as-root)
-  [ "$np" -gt "$(nproc 2>/dev/null || echo 1)" ] && extra+=(--oversubscribe)
-  cmd=("$MPIRUN" "${extra[@]}" -np "$np" "$LMP")
-fi
 screen="$outdir/raw/screen.calibration.txt"
-if ! stdbuf -oL -eL "${cmd[@]}" -echo none -in "$inputs/calibration.lmp" -var inputs "$inputs" \
-    -var out "$outdir/raw" "${vars[@]}" -log "$outdir/raw/log.calibration.lammps" > "$screen" 2>&1; then
+if ! run_lmp "$np" "$screen" -in "$inputs/calibration.lmp" -var inputs "$inputs" \
+    -var out "$outdir/raw" "${vars[@]}" -log "$outdir/raw/log.calibration.lammps"; then
   r="$(grep -m1 -o 'ROCKSHED-ERROR: .*' "$screen")"
   [ -n "$r" ] || r="$(grep -m1 -E '^ERROR' "$screen")"
   fail "calibration failed: ${r:-LIGGGHTS exited with an error}" "$screen"

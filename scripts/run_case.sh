@@ -21,11 +21,8 @@
 set -uo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-repo="$(cd "$here/.." && pwd)"
-inputs="$repo/inputs"
-PY="${ROCKSHED_PYTHON:-/usr/bin/python3}"
-LMP="${LIGGGHTS_PFC:-$repo/build/liggghts-pfc}"
-MPIRUN="${ROCKSHED_MPIRUN:-mpirun}"
+# shellcheck source=lib/launch.sh
+. "$here/lib/launch.sh"
 cache="${ROCKSHED_BED_CACHE:-$repo/cache/beds}"
 helper="$here/lib/rockshed_case.py"
 t_start=$(date +%s%N)
@@ -98,22 +95,6 @@ fail() {  # fail "reason" [log file]
   exit 1
 }
 
-# run_lmp NP SCREENFILE ARGS... : LIGGGHTS on NP ranks; stdout line-buffered
-# into SCREENFILE, so that an error of a single rank (MPI_Abort) is kept
-run_lmp() {
-  local n="$1" screen="$2"
-  shift 2
-  local cmd=("$LMP")
-  if [ "$n" -gt 1 ]; then
-    local extra=()
-    [ "$(id -u)" = "0" ] && extra+=(--allow-run-as-root)
-    [ "$n" -gt "$(nproc 2>/dev/null || echo 1)" ] && extra+=(--oversubscribe)
-    local launcher
-    read -r -a launcher <<< "$MPIRUN"   # e.g. ROCKSHED_MPIRUN="mpirun --hostfile hosts"
-    cmd=("${launcher[@]}" "${extra[@]}" -np "$n" "$LMP")
-  fi
-  stdbuf -oL -eL "${cmd[@]}" -echo none "$@" > "$screen" 2>&1
-}
 
 # why LIGGGHTS stopped, from its screen output
 lmp_reason() {

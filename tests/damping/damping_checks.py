@@ -332,7 +332,7 @@ def check_restart(runner):
                                            ("forget", 1), ("out", "forgot")],
                            tag="restart_forget")
     drift = np.max(np.abs(a_full[:, 2:] - load_atoms(forgot, "forgot.atoms")[:, 2:]))
-    expect(drift > 1e3 * max(diff, 1e-12), "control: forgetting the signs at the restart is "
+    expect(drift > 1e3 * max(diff, 1e-12), "control: forgetting the kept state at the restart is "
            "detected (difference %.1e)" % drift)
 
 
