@@ -18,16 +18,27 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[2]
 INPUTS = REPO / "inputs"
 DEFAULTS = INPUTS / "defaults.lmp"
+PRESETS = INPUTS / "presets.txt"
+PLUGIN = REPO / "plugin"
 
 # Run-control names that run_case.sh accepts besides the deck parameters.
 RUN_CONTROL = {
     "np": {"default": 1, "range": "int>=1", "unit": "-",
            "description": "MPI ranks (1 = serial, no mpirun)"},
+    "preset": {"default": "reference", "range": "preset", "unit": "-",
+               "description": "a named set of settings from inputs/presets.txt; "
+                              "NAME=VALUE arguments override it"},
 }
 
 # Deck files whose content defines the settled bed (part of the cache key).
-BED_DECK_FILES = ("bed.lmp", "defaults.lmp", "lib/setup.lmp", "lib/derived.lmp",
+# defaults.lmp is not among them: the bed depends on it only through the
+# values of the [bed] parameters, which are in the key; so a new drop or
+# output parameter does not throw the cached beds away.
+BED_DECK_FILES = ("bed.lmp", "lib/setup.lmp", "lib/derived.lmp",
                   "lib/contact.lmp", "lib/walls.lmp", "lib/settle.lmp", "lib/timestep.lmp")
+# The bed settles under fix damping/local, so its source is part of the key
+# too: a changed fix gives another packing (round-off grows chaotically).
+PLUGIN_SOURCES = ("fix_damping_local.cpp", "fix_damping_local.h")
 
 _LINE = re.compile(r"^variable\s+(?P<name>\w+)\s+index\s+(?P<value>\S+)\s*(?:#\s*(?P<comment>.*))?$")
 _GROUP = re.compile(r"\[(\w+)\]")
@@ -102,6 +113,8 @@ def _check_range(name, value, spec):
         return None if value >= 0 else "a number >= 0"
     if spec == "0..1":
         return None if 0 <= value <= 1 else "a number in [0, 1]"
+    if spec == "0|1":
+        return None if value in (0, 1) else "0 (off) or 1 (on)"
     if spec == "int>=1":
         return None if value >= 1 and value == int(value) else "a whole number >= 1"
     if spec == "prime":
@@ -109,10 +122,53 @@ def _check_range(name, value, spec):
     raise ParameterError(f"unknown range '{{{spec}}}' for parameter '{name}' in defaults.lmp")
 
 
-def parse_assignments(args, params=None):
+def read_presets(path=PRESETS):
+    """{preset name: [NAME=VALUE, ...]} in file order (format: the head of
+    inputs/presets.txt). The assignments are checked when a preset is used."""
+    presets = {}
+    for lineno, raw in enumerate(Path(path).read_text().splitlines(), 1):
+        fields = raw.split("#", 1)[0].split()
+        if not fields:
+            continue
+        name, args = fields[0], fields[1:]
+        if not re.match(r"^[A-Za-z][A-Za-z0-9_-]*$", name) or "=" in name:
+            raise ParameterError(f"{path}:{lineno}: '{name}' is not a preset name (letters, digits, _ -)")
+        if name in presets:
+            raise ParameterError(f"{path}:{lineno}: preset '{name}' defined twice")
+        bad = [a for a in args if "=" not in a or a.startswith(("preset=", "np="))]
+        if bad:
+            raise ParameterError(f"{path}:{lineno}: preset '{name}': '{bad[0]}' is not a deck "
+                                 "parameter assignment NAME=VALUE")
+        presets[name] = args
+    return presets
+
+
+def expand_preset(args, presets=None):
+    """(preset name, arguments): a preset=NAME among ARGS replaced by the
+    preset's assignments, which the other arguments then override (an
+    argument given explicitly always wins, wherever it stands)."""
+    chosen = [a for a in args if a.strip().startswith("preset=")]
+    rest = [a for a in args if not a.strip().startswith("preset=")]
+    if not chosen:
+        return "reference", rest
+    if len(chosen) > 1:
+        raise ParameterError(f"argument '{chosen[1]}': preset given twice ({chosen[0]}, {chosen[1]})")
+    name = chosen[0].partition("=")[2].strip()
+    presets = presets if presets is not None else read_presets()
+    if name not in presets:
+        raise ParameterError(f"argument '{chosen[0]}': unknown preset '{name}'; presets "
+                             f"(inputs/presets.txt): {' '.join(presets)}")
+    given = {a.partition("=")[0].strip() for a in rest}
+    return name, [a for a in presets[name] if a.partition("=")[0] not in given] + rest
+
+
+def parse_assignments(args, params=None, presets=None):
     """NAME=VALUE strings -> {name: (value_float, text)}; raises ParameterError
-    naming the argument and what is allowed. Nothing is run before this."""
+    naming the argument and what is allowed. Nothing is run before this.
+    A preset=NAME is expanded first (expand_preset); its name is returned
+    as the entry 'preset': (None, NAME)."""
     params = params if params is not None else read_defaults()
+    preset, args = expand_preset(list(args), presets)
     allowed = {n: p for n, p in params.items() if p["group"] != "internal"}
     allowed.update(RUN_CONTROL)
     out = {}
@@ -149,7 +205,11 @@ def parse_assignments(args, params=None):
             continue
         out[name] = (value, text.strip())
     if errors:
+        if preset != "reference":
+            errors.append(f"(preset '{preset}' of inputs/presets.txt was expanded to: "
+                          + " ".join(read_presets()[preset] if presets is None else presets[preset]) + ")")
         raise ParameterError("\n".join(errors))
+    out["preset"] = (None, preset)
     return out
 
 
@@ -186,11 +246,15 @@ def bed_parameters(values, params=None):
 
 def bed_key(values, liggghts_version="", params=None):
     """Key of a settled bed: its parameters, the content of the deck files
-    that build it and the LIGGGHTS version. Not the number of MPI ranks."""
+    that build it, the source of the damping fix and the LIGGGHTS version.
+    Not the number of MPI ranks."""
     h = hashlib.sha256()
     h.update(json.dumps(bed_parameters(values, params), sort_keys=True).encode())
     for rel in BED_DECK_FILES:
         h.update(rel.encode())
         h.update((INPUTS / rel).read_bytes())
+    for rel in PLUGIN_SOURCES:
+        h.update(rel.encode())
+        h.update((PLUGIN / rel).read_bytes())
     h.update(liggghts_version.encode())
     return h.hexdigest()[:20]

@@ -225,6 +225,7 @@ def cmd_finalize(a):
     commit, dirty = git_commit(P.REPO)
     meta = {
         "case": out.resolve().name,
+        "preset": assignments["preset"][1],
         "parameters": {n: values[n] for n in values},
         "seed": int(values["seed"]),
         "seed_size_classes": int(values["seed_psd"]),
@@ -252,9 +253,9 @@ def cmd_finalize(a):
                       "time_s": (drop["peak_step"] * drop["dt_s"]) if isinstance(drop.get("peak_step"), (int, float)) else None,
                       "note": "at a check (every check_dt); raw/vtk/peak_* and the peak slab file are at this step"},
         "slab_files": nslab,
-        "vtk": {"before": ["vtk/before_particles.vtk", "vtk/before_contacts.vtp"],
-                "peak": ["vtk/peak_particles.vtk", "vtk/peak_contacts.vtp"],
-                "end": ["vtk/end_particles.vtk"]},
+        "vtk": ({"before": ["vtk/before_particles.vtk", "vtk/before_contacts.vtp"],
+                 "peak": ["vtk/peak_particles.vtk", "vtk/peak_contacts.vtp"],
+                 "end": ["vtk/end_particles.vtk"]} if values["vtk"] == 1 else {}),
         "energy_note": "e_elastic = normal springs of all contacts + normal and tangential springs of the walls; "
                        "the tangential springs between spheres are not included (docs/scene.md, Energy budget)",
         "bed": {"key": bed["key"], "path": str(Path(a.bed_json).parent), "reused": a.bed_reused == "yes",

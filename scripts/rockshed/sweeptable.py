@@ -8,8 +8,12 @@ Format (docs/sweeps.md)::
     high   10,   0.7          <- values separated by whitespace and/or commas
 
 The optional column ``case`` names the case folder; without it a case is
-named from its values (``h=10_mu_soil=0.7``). Every other column is a
-parameter of scripts/run_case.sh, and its values must be numbers. Whether a
+named from its values (``h=10_mu_soil=0.7``). The optional column
+``preset`` names a preset of inputs/presets.txt for each row (the row's
+other values override it). Every other column is a parameter of
+scripts/run_case.sh, and its values must be numbers, or ``-`` for "not
+given" (the default, or the preset's value): a table that varies one setting
+at a time then never repeats a default. Whether a
 name is a parameter, and whether a value is in range, is run_case.sh's to
 say (``run_case.sh --check``): it reads the defaults of the decks, so the
 table never repeats them.
@@ -23,6 +27,8 @@ import re
 from .errors import InputFileError
 
 CASE_COLUMN = "case"
+PRESET_COLUMN = "preset"
+NOT_GIVEN = "-"
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _CASE = re.compile(r"^[A-Za-z0-9_.+=-]+$")
 
@@ -82,11 +88,17 @@ def read_table(path):
                                  % (len(fields), len(header), " ".join(header)), line=number)
         values, name = [], None
         for col, text in zip(header, fields):
+            if text == NOT_GIVEN and col != CASE_COLUMN:
+                continue
             if col == CASE_COLUMN:
                 if not _CASE.match(text):
                     raise InputFileError(path, "case name '%s' may hold only letters, digits "
                                          "and _ . + = -" % text, line=number)
                 name = text
+            elif col == PRESET_COLUMN:
+                if not _NAME.match(text.replace("-", "_")):
+                    raise InputFileError(path, "preset '%s' is not a preset name" % text, line=number)
+                values.append((col, text))
             elif not _is_number(text):
                 raise InputFileError(path, "value '%s' of column '%s' is not a number"
                                      % (text, col), line=number)
