@@ -149,6 +149,16 @@ def cmd_reference(args):
     return 0
 
 
+def cmd_speed_accuracy(args):
+    from .speed_accuracy import write_outputs
+    _, notes, written = write_outputs(args.outdir)
+    for n in notes:
+        print(f"rockshed-post: not used: {n}", file=sys.stderr)
+    for p in written:
+        print(p)
+    return 0
+
+
 def cmd_sweep_cases(args):
     """Print the cases of a sweep table for scripts/sweep.sh: one line each,
     the case name, a tab, then its NAME=VALUE arguments separated by spaces."""
@@ -243,6 +253,11 @@ def build_parser():
     p.add_argument("name")
     p.add_argument("--dest", help="folder to write instead of results-ref/sweeps/NAME")
     p.set_defaults(func=cmd_reference_sweep)
+
+    p = sub.add_parser("speed-accuracy", help="cost and error table and plot of the speed/accuracy "
+                       "benchmark folder OUTDIR (tests/benchmarks/speed_accuracy)")
+    p.add_argument("outdir")
+    p.set_defaults(func=cmd_speed_accuracy)
 
     p = sub.add_parser("sweep-cases", help="list the cases of a sweep table (read by scripts/sweep.sh)")
     p.add_argument("table")
