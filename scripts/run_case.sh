@@ -103,6 +103,13 @@ lmp_reason() {
   [ -n "$r" ] || r="$(grep -m1 -E '^ERROR' "$screen" 2>/dev/null)"
   [ -n "$r" ] || r="$(grep -m1 -iE 'error|signal|abort' "$screen" 2>/dev/null)"
   [ -n "$r" ] || r="LIGGGHTS exited with an error and no message"
+  # LIGGGHTS' own words, with what happened and what to change
+  case "$r" in
+    *"Lost atoms"*)
+      r="unstable: spheres left the box through a wall or the slab ($r); reduce dt or dt_fraction (docs/speed-accuracy.md, Stability)" ;;
+    *"neighbor list overflow"*|*"Neighbor list overflow"*)
+      r="too many neighbours per sphere ($r): a sphere has far more neighbours than a packing allows, usually overlaps from an unstable step; reduce dt, or lower skin" ;;
+  esac
   echo "$r"
 }
 
@@ -171,5 +178,8 @@ if [ -f "$post" ] && [ -x "$post" ]; then
   fi
 fi
 grep -h 'ROCKSHED-END' "$outdir/raw/screen.drop.txt" | sed 's/^/run_case.sh: /' >&2
+# the summary's warnings (energy made by the numerics, a budget that does not
+# close, ...) are said here too, not only written into summary.json
+grep -h 'warning' "$outdir/post.log" 2>/dev/null | sed 's/^rockshed-post: /run_case.sh: /' >&2
 date -u +%Y-%m-%dT%H:%M:%SZ > "$outdir/DONE"
 echo "run_case.sh: done: $outdir (wall time ${wall_all} s)" >&2

@@ -114,7 +114,8 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
                                 if np.isfinite(t_rest) else nan)
     for key in ("energy_input_J", "energy_dissipated_damping_J", "energy_dissipated_friction_J",
                 "energy_residual_end_J", "energy_residual_min_J", "energy_negative_residual_rel",
-                "energy_balance_error", "energy_balance_definition", "frictionless"):
+                "energy_balance_error", "energy_balance_definition", "energy_residual_drawdown_rel",
+                "frictionless"):
         s[key] = getattr(eb, key)
     s["energy_created_by_numerics"] = bool(np.isfinite(eb.energy_negative_residual_rel)
                                            and eb.energy_negative_residual_rel > eb.tolerance)

@@ -159,6 +159,16 @@ def cmd_speed_accuracy(args):
     return 0
 
 
+def cmd_stability(args):
+    from .stability import write_outputs
+    rows, written = write_outputs(args.outdir)
+    for r in rows:
+        print(f"{r['case']}: {r['outcome']}" + (f": {r['diagnosis']}" if r.get("diagnosis") else ""))
+    for p in written:
+        print(p)
+    return 0
+
+
 def cmd_sweep_cases(args):
     """Print the cases of a sweep table for scripts/sweep.sh: one line each,
     the case name, a tab, then its NAME=VALUE arguments separated by spaces."""
@@ -258,6 +268,11 @@ def build_parser():
                        "benchmark folder OUTDIR (tests/benchmarks/speed_accuracy)")
     p.add_argument("outdir")
     p.set_defaults(func=cmd_speed_accuracy)
+
+    p = sub.add_parser("stability", help="stability table (outcome, diagnosis, energy budget) of a "
+                       "sweep of extreme cases OUTDIR (tests/benchmarks/extremes)")
+    p.add_argument("outdir")
+    p.set_defaults(func=cmd_stability)
 
     p = sub.add_parser("sweep-cases", help="list the cases of a sweep table (read by scripts/sweep.sh)")
     p.add_argument("table")

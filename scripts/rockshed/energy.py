@@ -2,8 +2,12 @@
 
 LIGGGHTS reports kinetic, potential, elastic and damping energy but not the
 work done by Coulomb sliding, so friction is obtained as what is left over.
-That residual also holds every numerical error, which is why it is checked:
-friction can only remove energy, so the residual may never fall.
+That residual also holds the energy of the tangential springs between
+spheres (no LIGGGHTS 3.8 command sums it) and every numerical error. Friction
+work and spring energy are never negative, so a negative residual is energy
+made by the numerics: that is the check. The residual may fall (the
+tangential springs give back their energy when contacts unload), so its
+largest fall is reported, not judged.
 """
 
 from dataclasses import dataclass, field
@@ -48,6 +52,7 @@ class EnergyBudget:
     energy_negative_residual_rel: float
     energy_balance_error: float
     energy_balance_definition: str
+    energy_residual_drawdown_rel: float
     frictionless: bool
     tolerance: float
     warnings: list = field(default_factory=list)
@@ -73,14 +78,16 @@ def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
     warnings = []
     if e_in > 0:
         neg_rel = max(0.0, -float(residual.min())) / e_in
+        drawdown = signals.max_drawdown(residual) / e_in
         if frictionless:
             definition = "max|R|/E_in (frictionless: R must vanish)"
             err = float(np.max(np.abs(residual))) / e_in
         else:
-            definition = "max drawdown of R/E_in (friction work never decreases)"
-            err = signals.max_drawdown(residual) / e_in
+            definition = ("max(0, -min R)/E_in (frictional: R = friction work + tangential spring "
+                          "energy between spheres + numerical error, and only the error can be negative)")
+            err = neg_rel
     else:
-        neg_rel = err = float("nan")
+        neg_rel = err = drawdown = float("nan")
         definition = "undefined: energy input <= 0"
         warnings.append(f"energy input {e_in:g} J is not positive: energy balance undefined")
 
@@ -103,6 +110,7 @@ def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
         energy_negative_residual_rel=neg_rel,
         energy_balance_error=err,
         energy_balance_definition=definition,
+        energy_residual_drawdown_rel=drawdown,
         frictionless=frictionless,
         tolerance=tolerance,
         warnings=warnings,

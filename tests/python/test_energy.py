@@ -30,7 +30,7 @@ def test_negative_residual_is_energy_made_by_the_numerics(tmp_path):
     b = budget(tmp_path, imp)
     assert b.energy_residual_min_J == pytest.approx(-1000.0, rel=1e-3)
     assert b.energy_negative_residual_rel == pytest.approx(1000.0 / imp.energy_input(), rel=1e-3)
-    assert b.energy_balance_error >= b.energy_negative_residual_rel
+    assert b.energy_balance_error == b.energy_negative_residual_rel
     assert not b.ok
     assert any("energy created by the numerics" in w for w in b.warnings)
 
@@ -44,15 +44,22 @@ def test_negative_residual_flag_in_summary(tmp_path):
     assert any("energy created by the numerics" in w for w in s["warnings"])
 
 
-def test_energy_created_while_residual_stays_positive_still_fails(tmp_path):
+def test_a_falling_residual_is_reported_not_judged(tmp_path):
     # 2 kJ appear mid-impact, when friction has already dissipated far more:
-    # R stays positive but falls, which friction cannot do.
+    # R stays positive but falls. In a frictional run that is what the
+    # tangential springs between spheres do when contacts unload (they are
+    # part of R), so it cannot be told from numerical error: it is reported
+    # (energy_residual_drawdown_rel), and the check is R >= 0.
     imp = synthetic.Impact(energy_glitch=(0.03, 2000.0))
     b = budget(tmp_path, imp)
     assert b.energy_residual_min_J >= 0 and b.energy_negative_residual_rel == 0
     # The fall is 2 kJ less the friction work of the one output interval it spans.
-    assert b.energy_balance_error == pytest.approx(2000.0 / imp.energy_input(), rel=0.02)
-    assert not b.ok
+    assert b.energy_residual_drawdown_rel == pytest.approx(2000.0 / imp.energy_input(), rel=0.02)
+    assert b.energy_balance_error == 0.0 and b.ok
+    # without friction the same 2 kJ is an error
+    fl = budget(tmp_path, synthetic.Impact(energy_glitch=(0.03, 2000.0), f_damp=1.0,
+                                           params={"mu_soil": 0.0, "mu_block": 0.0}))
+    assert fl.energy_balance_error == pytest.approx(2000.0 / imp.energy_input(), rel=0.02) and not fl.ok
 
 
 def test_frictionless_residual_is_the_error(tmp_path):
