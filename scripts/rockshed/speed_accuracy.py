@@ -166,6 +166,13 @@ def _spread(x):
     return "" if isinstance(x, float) and math.isnan(x) else f" ± {100 * x:.1f}"
 
 
+def error_of(row, key):
+    """The error a row is judged by: paired where the setting keeps the
+    reference bed (the packings cancel), else the difference of the means."""
+    paired = row[f"{key}_err_paired"]
+    return paired if not math.isnan(paired) else row[f"{key}_err"]
+
+
 def markdown(rows, notes, info):
     conv = info["converged"]
     lines = [
@@ -175,23 +182,31 @@ def markdown(rows, notes, info):
                                  conv["max_penetration_m"], info["ref_wall_drop_s"], info["ref_wall_bed_s"],
                                  info["n_ref"]),
         "",
-        "Errors in % of the converged value: mean over the packings ± half their range; "
-        "[paired]: same packing as the converged case (settings that keep the reference bed).",
+        "Errors in % of the converged value. `paired`: the setting keeps the reference bed, so each "
+        "case is compared with the converged case of its own packing (mean over the packings; the "
+        "packings cancel). `means`: the setting needs its own bed; the mean over its packings is "
+        "compared with the converged mean, ± half the range over its packings.",
         "",
-        "| setting | value | packings | spheres | drop cost | bed cost | total cost | peak slab load | "
-        "peak block force | max penetration |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| setting | value | packings | spheres | drop cost | bed cost | total cost | compared | "
+        "peak slab load | peak block force | max penetration |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        paired = not math.isnan(r["peak_slab_force_N_err_paired"])
         cells = []
         for key, _ in METRICS:
-            c = _pct(r[f"{key}_err"]) + _spread(r[f"{key}_spread"])
-            if not math.isnan(r[f"{key}_err_paired"]):
-                c += " [%s]" % _pct(r[f"{key}_err_paired"])
+            c = _pct(error_of(r, key))
+            if not paired:
+                c += _spread(r[f"{key}_spread"])
             cells.append(c)
         value = r["value"] if r["value"] == "" else f"{r['value']:g}"
         lines.append(f"| {r['label']} | {value} | {r['n']} | {r['particles']:.0f} | {r['cost_drop']:.2f} | "
-                     f"{r['cost_bed']:.2f} | {r['cost_total']:.2f} | " + " | ".join(cells) + " |")
+                     f"{r['cost_bed']:.2f} | {r['cost_total']:.2f} | {'paired' if paired else 'means'} | "
+                     + " | ".join(cells) + " |")
+    ref = rows[0]
+    lines += ["", "Spread over the packings of the reference (half the range, %% of the converged "
+              "value): peak slab load %.1f, peak block force %.1f, max penetration %.1f."
+              % tuple(100 * ref[f"{k}_spread"] for k, _ in METRICS)]
     if notes:
         lines += ["", "Cases not used:"] + [f"- {n}" for n in notes]
     return "\n".join(lines) + "\n"
@@ -210,7 +225,7 @@ def plot(rows, info, path):
         for k, s in enumerate(curves):
             pts = [r for r in rows if r["setting"] == s]
             x = [r["cost_drop"] for r in pts]
-            y = [100 * abs(r[f"{key}_err"]) for r in pts]
+            y = [100 * abs(error_of(r, key)) for r in pts]
             ax.plot(x, y, marker=markers[k % len(markers)], label=SETTINGS[s][0])
             for r, xi, yi in zip(pts, x, y):
                 if r["value"] != "":
@@ -222,9 +237,10 @@ def plot(rows, info, path):
         ax.set_title(title, fontsize=9)
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].legend(fontsize=7)
-    caption = ("Error against the converged solution (dt = 0.02 x critical, mean over packings) of the mean "
-               "over packings of each setting, against its drop cost; one curve per setting, points "
-               "labelled by the setting's value. Grey: half the range of the reference over its packings. "
+    caption = ("Error against the converged solution (dt = 0.02 x critical) against the drop's cost; one "
+               "curve per setting, points labelled by the setting's value. Settings that keep the reference "
+               "bed are compared packing by packing with the converged case of the same packing; the others "
+               "by the mean over their packings. Grey: half the range of the reference over its packings. "
                "Data: speed_accuracy.csv.")
     return finish(fig, path, "Speed against accuracy (tests/benchmarks/speed_accuracy)", caption)
 

@@ -7,6 +7,7 @@ import csv
 import math
 from pathlib import Path
 
+from .plotting import fmt
 from .sweep import collect
 from .sweeptable import read_table
 
@@ -54,11 +55,7 @@ def stability_rows(outdir):
 
 
 def _fmt(v):
-    if v is None:
-        return ""
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return str(v)
+    return "" if v is None else fmt(v)
 
 
 def write_outputs(outdir):

@@ -105,7 +105,7 @@ def read_table(path):
             else:
                 values.append((col, text))
         if name is None:
-            name = "_".join("%s=%s" % kv for kv in values)
+            name = "_".join("%s=%s" % kv for kv in values) or "defaults"
         if name in names:
             raise InputFileError(path, "case '%s' appears twice" % name, line=number)
         names.add(name)

@@ -83,7 +83,7 @@ def test_command_writes_table_and_plot(bench):
     p = run_cli("speed-accuracy", bench, cwd=bench.anchor)
     assert p.returncode == 0, p.stderr
     md = (bench / "speed_accuracy.md").read_text()
-    assert "| time step / critical step | 0.3 | 2 |" in md
+    assert "| time step / critical step | 0.3 | 2 |" in md and "| paired |" in md and "| means |" in md
     assert "skin1.0_s1: failed" in md and "skin1.0_s1" in p.stderr
     assert (bench / "speed_accuracy.png").stat().st_size > 10000
     lines = (bench / "speed_accuracy.csv").read_text().splitlines()

@@ -20,6 +20,8 @@ import params as P
     ("kn=-1", ["'kn=-1'", "> 0"]),
     ("seed_psd=10007", ["'seed_psd=10007'", "set by run_case.sh"]),
     ("h", ["'h' is not NAME=VALUE"]),
+    ("vtk=2", ["'vtk=2'", "0 (off) or 1 (on)"]),
+    ("preset=quick", ["'preset=quick'", "unknown preset 'quick'", "reference", "fast"]),
 ])
 def test_refused_before_anything_runs(tmp_path, arg, words):
     out = tmp_path / "case"
@@ -66,3 +68,36 @@ def test_defaults_file_is_the_one_list():
             tok = line.split()
             if len(tok) >= 3 and tok[0] == "variable" and tok[2] == "index":
                 assert tok[1] not in params, f"{deck}: redefines parameter {tok[1]}"
+
+
+def test_presets_expand_and_arguments_win():
+    presets = P.read_presets()
+    assert list(presets)[:1] == ["reference"] and {"fast", "small", "converged"} <= set(presets)
+    assert presets["reference"] == []  # the reference preset is the defaults
+    fast = P.parse_assignments(["preset=fast"])
+    assert fast["preset"] == (None, "fast")
+    for a in presets["fast"]:
+        name, value = a.split("=")
+        assert fast[name][0] == float(value), a
+    # an explicit argument overrides the preset, wherever it stands
+    for args in (["preset=fast", "L=3.4"], ["L=3.4", "preset=fast"]):
+        assert P.parse_assignments(args)["L"][0] == 3.4
+    assert P.parse_assignments(["h=4"])["preset"] == (None, "reference")
+    with pytest.raises(P.ParameterError, match="preset given twice"):
+        P.parse_assignments(["preset=fast", "preset=small"])
+    # every preset passes the checks of its values
+    for name in presets:
+        P.case_parameters(P.parse_assignments([f"preset={name}"]))
+
+
+def test_bad_preset_file_is_refused(tmp_path):
+    f = tmp_path / "presets.txt"
+    f.write_text("fast L=2.0\nfast L=1.0\n")
+    with pytest.raises(P.ParameterError, match="defined twice"):
+        P.read_presets(f)
+    f.write_text("fast np=2\n")
+    with pytest.raises(P.ParameterError, match="not a deck parameter assignment"):
+        P.read_presets(f)
+    f.write_text("fast L=-1\n")
+    with pytest.raises(P.ParameterError, match="L must be a number > 0"):
+        P.parse_assignments(["preset=fast"], presets=P.read_presets(f))
