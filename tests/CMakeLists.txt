@@ -49,8 +49,15 @@ set_tests_properties(sweep.machinery sweep.tiny PROPERTIES LABELS sweep TIMEOUT 
 
 # Scene decks and run_case.sh on a tiny bed (LIGGGHTS runs, about a minute).
 # ROCKSHED_LONG=1 in the environment adds the full reference case.
+# The extremes (test_extremes.py, a few minutes) run as their own test, so
+# that ctest -j2 runs them beside the rest of the scene tests.
 add_test(NAME scene.pytest
   COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
     ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/scene
+      --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-set_tests_properties(scene.pytest PROPERTIES LABELS scene TIMEOUT 1200)
+add_test(NAME scene.extremes
+  COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
+    ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+set_tests_properties(scene.pytest scene.extremes PROPERTIES LABELS scene TIMEOUT 1200)
