@@ -21,6 +21,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 add_library(rockshed_styles STATIC
+  plugin/compute_energy_tangential.cpp
   plugin/fix_damping_local.cpp
   plugin/register_styles.cpp)
 # LIGGGHTS' headers are not warning-clean; SYSTEM keeps -Wall -Wextra for our code.

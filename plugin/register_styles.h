@@ -5,7 +5,8 @@ namespace LAMMPS_NS { class LAMMPS; }
 
 namespace rockshed {
 
-// Adds this project's fix styles to the style table of a LAMMPS instance
+// Adds this project's styles (fix damping/local, compute energy/tangential)
+// to the style tables of a LAMMPS instance
 // created from the stock LIGGGHTS library. Call it after `new LAMMPS(...)`
 // and before any input is read.
 void register_styles(LAMMPS_NS::LAMMPS *lmp);

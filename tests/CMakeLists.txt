@@ -10,13 +10,13 @@ if(NOT _py_ok EQUAL 0)
     "python3-numpy python3-matplotlib python3-pytest (see README.md)")
 endif()
 
-# Unit tests of the damping arithmetic (GoogleTest, milliseconds).
+# Unit tests of the arithmetic of the styles (GoogleTest, milliseconds).
 find_package(GTest REQUIRED)
-add_executable(test_damping_kernel unit/test_damping_kernel.cpp)
-target_link_libraries(test_damping_kernel PRIVATE rockshed_styles GTest::gtest_main)
-target_compile_options(test_damping_kernel PRIVATE -Wall -Wextra)
+add_executable(test_kernels unit/test_damping_kernel.cpp unit/test_energy_tangential_kernel.cpp)
+target_link_libraries(test_kernels PRIVATE rockshed_styles GTest::gtest_main)
+target_compile_options(test_kernels PRIVATE -Wall -Wextra)
 include(GoogleTest)
-gtest_discover_tests(test_damping_kernel TEST_PREFIX "unit." PROPERTIES LABELS unit)
+gtest_discover_tests(test_kernels TEST_PREFIX "unit." PROPERTIES LABELS unit)
 
 # fix damping/local against exact results, one LIGGGHTS check per test.
 foreach(check free_fall oscillator rotation order restart mpi stock bad_input reference extremes)

@@ -2,12 +2,14 @@
 
 LIGGGHTS reports kinetic, potential, elastic and damping energy but not the
 work done by Coulomb sliding, so friction is obtained as what is left over.
-That residual also holds the energy of the tangential springs between
-spheres (no LIGGGHTS 3.8 command sums it) and every numerical error. Friction
-work and spring energy are never negative, so a negative residual is energy
-made by the numerics: that is the check. The residual may fall (the
-tangential springs give back their energy when contacts unload), so its
-largest fall is reported, not judged.
+Unless the drop measured them (energy_tangential=1), that residual also
+holds the energy of the tangential springs between spheres, and it always
+holds every numerical error. Friction work and spring energy are never
+negative, so a negative residual is energy made by the numerics: that is the
+check. Such a residual may fall (the springs give back their energy when
+contacts unload), so its largest fall is reported, not judged. With the
+springs measured, R is friction work plus error, friction work never
+falls, and the largest fall of R is the check.
 """
 
 from dataclasses import dataclass, field
@@ -33,6 +35,15 @@ def is_frictionless(parameters):
         return False
     try:
         return all(float(v) == 0.0 for v in mus.values())
+    except (TypeError, ValueError):
+        return False
+
+
+def tangential_measured(parameters):
+    """True when e_elastic holds the tangential springs between spheres too
+    (the drop ran with energy_tangential=1, compute energy/tangential)."""
+    try:
+        return float(parameters.get("energy_tangential", 0)) == 1.0
     except (TypeError, ValueError):
         return False
 
@@ -82,6 +93,10 @@ def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
         if frictionless:
             definition = "max|R|/E_in (frictionless: R must vanish)"
             err = float(np.max(np.abs(residual))) / e_in
+        elif tangential_measured(parameters):
+            definition = ("max drawdown of R/E_in (frictional, tangential springs measured: "
+                          "R = friction work + numerical error, and friction work never decreases)")
+            err = drawdown
         else:
             definition = ("max(0, -min R)/E_in (frictional: R = friction work + tangential spring "
                           "energy between spheres + numerical error, and only the error can be negative)")

@@ -13,7 +13,7 @@ from .sweeptable import read_table
 
 COLUMNS = ("case", "arguments", "outcome", "diagnosis", "particles", "dt_over_critical", "end",
            "peak_slab_force_N", "max_penetration_m", "energy_balance_error", "energy_balance_definition",
-           "energy_balance_ok", "all_finite", "wall_time_drop_s")
+           "energy_residual_drawdown_rel", "energy_balance_ok", "all_finite", "wall_time_drop_s")
 
 
 def _finite(summary):
@@ -42,11 +42,13 @@ def stability_rows(outdir):
                        max_penetration_m=s.get("max_penetration_m"),
                        energy_balance_error=s.get("energy_balance_error"),
                        energy_balance_definition=s.get("energy_balance_definition"),
+                       energy_residual_drawdown_rel=s.get("energy_residual_drawdown_rel"),
                        energy_balance_ok=s.get("energy_balance_ok"),
                        all_finite=_finite(s),
                        wall_time_drop_s=meta.get("wall_time_drop_s"))
         else:
-            reason = r.reason.splitlines()[0] if r.reason else ""
+            # the reason, without the log lines run_case.sh appends to it
+            reason = r.reason.splitlines()[0].split(" --- last lines of")[0] if r.reason else ""
             refused = "must be" in reason or "refused" in reason or "stable limit" in reason
             row.update(outcome="refused" if refused else ("stopped" if r.status == "failed" else r.status),
                        diagnosis=reason)
@@ -67,7 +69,7 @@ def write_outputs(outdir):
         for r in rows:
             w.writerow({k: _fmt(r.get(k)) for k in COLUMNS})
     shown = ("case", "arguments", "outcome", "particles", "dt_over_critical", "end", "peak_slab_force_N",
-             "max_penetration_m", "energy_balance_error", "diagnosis")
+             "max_penetration_m", "energy_balance_error", "energy_residual_drawdown_rel", "diagnosis")
     lines = ["| " + " | ".join(shown) + " |", "|" + "---|" * len(shown)]
     for r in rows:
         lines.append("| " + " | ".join(_fmt(r.get(k)).replace("|", "/") for k in shown) + " |")

@@ -56,6 +56,12 @@ def test_a_falling_residual_is_reported_not_judged(tmp_path):
     # The fall is 2 kJ less the friction work of the one output interval it spans.
     assert b.energy_residual_drawdown_rel == pytest.approx(2000.0 / imp.energy_input(), rel=0.02)
     assert b.energy_balance_error == 0.0 and b.ok
+    # with the tangential springs measured (energy_tangential=1), R is
+    # friction work alone, and its fall is an error
+    tm = budget(tmp_path, synthetic.Impact(energy_glitch=(0.03, 2000.0),
+                                           params={"mu_soil": 0.7, "energy_tangential": 1}))
+    assert tm.energy_balance_error == pytest.approx(2000.0 / imp.energy_input(), rel=0.02) and not tm.ok
+    assert "drawdown" in tm.energy_balance_definition
     # without friction the same 2 kJ is an error
     fl = budget(tmp_path, synthetic.Impact(energy_glitch=(0.03, 2000.0), f_damp=1.0,
                                            params={"mu_soil": 0.0, "mu_block": 0.0}))

@@ -125,25 +125,15 @@ def test_sphere_through_a_side_wall_is_diagnosed(tiny, tmp_path):
     assert "reduce dt" in out
 
 
-def test_falling_residual_is_the_tangential_spring_energy(tmp_path, cache):
-    """With friction 2 the residual R (friction work + tangential spring
-    energy between spheres + error) falls while contacts unload. Measured
-    from the contact dumps (debug_pairs), the tangential spring energy E_t
-    accounts for that fall: R - E_t, the friction work alone, stays
-    non-negative and never falls by more than the scheme's error."""
-    out = tmp_path / "mu2_pairs"
-    run_case(out, _args(TINY_BED, BLOCK, ["h=1", "t_max=0.06", "mu_soil=2", "mu_slab=2", "mu_block=2",
-                                          "debug_pairs=20"]), cache)
-    meta = json.loads((out / "metadata.json").read_text())
+def _dump_tangential_energy(out, meta, ts):
+    """(rows of the time series, E_t) at the contact dumps (debug_pairs):
+    sum over listed contacts of |Ft|^2 / (2 kt), Ft = force minus its part
+    along the line of centres, computed here from the dumped numbers."""
     p = meta["parameters"]
     # PFC series convention (derived.lmp): soil-soil and soil-block tangential stiffness
     kt_ss = p["ks"] * p["ks"] / (2 * p["ks"])
     kt_sb = p["ks"] * p["ks_block"] / (p["ks"] + p["ks_block"])
     assert kt_ss == kt_sb  # one stiffness for every sphere contact, so no types needed
-    ts, _ = read_table(out / "raw" / "timeseries.txt")
-    e = ts["ke_block"] + ts["ke_soil"] + ts["pe_block"] + ts["pe_soil"] + ts["e_elastic"]
-    r = e[0] - e - ts["e_damp"]
-    e_in = ts["ke_block"][0] + (ts["pe_block"][0] - ts["pe_block"][-1]) + (ts["pe_soil"][0] - ts["pe_soil"][-1])
     rows, e_t = [], []
     for f in sorted((out / "raw").glob("pairs.*.txt"), key=lambda f: int(f.name.split(".")[1])):
         step = int(f.name.split(".")[1])
@@ -157,12 +147,110 @@ def test_falling_residual_is_the_tangential_spring_energy(tmp_path, cache):
         ft = fc - (fc * n).sum(1)[:, None] * n
         rows.append(k)
         e_t.append(float((ft * ft).sum()) / (2 * kt_ss))
+    return rows, np.array(e_t)
+
+
+def _fall(y):
+    return float(np.max(np.maximum.accumulate(y) - y))
+
+
+MU2 = ["h=1", "t_max=0.06", "mu_soil=2", "mu_slab=2", "mu_block=2", "debug_pairs=20"]
+
+
+def test_falling_residual_is_the_tangential_spring_energy(tmp_path, cache):
+    """With friction 2 the residual R (friction work + tangential spring
+    energy between spheres + error) falls while contacts unload. Measured
+    from the contact dumps (debug_pairs), the tangential spring energy E_t
+    accounts for that fall: R - E_t, the friction work alone, stays
+    non-negative and never falls by more than the scheme's error."""
+    out = tmp_path / "mu2_pairs"
+    run_case(out, _args(TINY_BED, BLOCK, MU2), cache)
+    meta = json.loads((out / "metadata.json").read_text())
+    ts, _ = read_table(out / "raw" / "timeseries.txt")
+    e = ts["ke_block"] + ts["ke_soil"] + ts["pe_block"] + ts["pe_soil"] + ts["e_elastic"]
+    r = e[0] - e - ts["e_damp"]
+    e_in = ts["ke_block"][0] + (ts["pe_block"][0] - ts["pe_block"][-1]) + (ts["pe_soil"][0] - ts["pe_soil"][-1])
+    rows, e_t = _dump_tangential_energy(out, meta, ts)
     assert len(rows) >= 50
     r_s = r[rows]
-    friction = r_s - np.array(e_t)
-    fall = lambda y: float(np.max(np.maximum.accumulate(y) - y))  # noqa: E731
-    assert max(e_t) > 0.01 * e_in                 # the springs do hold energy
-    assert fall(r_s) > 0.003 * e_in               # and R falls when they give it back
-    assert fall(friction) < 0.3 * fall(r_s)       # the fall is their energy ...
-    assert fall(friction) < 1e-3 * e_in           # ... up to the scheme's error
+    friction = r_s - e_t
+    assert e_t.max() > 0.01 * e_in                 # the springs do hold energy
+    assert _fall(r_s) > 0.003 * e_in               # and R falls when they give it back
+    assert _fall(friction) < 0.3 * _fall(r_s)      # the fall is their energy ...
+    assert _fall(friction) < 1e-3 * e_in           # ... up to the scheme's error
     assert friction.min() > -1e-3 * e_in
+
+
+def test_compute_energy_tangential_is_exact_and_closes_the_budget(tmp_path, cache):
+    """energy_tangential=1: compute energy/tangential equals the sum over the
+    dumped contacts (to round-off), e_elastic holds it, and with it the
+    frictional budget is judged by the fall of R, which stays within 1e-3."""
+    out = tmp_path / "mu2_et"
+    run_case(out, _args(TINY_BED, BLOCK, MU2, ["energy_tangential=1"]), cache)
+    meta = json.loads((out / "metadata.json").read_text())
+    ts, _ = read_table(out / "raw" / "timeseries.txt")
+    et, units = read_table(out / "raw" / "energy_tangential.txt")
+    assert units["e_elastic_tangential"] == "J"
+    assert np.array_equal(et["time"], ts["time"])
+    rows, e_dump = _dump_tangential_energy(out, meta, ts)
+    assert len(rows) >= 50
+    assert np.allclose(et["e_elastic_tangential"][rows], e_dump, rtol=1e-9, atol=1e-9)
+    summary = json.loads((out / "summary.json").read_text())
+    assert "drawdown" in summary["energy_balance_definition"]
+    assert summary["energy_balance_ok"] and summary["energy_balance_error"] < 1e-3
+    # the same run without the compute: the same trajectory, e_elastic less E_t
+    plain = tmp_path / "mu2_plain"
+    run_case(plain, _args(TINY_BED, BLOCK, MU2), cache)
+    tp, _ = read_table(plain / "raw" / "timeseries.txt")
+    assert np.array_equal(tp["block_z"], ts["block_z"])
+    assert np.allclose(ts["e_elastic"] - tp["e_elastic"], et["e_elastic_tangential"], rtol=1e-12, atol=1e-9)
+
+
+def test_compute_energy_tangential_on_two_ranks(tiny, cache, tmp_path):
+    """Every contact counted once over the ranks: on 2 ranks the compute
+    equals the sum over the dumped contacts, each listed once.
+    (The 2-rank energy is not the 1-rank one: LIGGGHTS 3.8 drops the
+    tangential history of a contact across the rank boundary when it reads
+    a bed built on 1 rank; on this bed 1 contact of 605, see
+    docs/compute_energy_tangential.md.)"""
+    out = tmp_path / "r2"
+    run_case(out, _args(TINY_BED, BLOCK, ["h=1", "t_max=0.01", "energy_tangential=1", "debug_pairs=12", "np=2"]),
+             cache)
+    meta = json.loads((out / "metadata.json").read_text())
+    ts, _ = read_table(out / "raw" / "timeseries.txt")
+    et, _ = read_table(out / "raw" / "energy_tangential.txt")
+    rows, e_dump = _dump_tangential_energy(out, meta, ts)
+    assert len(rows) >= 10 and e_dump.max() > 0
+    assert np.allclose(et["e_elastic_tangential"][rows], e_dump, rtol=1e-9, atol=1e-12)
+    for f in (out / "raw").glob("pairs.*.txt"):
+        ids = np.loadtxt(f, skiprows=9, ndmin=2)[:, 6:8].astype(int)
+        assert len({tuple(sorted(r)) for r in ids}) == len(ids), f"{f.name}: a contact listed twice"
+
+
+BAD_COMPUTES = [
+    ("compute e_t all energy/tangential", "takes one argument"),
+    ("compute e_t all energy/tangential nope", "no compute with ID 'nope'"),
+    ("compute tt all temp\ncompute e_t all energy/tangential tt", "is of style temp, not pair/gran/local"),
+    ("compute p2 all pair/gran/local id delta\ncompute e_t all energy/tangential p2",
+     "needs the keywords id and force"),
+]
+
+
+@pytest.mark.parametrize("lines, words", BAD_COMPUTES)
+def test_compute_energy_tangential_bad_input(tiny, tmp_path, lines, words):
+    deck = tmp_path / "bad.lmp"
+    deck.write_text(f"""variable inputs index {REPO / 'inputs'}
+include ${{inputs}}/defaults.lmp
+include ${{inputs}}/lib/setup.lmp
+read_restart {tiny.meta['bed']['path']}/bed.restart
+include ${{inputs}}/lib/derived.lmp
+include ${{inputs}}/lib/contact.lmp
+{lines}
+thermo_style custom step c_e_t
+run 0
+""")
+    p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
+                       capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    out = p.stdout + p.stderr
+    assert p.returncode != 0 or "ERROR" in out
+    assert f"ERROR: Compute energy/tangential" in out and words in out, out[-1500:]
