@@ -61,3 +61,8 @@ add_test(NAME scene.extremes
     ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(scene.pytest scene.extremes PROPERTIES LABELS scene TIMEOUT 1200)
+# The long tests first, so that ctest -j2 on a fresh build (no timing data
+# yet) does not leave one of them running alone at the end.
+set_tests_properties(scene.extremes PROPERTIES COST 300)
+set_tests_properties(scene.pytest PROPERTIES COST 200)
+set_tests_properties(sweep.tiny PROPERTIES COST 100)

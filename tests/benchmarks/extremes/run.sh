@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Stability at the extremes, full-size scene (issue 6; a benchmark, not a
-# test: about 20 minutes of two cores).
+# test: 30 minutes of two cores here, 20 of them the frictionless bed that
+# gives up after settle_tmax).
 #
 #   tests/benchmarks/extremes/run.sh OUTDIR [-j JOBS]
 #
