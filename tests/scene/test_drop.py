@@ -145,7 +145,7 @@ def test_normal_elastic_energy_is_exact(tmp_path, cache):
     assert worst < 1e-6
 
 
-@pytest.mark.parametrize("alpha_soil, alpha_block", [(0.0, 0.0), (0.3, 0.05)])
+@pytest.mark.parametrize("alpha_soil, alpha_block", [(0.0, 0.0), (0.3, 0.05), (1.0, 1.0)])
 def test_energy_budget_closes_without_friction(tmp_path, alpha_soil, alpha_block):
     """Frictionless: every term is measured (e_damp by damping/local), R must
     vanish, undamped and damped. The bed is only roughly settled (loose
