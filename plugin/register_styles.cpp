@@ -38,35 +38,28 @@ using LAMMPS_NS::Fix;
 using LAMMPS_NS::LAMMPS;
 using LAMMPS_NS::Modify;
 
-// Same signature as Modify's private FixCreator typedef.
+// Same signatures as Modify's private FixCreator and ComputeCreator typedefs.
 typedef Fix *(*FixCreator)(LAMMPS *, int, char **);
-typedef std::map<std::string, FixCreator> *Modify::*FixMapMember;
-
-struct FixMapTag {
-  friend FixMapMember fix_map_member(FixMapTag);
-};
-
-template <FixMapMember M>
-struct FixMapAccess {
-  friend FixMapMember fix_map_member(FixMapTag) { return M; }
-};
-
-template struct FixMapAccess<&Modify::fix_map>;
-
-// The same for the computes' map (Modify::ComputeCreator).
 typedef Compute *(*ComputeCreator)(LAMMPS *, int, int, char **);
-typedef std::map<std::string, ComputeCreator> *Modify::*ComputeMapMember;
 
+// One tag per private member: its type, and the friend that returns a
+// pointer to it once MemberAccess has been instantiated with that member.
+struct FixMapTag {
+  typedef std::map<std::string, FixCreator> *Modify::*type;
+  friend type member(FixMapTag);
+};
 struct ComputeMapTag {
-  friend ComputeMapMember compute_map_member(ComputeMapTag);
+  typedef std::map<std::string, ComputeCreator> *Modify::*type;
+  friend type member(ComputeMapTag);
 };
 
-template <ComputeMapMember M>
-struct ComputeMapAccess {
-  friend ComputeMapMember compute_map_member(ComputeMapTag) { return M; }
+template <class Tag, typename Tag::type M>
+struct MemberAccess {
+  friend typename Tag::type member(Tag) { return M; }
 };
 
-template struct ComputeMapAccess<&Modify::compute_map>;
+template struct MemberAccess<FixMapTag, &Modify::fix_map>;
+template struct MemberAccess<ComputeMapTag, &Modify::compute_map>;
 
 template <class T>
 Fix *create_fix(LAMMPS *lmp, int narg, char **arg)
@@ -84,9 +77,8 @@ Compute *create_compute(LAMMPS *lmp, int iarg, int narg, char **arg)
 
 void rockshed::register_styles(LAMMPS *lmp)
 {
-  std::map<std::string, FixCreator> &fix_map = *(lmp->modify->*fix_map_member(FixMapTag()));
+  std::map<std::string, FixCreator> &fix_map = *(lmp->modify->*member(FixMapTag()));
   fix_map["damping/local"] = &create_fix<LAMMPS_NS::FixDampingLocal>;
-  std::map<std::string, ComputeCreator> &compute_map =
-      *(lmp->modify->*compute_map_member(ComputeMapTag()));
+  std::map<std::string, ComputeCreator> &compute_map = *(lmp->modify->*member(ComputeMapTag()));
   compute_map["energy/tangential"] = &create_compute<LAMMPS_NS::ComputeEnergyTangential>;
 }
