@@ -29,37 +29,32 @@ foreach(check free_fall oscillator rotation order restart mpi stock bad_input re
   set_tests_properties(damping.${check} PROPERTIES LABELS damping TIMEOUT 600)
 endforeach()
 
+# One pytest run as one CTest test, with the driver under test in
+# LIGGGHTS_PFC (the tests that run LIGGGHTS read it; the others ignore it).
+function(add_pytest name)
+  add_test(NAME ${name}
+    COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
+      ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${ARGN}
+    WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+endfunction()
+
 # Post-processing (pytest on synthetic run folders, seconds).
-add_test(NAME post.pytest
-  COMMAND ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/python
-  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_pytest(post.pytest ${PROJECT_SOURCE_DIR}/tests/python)
 set_tests_properties(post.pytest PROPERTIES LABELS post TIMEOUT 600)
 
 # Sweeps: the machinery with a stand-in for run_case.sh (seconds), and a tiny
 # real sweep on the tiny bed (half a minute).
-add_test(NAME sweep.machinery
-  COMMAND ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider
-    ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_machinery.py
-  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-add_test(NAME sweep.tiny
-  COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
-    ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_real.py
-  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_pytest(sweep.machinery ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_machinery.py)
+add_pytest(sweep.tiny ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_real.py)
 set_tests_properties(sweep.machinery sweep.tiny PROPERTIES LABELS sweep TIMEOUT 1200)
 
 # Scene decks and run_case.sh on a tiny bed (LIGGGHTS runs, about a minute).
 # ROCKSHED_LONG=1 in the environment adds the full reference case.
-# The extremes (test_extremes.py, a few minutes) run as their own test, so
+# The extremes (test_extremes.py, two minutes) run as their own test, so
 # that ctest -j2 runs them beside the rest of the scene tests.
-add_test(NAME scene.pytest
-  COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
-    ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/scene
-      --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py
-  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-add_test(NAME scene.extremes
-  COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
-    ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py
-  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+add_pytest(scene.pytest ${PROJECT_SOURCE_DIR}/tests/scene
+  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py)
+add_pytest(scene.extremes ${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py)
 set_tests_properties(scene.pytest scene.extremes PROPERTIES LABELS scene TIMEOUT 1200)
 # The long tests first, so that ctest -j2 on a fresh build (no timing data
 # yet) does not leave one of them running alone at the end.

@@ -40,6 +40,17 @@ def _overlay(ax, series, quantity, scale=1.0):
     return n
 
 
+def _time_axes(ax, a, series, quantity, ylabel, scale=1.0):
+    """What every curve against time gets: the experimental overlay of its
+    quantity, the time axis, the y label, a grid and a legend (if any)."""
+    _overlay(ax, series, quantity, scale)
+    ax.set_xlabel(_time_label(a))
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize=8)
+
+
 def fig_penetration(a, out, series):
     fig, axes = new_figure()
     ax = axes[0, 0]
@@ -52,13 +63,8 @@ def fig_penetration(a, out, series):
     if np.isfinite(s["max_penetration_m"]):
         ax.plot(_tau_ms(a, s["time_of_max_penetration_s"]), s["max_penetration_m"], "v", color="C3",
                 label=f"maximum {s['max_penetration_m']:.3f} m")
-    _overlay(ax, series, "penetration")
-    ax.set_xlabel(_time_label(a))
-    ax.set_ylabel("penetration below first-contact height [m]")
+    _time_axes(ax, a, series, "penetration", "penetration below first-contact height [m]")
     ax.invert_yaxis()
-    ax.grid(alpha=0.3)
-    if ax.get_legend_handles_labels()[0]:
-        ax.legend(fontsize=8)
     return finish(fig, out / "penetration.png", "Block penetration (seed Fig. 6)", run_caption(a.run.metadata))
 
 
@@ -71,11 +77,7 @@ def fig_slab_load(a, out, series):
     s = a.scalars
     ax.plot(_tau_ms(a, s["time_of_peak_slab_force_s"]), s["peak_slab_force_N"] / 1e3, "^", color="C3",
             label=f"peak {s['peak_slab_force_N'] / 1e3:.1f} kN")
-    _overlay(ax, series, "slab_force", 1e-3)
-    ax.set_xlabel(_time_label(a))
-    ax.set_ylabel("slab force [kN]")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    _time_axes(ax, a, series, "slab_force", "slab force [kN]", 1e-3)
     return finish(fig, out / "slab_load.png", "Slab load (seed Fig. 7)", run_caption(a.run.metadata))
 
 
@@ -86,11 +88,7 @@ def fig_velocity(a, out, series):
     if np.isfinite(a.t_rest):
         ax.axvline(_tau_ms(a, a.t_rest), color="C3", ls=":", lw=1,
                    label=f"block stops descending: impact duration {a.scalars['impact_duration_s'] * 1e3:.1f} ms")
-    _overlay(ax, series, "block_velocity")
-    ax.set_xlabel(_time_label(a))
-    ax.set_ylabel("block vertical velocity [m/s] (up positive)")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    _time_axes(ax, a, series, "block_velocity", "block vertical velocity [m/s] (up positive)")
     return finish(fig, out / "block_velocity.png", "Block velocity (seed Fig. 8)", run_caption(a.run.metadata))
 
 

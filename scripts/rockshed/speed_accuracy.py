@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputFileError
+from .sweep import collect
 
 METRICS = (("peak_slab_force_N", "peak slab load"),
            ("peak_block_force_N", "peak block force"),
@@ -57,25 +58,19 @@ def parse_case_name(name):
 
 
 def load_cases(outdir):
-    """[{name, setting, value, seed, status, reason, metrics..., wall times}]"""
+    """[{name, setting, value, seed, status, reason, metrics..., wall times}]
+    of the benchmark's case folders, read by sweep.collect (status from
+    DONE/FAILED, checked metadata)."""
     out = []
-    for d in sorted(Path(outdir).iterdir()):
-        parsed = parse_case_name(d.name) if d.is_dir() else None
+    for r in collect(outdir):
+        parsed = parse_case_name(r.name)
         if parsed is None:
             continue
         setting, value, seed = parsed
-        rec = {"name": d.name, "setting": setting, "value": value, "seed": seed}
-        if (d / "FAILED").exists():
-            rec.update(status="failed", reason=(d / "FAILED").read_text().splitlines()[0])
-        elif not (d / "DONE").exists():
-            rec.update(status="missing", reason="no DONE (not run, or interrupted)")
-        else:
-            try:
-                summary = json.loads((d / "summary.json").read_text())
-                meta = json.loads((d / "metadata.json").read_text())
-            except (OSError, ValueError) as exc:
-                raise InputFileError(d, f"unreadable summary.json or metadata.json ({exc})")
-            rec.update(status="done", reason="")
+        rec = {"name": r.name, "setting": setting, "value": value, "seed": seed,
+               "status": r.status, "reason": r.reason}
+        if r.status == "done":
+            summary, meta = r.summary, r.metadata
             for key, _ in METRICS:
                 rec[key] = float(summary[key])
             rec["particles"] = int(summary["particles"])
@@ -115,9 +110,9 @@ def analyse(cases):
                   key=lambda k: (list(SETTINGS).index(k[0]), k[1] if k[1] is not None else 0.0))
     rows = []
 
-    def row(setting, value, group, label_setting):
-        label, ref_value, same_bed = SETTINGS[label_setting]
-        r = {"setting": label_setting, "label": label,
+    def row(setting, value, group):
+        label, ref_value, same_bed = SETTINGS[setting]
+        r = {"setting": setting, "label": label,
              "value": value if value is not None else "",
              "seeds": " ".join(sorted(c["seed"] for c in group)), "n": len(group),
              "particles": _mean([c["particles"] for c in group]),
@@ -150,8 +145,9 @@ def analyse(cases):
             group = ref if (value == ref_value and ref_value is not None) else _group(cases, setting, value)
             if not group:
                 continue
-            rows.append(row(setting, value, group, setting))
-    reference = row("ref", None, ref, "dt")
+            rows.append(row(setting, value, group))
+    # the reference: the dt curve's row at the reference step, relabelled
+    reference = row("dt", None, ref)
     reference.update(setting="reference", label="reference (defaults)", value="")
     rows.insert(0, reference)
     return rows, notes, {"converged": conv_mean, "ref_wall_drop_s": ref_drop, "ref_wall_bed_s": ref_bed,

@@ -21,7 +21,8 @@ def make_case(root, name, slab, block, pen, drop_s, bed_s, particles=5800, faile
         "peak_slab_force_N": slab, "peak_block_force_N": block, "max_penetration_m": pen,
         "particles": particles, "dt_s": 4e-5, "energy_balance_error": 1e-4}))
     (d / "metadata.json").write_text(json.dumps({
-        "wall_time_drop_s": drop_s, "bed": {"wall_time_s": bed_s}, "preset": "reference", "seed": 1}))
+        "wall_time_drop_s": drop_s, "bed": {"wall_time_s": bed_s}, "preset": "reference", "seed": 1,
+        "dt_s": 4e-5, "block_mass_kg": 500.0, "parameters": {}}))
     (d / "DONE").write_text("x\n")
 
 
