@@ -119,7 +119,7 @@ def test_sphere_through_a_side_wall_is_diagnosed(tiny, tmp_path):
                         "-var", "blowup", "1e30", "-var", "t_max", "0.01", "-var", "vtk", "0",
                         "-var", "seed_psd", str(int(tiny.meta["seed_size_classes"])), "-log", "none"]
                        + sum((["-var", a.split("=")[0], a.split("=")[1]] for a in BLOCK), []),
-                       capture_output=True, text=True, timeout=300, cwd=tmp_path)
+                       capture_output=True, text=True, errors="replace", timeout=300, cwd=tmp_path)
     out = p.stdout + p.stderr
     assert "ROCKSHED-ERROR: unstable at t =" in out and "went through a side wall" in out, out[-2000:]
     assert "reduce dt" in out
@@ -250,7 +250,7 @@ thermo_style custom step c_e_t
 run 0
 """)
     p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
-                       capture_output=True, text=True, timeout=120, cwd=tmp_path)
+                       capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
     out = p.stdout + p.stderr
     assert p.returncode != 0 or "ERROR" in out
     assert f"ERROR: Compute energy/tangential" in out and words in out, out[-1500:]
