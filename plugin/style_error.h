@@ -1,0 +1,45 @@
+/* ----------------------------------------------------------------------
+   One error path for the project's LIGGGHTS styles.
+
+   Error::all in LIGGGHTS 3.8 builds its "special message" in a temporary
+   std::string and prints the buffer after the string is destroyed, so about
+   one error in five ends in a line of garbage. style_fail prints the
+   formatted message itself on rank 0 (screen and log, as Error::all does),
+   then stops through Error::done. Like Error::all, every rank must call it.
+
+   Header-only, so that each style stays a drop-in pair of files plus this
+   one for an upstream source build.
+------------------------------------------------------------------------- */
+
+#ifndef LMP_ROCKSHED_STYLE_ERROR_H
+#define LMP_ROCKSHED_STYLE_ERROR_H
+
+#include <cstdarg>
+#include <cstdio>
+
+#include "comm.h"
+#include "error.h"
+#include "lammps.h"
+
+namespace LAMMPS_NS {
+
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+inline void style_fail(LAMMPS *lmp, const char *fmt, ...)
+{
+  char msg[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof(msg), fmt, ap);
+  va_end(ap);
+  if (lmp->comm->me == 0) {
+    if (lmp->screen) fprintf(lmp->screen, "ERROR: %s\n", msg);
+    if (lmp->logfile) fprintf(lmp->logfile, "ERROR: %s\n", msg);
+  }
+  lmp->error->done();
+}
+
+}  // namespace LAMMPS_NS
+
+#endif
