@@ -27,6 +27,7 @@
 #include "error.h"
 #include "fix_property_global.h"
 #include "modify.h"
+#include "style_error.h"
 #include "update.h"
 
 using namespace LAMMPS_NS;
@@ -38,12 +39,9 @@ ComputeEnergyTangential::ComputeEnergyTangential(LAMMPS *lmp, int &iarg, int nar
   kt_(NULL),
   ntypes_(0)
 {
-  if (narg != iarg + 1) {
-    char msg[256];
-    snprintf(msg, sizeof(msg), "Compute energy/tangential takes one argument, the ID of a compute "
-             "pair/gran/local with the keywords id and force; got %d", narg - iarg);
-    fail(msg);
-  }
+  if (narg != iarg + 1)
+    style_fail(lmp, "Compute energy/tangential takes one argument, the ID of a compute "
+               "pair/gran/local with the keywords id and force; got %d", narg - iarg);
   pgl_id_ = new char[strlen(arg[iarg]) + 1];
   strcpy(pgl_id_, arg[iarg]);
   scalar_flag = 1;
@@ -55,46 +53,26 @@ ComputeEnergyTangential::~ComputeEnergyTangential()
   delete[] pgl_id_;
 }
 
-void ComputeEnergyTangential::fail(const char *msg)
-{
-  // Error::all prints garbage after some messages in LIGGGHTS 3.8 (see
-  // fix_damping_local.cpp); print the message ourselves, then stop.
-  if (comm->me == 0) {
-    if (screen) fprintf(screen, "ERROR: %s\n", msg);
-    if (logfile) fprintf(logfile, "ERROR: %s\n", msg);
-  }
-  error->done();
-}
-
 void ComputeEnergyTangential::init()
 {
-  char msg[512];
   int icompute = modify->find_compute(pgl_id_);
-  if (icompute < 0) {
-    snprintf(msg, sizeof(msg), "Compute energy/tangential %s: no compute with ID '%s' (define "
-             "'compute %s all pair/gran/local id force' before it)", id, pgl_id_, pgl_id_);
-    fail(msg);
-  }
+  if (icompute < 0)
+    style_fail(lmp, "Compute energy/tangential %s: no compute with ID '%s' (define "
+               "'compute %s all pair/gran/local id force' before it)", id, pgl_id_, pgl_id_);
   Compute *c = modify->compute[icompute];
-  if (strcmp(c->style, "pair/gran/local") != 0) {
-    snprintf(msg, sizeof(msg), "Compute energy/tangential %s: compute '%s' is of style %s, not "
-             "pair/gran/local", id, pgl_id_, c->style);
-    fail(msg);
-  }
+  if (strcmp(c->style, "pair/gran/local") != 0)
+    style_fail(lmp, "Compute energy/tangential %s: compute '%s' is of style %s, not "
+               "pair/gran/local", id, pgl_id_, c->style);
   pgl_ = static_cast<ComputePairGranLocal *>(c);
-  if (pgl_->offset_id1() < 0 || pgl_->offset_f() < 0) {
-    snprintf(msg, sizeof(msg), "Compute energy/tangential %s: compute pair/gran/local '%s' needs "
-             "the keywords id and force", id, pgl_id_);
-    fail(msg);
-  }
+  if (pgl_->offset_id1() < 0 || pgl_->offset_f() < 0)
+    style_fail(lmp, "Compute energy/tangential %s: compute pair/gran/local '%s' needs "
+               "the keywords id and force", id, pgl_id_);
   ntypes_ = atom->ntypes;
   Fix *f = modify->find_fix_property("kt", "property/global", "peratomtypepair", ntypes_, ntypes_,
                                      style, false);
-  if (!f) {
-    snprintf(msg, sizeof(msg), "Compute energy/tangential %s: no 'fix property/global kt "
-             "peratomtypepair %d ...' (the tangential stiffness of hooke/stiffness)", id, ntypes_);
-    fail(msg);
-  }
+  if (!f)
+    style_fail(lmp, "Compute energy/tangential %s: no 'fix property/global kt "
+               "peratomtypepair %d ...' (the tangential stiffness of hooke/stiffness)", id, ntypes_);
   kt_ = static_cast<FixPropertyGlobal *>(f)->get_array();
 }
 
@@ -130,12 +108,9 @@ double ComputeEnergyTangential::compute_scalar()
   }
   int missing_all = 0;
   MPI_Allreduce(&missing, &missing_all, 1, MPI_INT, MPI_SUM, world);
-  if (missing_all > 0) {
-    char msg[256];
-    snprintf(msg, sizeof(msg), "Compute energy/tangential %s: %d contacts name spheres this rank "
-             "does not hold (atom map); LIGGGHTS needs atom_modify map array", id, missing_all);
-    fail(msg);
-  }
+  if (missing_all > 0)
+    style_fail(lmp, "Compute energy/tangential %s: %d contacts name spheres this rank "
+               "does not hold (atom map); LIGGGHTS needs atom_modify map array", id, missing_all);
   MPI_Allreduce(&e, &scalar, 1, MPI_DOUBLE, MPI_SUM, world);
   return scalar;
 }

@@ -60,7 +60,6 @@ class ComputeEnergyTangential : public Compute {
   class ComputePairGranLocal *pgl_;
   double const *const *kt_;      // kt[itype-1][jtype-1]
   int ntypes_;
-  void fail(const char *msg);
 };
 
 }  // namespace LAMMPS_NS
