@@ -18,11 +18,24 @@ target_compile_options(test_kernels PRIVATE -Wall -Wextra)
 include(GoogleTest)
 gtest_discover_tests(test_kernels TEST_PREFIX "unit." PROPERTIES LABELS unit)
 
+# The same styles without the AVX2 variants of the damping kernels, for the
+# bit-for-bit check damping.clones (the scalar variant never runs otherwise
+# on an AVX2 processor).
+get_target_property(_styles_src rockshed_styles SOURCES)
+list(TRANSFORM _styles_src PREPEND ${PROJECT_SOURCE_DIR}/)
+add_executable(liggghts-pfc-noclones ${PROJECT_SOURCE_DIR}/plugin/main.cpp ${_styles_src})
+target_compile_definitions(liggghts-pfc-noclones PRIVATE DAMPING_LOCAL_NO_TARGET_CLONES)
+target_include_directories(liggghts-pfc-noclones SYSTEM PRIVATE ${LIGGGHTS_INCLUDE_DIR})
+target_include_directories(liggghts-pfc-noclones PRIVATE ${PROJECT_SOURCE_DIR}/plugin)
+target_link_libraries(liggghts-pfc-noclones PRIVATE ${LIGGGHTS_LIBRARY} MPI::MPI_CXX)
+
 # fix damping/local against exact results, one LIGGGHTS check per test.
-foreach(check free_fall oscillator rotation order restart mpi stock bad_input reference extremes)
+foreach(check free_fall oscillator rotation order restart mpi stock bad_input reference extremes
+    edits deletion refusals clones)
   add_test(NAME damping.${check}
     COMMAND ${ROCKSHED_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/damping/damping_checks.py ${check}
       --exe $<TARGET_FILE:liggghts-pfc>
+      --scalar-exe $<TARGET_FILE:liggghts-pfc-noclones>
       --stock ${LIGGGHTS_STOCK_EXECUTABLE}
       --mpiexec ${MPIEXEC_EXECUTABLE}
       --workdir ${CMAKE_CURRENT_BINARY_DIR}/damping/${check})

@@ -4,12 +4,14 @@
 One check per CTest test:
 
     damping_checks.py CHECK --exe build/liggghts-pfc [--stock /usr/bin/liggghts]
-                      [--mpiexec mpirun] [--workdir DIR] [--regenerate]
+                      [--scalar-exe EXE] [--mpiexec mpirun] [--workdir DIR] [--regenerate]
 
 Each check runs small decks from decks/ with the project's executable and
 compares what they print with a closed-form result (free fall, linear
-oscillator, sliding spin), with another run that must agree (fix order,
-restart, MPI ranks, stock LIGGGHTS), or with stored reference data
+oscillator, sliding spin, state edited between runs, a deleted sphere), with
+another run that must agree (fix order, restart, MPI ranks, stock LIGGGHTS,
+the build without AVX2 variants), with the errors it must give (bad input,
+refusals at a run), or with stored reference data
 (reference/, rewritten by --regenerate). Tolerances are stated where they are
 used, with the reason for their size.
 """
@@ -55,6 +57,7 @@ class Runner:
     def __init__(self, args):
         self.exe = os.path.abspath(args.exe)
         self.stock = args.stock
+        self.scalar_exe = args.scalar_exe
         self.mpiexec = args.mpiexec
         self.workdir = args.workdir
         self.count = 0
@@ -521,6 +524,175 @@ def check_extremes(runner):
            % (v_one[1], result_line(r_none)[1]))
 
 
+# ---------------------------------------------------------------------------
+# state edited between runs
+
+
+def two_runs(runner, edit, v0, n1, tag):
+    deck = os.path.join(DECKS, "edits.lmp")
+    _, proc = runner.run(deck, [("edit", edit), ("v0", v0), ("n1", n1)], tag=tag)
+    first = [l for l in proc.stdout.splitlines() if l.startswith("FIRST ")]
+    if not first:
+        raise CheckFailed("no FIRST line in the output of %s" % tag)
+    return np.array([float(v) for v in first[0].split()[1:]]), result_line(proc)
+
+
+def check_edits(runner):
+    """An edit of an atom's state between two runs: the second run damps that
+    atom with the signs of its velocity now, not with the signs kept from the
+    first run (a falling sphere thrown upwards must be held back by (1 + a));
+    without an edit the kept signs continue the first run exactly."""
+    a, dt, mg = 0.3, 1e-3, MASS * G
+    for edit, name in ((1, "velocity all set 0 0 5"), (2, "set atom 1 vz 5")):
+        (vz1, z1, e1), (vz2, z2, e2) = two_runs(runner, edit, -1.0, 100, "edits_%d" % edit)
+        exact = 5.0 - (1 + a) * G * dt
+        expect(abs(vz2 - exact) < ROUNDOFF, "falling 100 steps, then %s, 1 step: vz = 5 - (1+a) "
+               "g dt = %.9f (got %.9f)" % (name, exact, vz2))
+        # Thrown upwards: the damping holds it back over the whole step.
+        expect(abs((e2 - e1) - a * mg * (z2 - z1)) < ROUNDOFF * mg,
+               "%s: f_ID grows by a m g dz over the step (%.3e J)" % (name, e2 - e1))
+
+    # Thrown upwards, 50 steps: the half-step velocity of the last step is > 0
+    # and the on-step one < 0 (apex in the last half step), so kept and fresh
+    # signs differ. An edit that leaves v alone still makes a fresh start.
+    v0, n1 = 0.634, 50
+    (vz1, _, _), (vz_none, _, _) = two_runs(runner, 0, v0, n1, "edits_none")
+    expect(vz1 < 0 < vz1 + (1 + a) * G * dt / 2, "control: apex in the last half step of the "
+           "first run (on-step vz = %.6f)" % vz1)
+    _, proc = runner.run(os.path.join(DECKS, "edits.lmp"),
+                         [("v0", v0), ("n1", n1 + 1), ("n2", 0)], tag="edits_one_run")
+    one = [float(v) for v in proc.stdout.split("FIRST ")[1].split()[:1]][0]
+    expect(vz_none == one, "no edit: %d + 1 steps = %d steps in one run, bit for bit (vz = %.17g)"
+           % (n1, n1 + 1, vz_none))
+    for edit, name in ((3, "displace_atoms all move 1 0 0"), (4, "set atom 1 omegax 5")):
+        (vz1, _, _), (vz2, _, _) = two_runs(runner, edit, v0, n1, "edits_%d" % edit)
+        exact = vz1 - (1 - a) * G * dt
+        expect(abs(vz2 - exact) < ROUNDOFF, "apex, then %s, 1 step: falling from the start, vz = "
+               "vz0 - (1-a) g dt = %.9f (got %.9f; the kept sign would give %.9f)"
+               % (name, exact, vz2, vz_none))
+
+
+# ---------------------------------------------------------------------------
+# deletion by an earlier fix
+
+
+def check_deletion(runner):
+    """fix massflow/mesh (defined before the damping) deletes a sphere in its
+    pre_exchange: the energy the sphere dissipated stays, under its type, and
+    the others' energies stay exact."""
+    a, dt, mg = 0.3, 1e-3, MASS * G
+    folder, _ = runner.run(os.path.join(DECKS, "deletion.lmp"), [("a", a)], tag="deletion")
+    d = load_table(os.path.join(folder, "deletion.txt"))
+    n, zB, vB, zC, e, e1, e2 = (d[:, k] for k in range(1, 8))
+    kept = np.where(n == 3)[0]
+    expect(len(kept) > 10 and np.all(n[kept[-1] + 1:] == 2) and kept[-1] + 50 < len(n),
+           "sphere A deleted at t = %.3f s, %d rows before the end" % (d[kept[-1] + 1, 0],
+                                                                     len(n) - kept[-1] - 1))
+    err = np.max(np.abs(e2 - a * mg * np.abs(zC)))
+    expect(err < ROUNDOFF * mg, "type 2 (C, not deleted): f_ID[2] = a m g |dz| at every row, "
+           "also after the deletion (max error %.1e J)" % err)
+    last = kept[-1]
+    # A fell with B; its energy is B's at its last row, plus the half step it
+    # made after it (a m g dt/4 |v + v_half|) before it was deleted.
+    eA = a * mg * (abs(zB[last]) + dt / 4 * abs(2 * vB[last] - (1 - a) * G * dt / 2))
+    before = np.max(np.abs(e1[:last + 1] - 2 * a * mg * np.abs(zB[:last + 1])))
+    after = np.max(np.abs(e1[last + 1:] - a * mg * np.abs(zB[last + 1:]) - eA))
+    expect(before < ROUNDOFF * mg and after < ROUNDOFF * mg,
+           "type 1: f_ID[1] = B's a m g |dz| plus A's, frozen at its deletion (%.6f J; max "
+           "error %.1e J before, %.1e J after)" % (eA, before, after))
+    expect(np.max(np.abs(e - e1 - e2)) < ROUNDOFF * mg, "f_ID = f_ID[1] + f_ID[2]")
+
+
+# ---------------------------------------------------------------------------
+# what the fix refuses at a run
+
+INIT_DECK = """atom_style sphere
+atom_modify map array
+units si
+newton off
+communicate single vel yes
+boundary f f f
+region box block -1 1 -1 1 -1 1 units box
+create_box 1 box
+create_atoms 1 single -0.5 0 0 units box
+create_atoms 1 single 0.5 0 0 units box
+create_atoms 1 single 0.6 0 0 units box
+set atom * diameter 0.1 density 2500
+group g1 id 1
+group g2 id 2 3
+variable ntypes equal 1
+variable kn equal 1e5
+variable kt equal 1e5
+variable mu equal 0.5
+include {decks}/elastic_gran.lmp
+neigh_modify delay 0
+timestep 1e-4
+fix grav all gravity 9.81 vector 0 0 -1
+{fixes}
+run 10
+"""
+
+INIT_CASES = [
+    # name, fixes, message that must appear (None: must run, without warning)
+    ("atoms not integrated", "fix integ g1 nve/sphere\nfix damp all damping/local 0.3",
+     "Fix damping/local damp: 2 atoms of group all are not integrated by fix nve/sphere"),
+    ("rigid body", "fix integ g1 nve/sphere\nfix rb g2 rigid single\nfix damp all damping/local 0.3",
+     "Fix damping/local damp: 2 atoms of group all are also integrated by fix rb (rigid)"),
+    ("two fixes on the same atoms",
+     "fix integ all nve/sphere\nfix d1 all damping/local 0.3\nfix d2 g1 damping/local 0.5",
+     "Fix damping/local d2: 1 atoms of its group g1 are also in group all of fix damping/local "
+     "d1; only one fix damping/local per atom is allowed"),
+    ("two fixes on disjoint groups",
+     "fix integ all nve/sphere\nfix d1 g2 damping/local 0.3\nfix d2 g1 damping/local 0.5", None),
+]
+
+
+def check_refusals(runner):
+    os.makedirs(runner.workdir, exist_ok=True)
+    for i, (name, fixes, message) in enumerate(INIT_CASES):
+        deck = os.path.join(runner.workdir, "init_%02d.lmp" % i)
+        with open(deck, "w") as out:
+            out.write(INIT_DECK.format(decks=DECKS, fixes=fixes))
+        nprocs = 2 if i == 0 else 1
+        _, proc = runner.run(deck, nprocs=nprocs, expect_error=True, tag="init_%02d" % i)
+        errors = [l for l in proc.stdout.splitlines() if l.startswith("ERROR")]
+        warnings = [l for l in proc.stdout.splitlines() if "WARNING: Fix damping/local" in l]
+        if message is None:
+            expect(proc.returncode == 0 and not errors and not warnings,
+                   "%s: runs, with no warning from the fix%s" % (name, "" if not warnings else
+                                                               ": " + warnings[0]))
+        else:
+            expect(proc.returncode == 1 and len(errors) == 1 and message in errors[0],
+                   "%s%s: refused at the run, one message: %s"
+                   % (name, ", 2 ranks" if nprocs == 2 else "",
+                      errors[0] if errors else proc.stdout[-300:]))
+
+
+# ---------------------------------------------------------------------------
+# AVX2 and plain variants of the kernels
+
+
+def check_clones(runner):
+    """The default build (AVX2 variants of the kernels picked at load time on
+    a processor that has AVX2) and a build without them give the same run,
+    bit for bit: the vectorised loops do the same operations per component."""
+    if not runner.scalar_exe or not os.path.exists(runner.scalar_exe):
+        raise CheckFailed("build without target clones not found (--scalar-exe %s)"
+                          % runner.scalar_exe)
+    avx2 = " avx2" in open("/proc/cpuinfo").read()
+    print("     processor %s AVX2" % ("has" if avx2 else "has no"))
+    deck = os.path.join(DECKS, "pile.lmp")
+    default, r_default = runner.run(deck, [("nsteps", 1000)], tag="clones_default")
+    scalar, r_scalar = runner.run(deck, [("nsteps", 1000)], exe=runner.scalar_exe,
+                                  tag="clones_off")
+    expect(np.array_equal(load_atoms(default, "pile.atoms"), load_atoms(scalar, "pile.atoms")),
+           "pile, 1000 steps: default build and -DROCKSHED_TARGET_CLONES=OFF, same final state "
+           "bit for bit")
+    expect(np.array_equal(result_line(r_default), result_line(r_scalar)),
+           "same f_ID, kinetic and rotational energy to the last digit (f_ID = %.17g J)"
+           % result_line(r_default)[0])
+
+
 CHECKS = {
     "free_fall": check_free_fall,
     "oscillator": check_oscillator,
@@ -532,6 +704,10 @@ CHECKS = {
     "bad_input": check_bad_input,
     "reference": check_reference,
     "extremes": check_extremes,
+    "edits": check_edits,
+    "deletion": check_deletion,
+    "refusals": check_refusals,
+    "clones": check_clones,
 }
 
 
@@ -541,6 +717,8 @@ def main():
     parser.add_argument("--exe", required=True, help="liggghts-pfc executable")
     parser.add_argument("--stock", default=shutil.which("liggghts"),
                         help="stock liggghts executable (check 'stock')")
+    parser.add_argument("--scalar-exe", help="liggghts-pfc built with -DROCKSHED_TARGET_CLONES=OFF "
+                        "(check 'clones')")
     parser.add_argument("--mpiexec", default=shutil.which("mpirun") or "mpirun")
     parser.add_argument("--workdir", help="folder for the runs (default: a temporary one)")
     parser.add_argument("--regenerate", action="store_true",
