@@ -21,12 +21,25 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 add_library(rockshed_styles STATIC
-  plugin/compute_energy_tangential.cpp
+  plugin/compute_energy_budget.cpp
   plugin/fix_damping_local.cpp
+  plugin/fix_progress.cpp
   plugin/register_styles.cpp)
 # LIGGGHTS' headers are not warning-clean; SYSTEM keeps -Wall -Wextra for our code.
 target_include_directories(rockshed_styles SYSTEM PUBLIC ${LIGGGHTS_INCLUDE_DIR})
 target_include_directories(rockshed_styles PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/plugin)
+# fix_wall_gran.h (read by compute energy/budget) includes the lists of
+# contact models that an upstream build generates and Debian does not ship;
+# they only define model constants, which our code never uses. Empty
+# stand-ins, searched after LIGGGHTS' own headers, let it compile.
+set(ROCKSHED_STUB_DIR ${CMAKE_CURRENT_BINARY_DIR}/liggghts-generated-stubs)
+foreach(kind surface normal tangential cohesion rolling)
+  if(NOT EXISTS ${LIGGGHTS_INCLUDE_DIR}/style_${kind}_model.h)
+    file(WRITE ${ROCKSHED_STUB_DIR}/style_${kind}_model.h
+      "// empty stand-in for LIGGGHTS' generated list of ${kind} models (CMakeLists.txt)\n")
+  endif()
+endforeach()
+target_include_directories(rockshed_styles SYSTEM AFTER PRIVATE ${ROCKSHED_STUB_DIR})
 target_link_libraries(rockshed_styles PUBLIC ${LIGGGHTS_LIBRARY} MPI::MPI_CXX)
 target_compile_options(rockshed_styles PRIVATE -Wall -Wextra)
 option(ROCKSHED_TARGET_CLONES "also build an AVX2 variant of the damping loop (x86-64, GCC)" ON)

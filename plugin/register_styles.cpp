@@ -28,8 +28,9 @@
 #include "lammps.h"
 #include "modify.h"
 
-#include "compute_energy_tangential.h"
+#include "compute_energy_budget.h"
 #include "fix_damping_local.h"
+#include "fix_progress.h"
 
 namespace {
 
@@ -79,6 +80,7 @@ void rockshed::register_styles(LAMMPS *lmp)
 {
   std::map<std::string, FixCreator> &fix_map = *(lmp->modify->*member(FixMapTag()));
   fix_map["damping/local"] = &create_fix<LAMMPS_NS::FixDampingLocal>;
+  fix_map["progress"] = &create_fix<LAMMPS_NS::FixProgress>;
   std::map<std::string, ComputeCreator> &compute_map = *(lmp->modify->*member(ComputeMapTag()));
-  compute_map["energy/tangential"] = &create_compute<LAMMPS_NS::ComputeEnergyTangential>;
+  compute_map["energy/budget"] = &create_compute<LAMMPS_NS::ComputeEnergyBudget>;
 }
