@@ -4,7 +4,8 @@
 #
 # Environment: LIGGGHTS_PFC (default <repo>/build/liggghts-pfc),
 # ROCKSHED_PYTHON (default /usr/bin/python3), ROCKSHED_MPIRUN (default mpirun;
-# may carry options, e.g. "mpirun --hostfile hosts" for several nodes).
+# may carry options, e.g. "mpirun --hostfile hosts" for several nodes),
+# ROCKSHED_QUIET (1 = no progress lines on stdout).
 # Expects $here (the scripts/ folder) to be set.
 repo="$(cd "$here/.." && pwd)"
 inputs="$repo/inputs"
@@ -13,7 +14,9 @@ LMP="${LIGGGHTS_PFC:-$repo/build/liggghts-pfc}"
 MPIRUN="${ROCKSHED_MPIRUN:-mpirun}"
 
 # run_lmp NP SCREENFILE ARGS... : LIGGGHTS on NP ranks; stdout line-buffered
-# into SCREENFILE, so that an error of a single rank (MPI_Abort) is kept
+# into SCREENFILE, so that an error of a single rank (MPI_Abort) is kept.
+# The progress lines of fix progress ("Progress ...", at most one every 10 s)
+# are also relayed to stdout as they come, unless ROCKSHED_QUIET=1.
 run_lmp() {
   local n="$1" screen="$2"
   shift 2
@@ -25,5 +28,10 @@ run_lmp() {
     read -r -a launcher <<< "$MPIRUN"
     cmd=("${launcher[@]}" "${extra[@]}" -np "$n" "$LMP")
   fi
-  stdbuf -oL -eL "${cmd[@]}" -echo none "$@" > "$screen" 2>&1
+  if [ "${ROCKSHED_QUIET:-0}" = "1" ]; then
+    stdbuf -oL -eL "${cmd[@]}" -echo none "$@" > "$screen" 2>&1
+    return
+  fi
+  stdbuf -oL -eL "${cmd[@]}" -echo none "$@" 2>&1 | tee "$screen" | grep --line-buffered '^Progress '
+  return "${PIPESTATUS[0]}"
 }

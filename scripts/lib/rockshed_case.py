@@ -256,8 +256,11 @@ def cmd_finalize(a):
         "vtk": ({"before": ["vtk/before_particles.vtk", "vtk/before_contacts.vtp"],
                  "peak": ["vtk/peak_particles.vtk", "vtk/peak_contacts.vtp"],
                  "end": ["vtk/end_particles.vtk"]} if values["vtk"] == 1 else {}),
-        "energy_note": "e_elastic = normal springs of all contacts + normal and tangential springs of the walls; "
-                       "the tangential springs between spheres are not included (docs/scene.md, Energy budget)",
+        "energy_note": ("e_elastic = normal and tangential springs of every contact, walls included "
+                        "(compute energy/budget, docs/compute_energy_budget.md)"
+                        if values.get("energy_tangential", 1) == 1 else
+                        "e_elastic = normal springs of all contacts + normal and tangential springs of the walls; "
+                        "the tangential springs between spheres are left out (energy_tangential=0)"),
         "bed": {"key": bed["key"], "path": str(Path(a.bed_json).parent), "reused": a.bed_reused == "yes",
                 "np_built": bed.get("np"), "wall_time_s": bed.get("wall_time_s"), "stats": st},
         "liggghts_version": a.liggghts_version,

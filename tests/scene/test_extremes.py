@@ -158,13 +158,14 @@ MU2 = ["h=1", "t_max=0.06", "mu_soil=2", "mu_slab=2", "mu_block=2", "debug_pairs
 
 
 def test_falling_residual_is_the_tangential_spring_energy(tmp_path, cache):
-    """With friction 2 the residual R (friction work + tangential spring
-    energy between spheres + error) falls while contacts unload. Measured
-    from the contact dumps (debug_pairs), the tangential spring energy E_t
-    accounts for that fall: R - E_t, the friction work alone, stays
-    non-negative and never falls by more than the scheme's error."""
+    """With friction 2 and the tangential springs between spheres left out
+    of e_elastic (energy_tangential=0), the residual R (friction work +
+    those springs + error) falls while contacts unload. Measured from the
+    contact dumps (debug_pairs), the tangential spring energy E_t accounts
+    for that fall: R - E_t, the friction work alone, stays non-negative and
+    never falls by more than the scheme's error."""
     out = tmp_path / "mu2_pairs"
-    run_case(out, _args(TINY_BED, BLOCK, MU2), cache)
+    run_case(out, _args(TINY_BED, BLOCK, MU2, ["energy_tangential=0"]), cache)
     meta = json.loads((out / "metadata.json").read_text())
     ts, _ = read_table(out / "raw" / "timeseries.txt")
     e = ts["ke_block"] + ts["ke_soil"] + ts["pe_block"] + ts["pe_soil"] + ts["e_elastic"]
@@ -181,76 +182,44 @@ def test_falling_residual_is_the_tangential_spring_energy(tmp_path, cache):
     assert friction.min() > -1e-3 * e_in
 
 
-def test_compute_energy_tangential_is_exact_and_closes_the_budget(tmp_path, cache):
-    """energy_tangential=1: compute energy/tangential equals the sum over the
-    dumped contacts (to round-off), e_elastic holds it, and with it the
-    frictional budget is judged by the fall of R, which stays within 1e-3."""
+def test_tangential_springs_are_exact_and_close_the_budget(tmp_path, cache):
+    """By default e_elastic holds the tangential springs between spheres
+    (compute energy/budget): e_elastic_tangential equals the sum over the
+    dumped contacts (to round-off), and with it the frictional budget is
+    judged by the fall of R, which stays within 1e-3."""
     out = tmp_path / "mu2_et"
-    run_case(out, _args(TINY_BED, BLOCK, MU2, ["energy_tangential=1"]), cache)
+    run_case(out, _args(TINY_BED, BLOCK, MU2), cache)
     meta = json.loads((out / "metadata.json").read_text())
-    ts, _ = read_table(out / "raw" / "timeseries.txt")
-    et, units = read_table(out / "raw" / "energy_tangential.txt")
+    ts, units = read_table(out / "raw" / "timeseries.txt")
     assert units["e_elastic_tangential"] == "J"
-    assert np.array_equal(et["time"], ts["time"])
     rows, e_dump = _dump_tangential_energy(out, meta, ts)
     assert len(rows) >= 50
-    assert np.allclose(et["e_elastic_tangential"][rows], e_dump, rtol=1e-9, atol=1e-9)
+    assert np.allclose(ts["e_elastic_tangential"][rows], e_dump, rtol=1e-9, atol=1e-9)
     summary = json.loads((out / "summary.json").read_text())
     assert "drawdown" in summary["energy_balance_definition"]
     assert summary["energy_balance_ok"] and summary["energy_balance_error"] < 1e-3
-    # the same run without the compute: the same trajectory, e_elastic less E_t
+    # the same run without them in e_elastic: the same trajectory, e_elastic less E_t
     plain = tmp_path / "mu2_plain"
-    run_case(plain, _args(TINY_BED, BLOCK, MU2), cache)
+    run_case(plain, _args(TINY_BED, BLOCK, MU2, ["energy_tangential=0"]), cache)
     tp, _ = read_table(plain / "raw" / "timeseries.txt")
     assert np.array_equal(tp["block_z"], ts["block_z"])
-    assert np.allclose(ts["e_elastic"] - tp["e_elastic"], et["e_elastic_tangential"], rtol=1e-12, atol=1e-9)
+    assert np.allclose(ts["e_elastic"] - tp["e_elastic"], ts["e_elastic_tangential"], rtol=1e-12, atol=1e-9)
 
 
-def test_compute_energy_tangential_on_two_ranks(tiny, cache, tmp_path):
-    """Every contact counted once over the ranks: on 2 ranks the compute
-    equals the sum over the dumped contacts, each listed once.
-    (The 2-rank energy is not the 1-rank one: LIGGGHTS 3.8 drops the
-    tangential history of a contact across the rank boundary when it reads
-    a bed built on 1 rank; on this bed 1 contact of 605, see
-    docs/compute_energy_tangential.md.)"""
+def test_tangential_springs_on_two_ranks(tiny, cache, tmp_path):
+    """Every contact counted once over the ranks: on 2 ranks
+    e_elastic_tangential equals the sum over the dumped contacts, each
+    listed once. (The 2-rank energy is not the 1-rank one: LIGGGHTS 3.8
+    drops the tangential history of a contact across the rank boundary when
+    it reads a bed built on 1 rank; on this bed 1 contact of 605, see
+    docs/compute_energy_budget.md.)"""
     out = tmp_path / "r2"
-    run_case(out, _args(TINY_BED, BLOCK, ["h=1", "t_max=0.01", "energy_tangential=1", "debug_pairs=12", "np=2"]),
-             cache)
+    run_case(out, _args(TINY_BED, BLOCK, ["h=1", "t_max=0.01", "debug_pairs=12", "np=2"]), cache)
     meta = json.loads((out / "metadata.json").read_text())
     ts, _ = read_table(out / "raw" / "timeseries.txt")
-    et, _ = read_table(out / "raw" / "energy_tangential.txt")
     rows, e_dump = _dump_tangential_energy(out, meta, ts)
     assert len(rows) >= 10 and e_dump.max() > 0
-    assert np.allclose(et["e_elastic_tangential"][rows], e_dump, rtol=1e-9, atol=1e-12)
+    assert np.allclose(ts["e_elastic_tangential"][rows], e_dump, rtol=1e-9, atol=1e-12)
     for f in (out / "raw").glob("pairs.*.txt"):
         ids = np.loadtxt(f, skiprows=9, ndmin=2)[:, 6:8].astype(int)
         assert len({tuple(sorted(r)) for r in ids}) == len(ids), f"{f.name}: a contact listed twice"
-
-
-BAD_COMPUTES = [
-    ("compute e_t all energy/tangential", "takes one argument"),
-    ("compute e_t all energy/tangential nope", "no compute with ID 'nope'"),
-    ("compute tt all temp\ncompute e_t all energy/tangential tt", "is of style temp, not pair/gran/local"),
-    ("compute p2 all pair/gran/local id delta\ncompute e_t all energy/tangential p2",
-     "needs the keywords id and force"),
-]
-
-
-@pytest.mark.parametrize("lines, words", BAD_COMPUTES)
-def test_compute_energy_tangential_bad_input(tiny, tmp_path, lines, words):
-    deck = tmp_path / "bad.lmp"
-    deck.write_text(f"""variable inputs index {REPO / 'inputs'}
-include ${{inputs}}/defaults.lmp
-include ${{inputs}}/lib/setup.lmp
-read_restart {tiny.meta['bed']['path']}/bed.restart
-include ${{inputs}}/lib/derived.lmp
-include ${{inputs}}/lib/contact.lmp
-{lines}
-thermo_style custom step c_e_t
-run 0
-""")
-    p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
-                       capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
-    out = p.stdout + p.stderr
-    assert p.returncode != 0 or "ERROR" in out
-    assert f"ERROR: Compute energy/tangential" in out and words in out, out[-1500:]
