@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# Benchmark (not a test): what the drop's outputs cost, on the reference
+# case (h = 10 m, t_max = 0.5 s, one core). The same case runs with the
+# default outputs and with minimal ones (out_dt=2e-3: one row every 40
+# steps instead of every 2), so only the outputs differ. Two figures:
+#   1. wall time of the drop (metadata.json wall_time_drop_s), interleaved
+#      pairs (default, minimal), and their ratio;
+#   2. instructions executed in the time loop of a short drop (callgrind,
+#      t_max = CG_TMAX), deterministic where the machine is shared.
+# Usage: tests/benchmarks/drop_outputs/run.sh [WORK_DIR] [PAIRS]
+# Defaults: /tmp/drop_outputs (the settled bed is cached there) and 3 pairs.
+# LIGGGHTS_PFC as for run_case.sh. Needs valgrind for figure 2 (skipped
+# without it).
+set -euo pipefail
+here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+repo=$(cd "$here/../../.." && pwd)
+work=${1:-/tmp/drop_outputs}
+pairs=${2:-3}
+cg_tmax=${CG_TMAX:-0.01}
+lmp=${LIGGGHTS_PFC:-$repo/build/liggghts-pfc}
+mkdir -p "$work"
+export ROCKSHED_BED_CACHE="$work/beds" ROCKSHED_QUIET=1 LIGGGHTS_PFC="$lmp"
+minimal="out_dt=2e-3"
+
+# LIGGGHTS under /usr/bin/time: the CPU time of the drop, which other jobs
+# on a shared machine disturb less than its wall time
+timed="$work/timed_lmp.sh"
+cat > "$timed" <<WRAP
+#!/bin/sh
+case " \$* " in *" -h "*) exec "\$INNER_LMP" "\$@";; esac
+exec /usr/bin/time -o "\$TIME_OUT" -f "%e %U" "\$INNER_LMP" "\$@"
+WRAP
+chmod +x "$timed"
+
+case_wall() {  # case_wall OUTDIR ARGS...: runs the case, prints the drop's wall and CPU (user) time
+  local out=$1; shift
+  rm -rf "$out"
+  TIME_OUT="$out.time" INNER_LMP="${INNER_LMP:-$lmp}" LIGGGHTS_PFC="$timed" \
+    "$repo/scripts/run_case.sh" "$out" h=10 "$@" > "$out.log" 2>&1 || { cat "$out.log" >&2; exit 1; }
+  echo "$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['wall_time_drop_s'])" "$out/metadata.json") $(cut -d' ' -f2 "$out.time")"
+}
+
+echo "== the reference bed (built once into $work/beds, about two minutes)"
+case_wall "$work/bed_only" t_max=0.001 vtk=0 > /dev/null
+
+echo "== wall time of the reference drop, $pairs interleaved pairs (default, $minimal)"
+ratios=(); cratios=(); cpus=()
+for r in $(seq "$pairs"); do
+  read -r td cd < <(case_wall "$work/default_$r")
+  read -r tm cm < <(case_wall "$work/minimal_$r" "$minimal")
+  ratios+=("$(awk -v a="$td" -v b="$tm" 'BEGIN{printf "%.3f", a/b}')")
+  cratios+=("$(awk -v a="$cd" -v b="$cm" 'BEGIN{printf "%.3f", a/b}')")
+  cpus+=("$cd")
+  echo "   pair $r: default $td s wall ($cd s CPU), minimal $tm s wall ($cm s CPU)"
+done
+med() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END{print a[int((NR+1)/2)]}'; }
+steps=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['end']['step'])" "$work/default_1/metadata.json")
+
+if command -v valgrind > /dev/null; then
+  echo "== callgrind: instructions in Verlet::run, t_max = $cg_tmax s"
+  wrap="$work/callgrind_lmp.sh"
+  cat > "$wrap" <<WRAP
+#!/bin/sh
+case " \$* " in *" -h "*) exec "$lmp" "\$@";; esac
+exec valgrind --tool=callgrind --toggle-collect='LAMMPS_NS::Verlet::run*' --callgrind-out-file="\$CG_OUT" "$lmp" "\$@"
+WRAP
+  chmod +x "$wrap"
+  declare -A instr
+  for kind in default minimal; do
+    extra=(); [ "$kind" = minimal ] && extra=("$minimal")
+    CG_OUT="$work/cg.$kind.out" INNER_LMP="$wrap" case_wall "$work/cg_$kind" t_max="$cg_tmax" vtk=0 "${extra[@]}" > /dev/null
+    instr[$kind]=$(sed -n 's/^summary: *\([0-9]*\).*/\1/p' "$work/cg.$kind.out")
+    echo "   $kind: ${instr[$kind]}"
+  done
+fi
+
+commit=$(git -C "$repo" rev-parse --short HEAD 2>/dev/null || echo unknown)
+echo
+echo "commit $commit, $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | sed 's/^ //'), load $(cut -d' ' -f1-3 /proc/loadavg)"
+echo "reference drop: $steps steps"
+echo "wall-time ratios default / minimal: ${ratios[*]} (median $(med "${ratios[@]}"))"
+echo "CPU-time ratios default / minimal:  ${cratios[*]} (median $(med "${cratios[@]}"))"
+echo "default outputs, drop CPU times: ${cpus[*]} s (median $(med "${cpus[@]}") s)"
+if [ -n "${instr[default]:-}" ]; then
+  awk -v a="${instr[default]}" -v b="${instr[minimal]}" 'BEGIN{printf "instruction ratio default / minimal (t_max = '"$cg_tmax"' s): %.3f\n", a/b}'
+fi
