@@ -30,12 +30,14 @@ RUN_CONTROL = {
                               "NAME=VALUE arguments override it"},
 }
 
-# Deck files whose content defines the settled bed (part of the cache key).
-# defaults.lmp is not among them: the bed depends on it only through the
-# values of the [bed] parameters, which are in the key; so a new drop or
-# output parameter does not throw the cached beds away.
-BED_DECK_FILES = ("bed.lmp", "lib/setup.lmp", "lib/derived.lmp",
-                  "lib/contact.lmp", "lib/walls.lmp", "lib/settle.lmp", "lib/timestep.lmp")
+# The deck that builds the settled bed. Its content and that of every file
+# it includes (bed_deck_files) are part of the cache key, except defaults.lmp:
+# the bed depends on it only through the values of the [bed] parameters,
+# which are in the key, so a new drop or output parameter does not throw the
+# cached beds away.
+BED_DECK = "bed.lmp"
+DEFAULTS_REL = "defaults.lmp"
+_INCLUDE = re.compile(r"^\s*include\s+\$\{inputs\}/(?P<rel>\S+)")
 # The bed settles under fix damping/local, so its source is part of the key
 # too: a changed fix gives another packing (round-off grows chaotically).
 PLUGIN_SOURCES = ("fix_damping_local.cpp", "fix_damping_local.h")
@@ -244,17 +246,41 @@ def bed_parameters(values, params=None):
     return {n: values[n] for n in names}
 
 
-def bed_key(values, liggghts_version="", params=None):
+def bed_deck_files(inputs=INPUTS):
+    """The deck files that build the bed, relative to INPUTS: bed.lmp and
+    every file it includes as ${inputs}/..., recursively, in first-include
+    order; defaults.lmp left out (see BED_DECK). An include that is not of
+    this form would escape the key, so it is refused."""
+    inputs = Path(inputs)
+    files, todo = [], [BED_DECK]
+    while todo:
+        rel = todo.pop(0)
+        if rel in files or rel == DEFAULTS_REL:
+            continue
+        files.append(rel)
+        for lineno, line in enumerate((inputs / rel).read_text().splitlines(), 1):
+            code = line.split("#", 1)[0]
+            if not re.match(r"^\s*include\s", code):
+                continue
+            m = _INCLUDE.match(code)
+            if not m:
+                raise ParameterError(f"{inputs / rel}:{lineno}: include of the bed deck not of the form "
+                                     "'include ${inputs}/FILE', so the bed cache key cannot follow it")
+            todo.append(m.group("rel"))
+    return files
+
+
+def bed_key(values, liggghts_version="", params=None, inputs=INPUTS, plugin=PLUGIN):
     """Key of a settled bed: its parameters, the content of the deck files
-    that build it, the source of the damping fix and the LIGGGHTS version.
-    Not the number of MPI ranks."""
+    that build it (bed_deck_files), the source of the damping fix and the
+    LIGGGHTS version. Not the number of MPI ranks."""
     h = hashlib.sha256()
     h.update(json.dumps(bed_parameters(values, params), sort_keys=True).encode())
-    for rel in BED_DECK_FILES:
+    for rel in bed_deck_files(inputs):
         h.update(rel.encode())
-        h.update((INPUTS / rel).read_bytes())
+        h.update((Path(inputs) / rel).read_bytes())
     for rel in PLUGIN_SOURCES:
         h.update(rel.encode())
-        h.update((PLUGIN / rel).read_bytes())
+        h.update((Path(plugin) / rel).read_bytes())
     h.update(liggghts_version.encode())
     return h.hexdigest()[:20]

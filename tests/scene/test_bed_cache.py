@@ -3,9 +3,12 @@ at the same time."""
 
 import json
 import os
+import shutil
 import subprocess
 
-from conftest import LMP, RUN_CASE, TINY_BED, run_case
+import pytest
+
+from conftest import LMP, REPO, RUN_CASE, TINY_BED, run_case
 
 
 def test_second_case_reuses_the_bed(tiny, cache, tmp_path):
@@ -23,9 +26,10 @@ def test_second_case_reuses_the_bed(tiny, cache, tmp_path):
     # a drop parameter does not change the bed key, a soil parameter does
     import params as P
     base = P.case_parameters(P.parse_assignments(TINY_BED))
-    v = dict(base, h=7.0, alpha_soil=0.4, mu_block=0.1)
+    v = dict(base, h=7.0, alpha_soil=0.4, mu_block=0.1, dt_fraction=0.2)
     assert P.bed_key(v, meta["liggghts_version"]) == P.bed_key(base, meta["liggghts_version"])
-    for name, value in (("mu_soil", 0.5), ("kn", 2e7), ("seed", 15485863), ("r_max", 0.07)):
+    for name, value in (("mu_soil", 0.5), ("kn", 2e7), ("seed", 15485863), ("r_max", 0.07),
+                        ("dt_fraction_settle", 0.2), ("settle_v_trim", 0.02), ("alpha_settle", 0.2)):
         assert P.bed_key(dict(base, **{name: value}), "x") != P.bed_key(base, "x"), name
 
 
@@ -45,3 +49,47 @@ def test_parallel_cases_build_one_bed(tmp_path):
     assert len(beds) == 1 and (beds[0] / "bed.restart").is_file(), beds
     keys = {json.loads((tmp_path / f"c{k}" / "metadata.json").read_text())["bed"]["key"] for k in range(2)}
     assert keys == {beds[0].name}
+
+
+def test_key_follows_the_bed_deck_and_what_it_includes(tmp_path):
+    """The key changes with the content of bed.lmp, of every file it
+    includes (also one included later, at any depth) and of the damping
+    fix's source; not with defaults.lmp's text (its [bed] values are in the
+    key as values). An include the key cannot follow is refused. No
+    LIGGGHTS run: a copy of inputs/ and plugin/."""
+    import params as P
+    inputs, plugin = tmp_path / "inputs", tmp_path / "plugin"
+    shutil.copytree(REPO / "inputs", inputs)
+    shutil.copytree(REPO / "plugin", plugin)
+    values = P.case_parameters(P.parse_assignments([]))
+
+    def key():
+        return P.bed_key(values, "v", inputs=inputs, plugin=plugin)
+
+    k0 = key()
+    assert k0 == P.bed_key(values, "v"), "the copy must give the repository's key"
+    files = P.bed_deck_files(inputs)
+    assert files[0] == "bed.lmp" and "lib/settle.lmp" in files and "defaults.lmp" not in files
+    for rel in files + [f"../plugin/{r}" for r in P.PLUGIN_SOURCES]:
+        path = inputs / rel
+        text = path.read_text()
+        path.write_text(text + "# a change\n")
+        assert key() != k0, rel
+        path.write_text(text)
+    assert key() == k0
+    # defaults.lmp: only through the parameter values
+    d = inputs / "defaults.lmp"
+    d.write_text(d.read_text().replace("end of the drop at the latest", "end of the drop"))
+    assert key() == k0
+    # a file included from an included file (depth 2) is followed
+    (inputs / "lib" / "extra.lmp").write_text("variable extra equal 1\n")
+    settle = inputs / "lib" / "settle.lmp"
+    settle.write_text("include ${inputs}/lib/extra.lmp\n" + settle.read_text())
+    assert "lib/extra.lmp" in P.bed_deck_files(inputs)
+    k1 = key()
+    (inputs / "lib" / "extra.lmp").write_text("variable extra equal 2\n")
+    assert key() != k1
+    # an include that does not go through ${inputs} cannot be followed
+    settle.write_text("include lib/other.lmp\n" + settle.read_text())
+    with pytest.raises(P.ParameterError, match="settle.lmp:1: include"):
+        key()
