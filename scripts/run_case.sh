@@ -1,52 +1,115 @@
 #!/usr/bin/env bash
-# Run one drop case end to end:
-#   scripts/run_case.sh OUTDIR [NAME=VALUE ...]
-#   scripts/run_case.sh --check [NAME=VALUE ...]   only check the arguments
+# Run one drop case end to end (scripts/run_case.sh --help for the usage).
 #
 # 1. checks every NAME=VALUE against inputs/defaults.lmp (names, numbers,
-#    ranges) before anything runs; np=N sets the MPI ranks;
+#    ranges, what only makes sense together) before anything runs;
 # 2. builds the settled soil bed (inputs/bed.lmp) or reuses it from the cache
 #    (ROCKSHED_BED_CACHE, default <repo>/cache/beds), keyed by everything that
-#    defines the soil; a lock makes parallel cases wait for one build;
+#    defines the soil; a lock makes parallel cases wait for one build, and a
+#    cached bed is checked (bed.json, size and checksum of bed.restart)
+#    before it is reused;
 # 3. runs the drop (inputs/drop.lmp) into OUTDIR/raw;
 # 4. writes OUTDIR/metadata.json, runs scripts/rockshed-post if present,
-#    and writes OUTDIR/DONE last. On failure: OUTDIR/FAILED with the reason
-#    and a non-zero exit status.
-# Contract of OUTDIR: docs/run-outputs.md. Works from any directory.
-#
-# Environment: LIGGGHTS_PFC (default <repo>/build/liggghts-pfc),
-# ROCKSHED_BED_CACHE, ROCKSHED_PYTHON (default /usr/bin/python3),
-# ROCKSHED_MPIRUN (default mpirun; may carry options, e.g.
-# "mpirun --hostfile hosts" to spread the ranks over several nodes).
+#    and writes OUTDIR/DONE last. On failure or interruption: OUTDIR/FAILED
+#    with the reason and a non-zero exit status.
+# Contract of OUTDIR: docs/run-outputs.md; what is never deleted and what an
+# interrupt leaves: docs/run-outputs.md, "Guarantees". Works from any directory.
 set -uo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 # shellcheck source=lib/launch.sh
 . "$here/lib/launch.sh"
-cache="${ROCKSHED_BED_CACHE:-$repo/cache/beds}"
 helper="$here/lib/rockshed_case.py"
 t_start=$(date +%s%N)
 seconds_since() { awk -v a="$1" -v b="$(date +%s%N)" 'BEGIN { printf "%.3f", (b - a) / 1e9 }'; }
 
 usage() {
-  echo "usage: $(basename "$0") OUTDIR [NAME=VALUE ...]   (names and defaults: inputs/defaults.lmp; np=N for MPI ranks)" >&2
-  echo "       $(basename "$0") --check [NAME=VALUE ...]   (check the arguments only; exit 0 if they are accepted)" >&2
+  cat <<'EOF'
+usage: scripts/run_case.sh [--quiet] OUTDIR [NAME=VALUE ...]
+       scripts/run_case.sh --check [NAME=VALUE ...]
+       scripts/run_case.sh --help
+
+Runs one drop case into the folder OUTDIR: the settled soil bed (built once
+per soil and cached), the block's drop, the post-processing. NAME=VALUE
+overrides a default of inputs/defaults.lmp (every name, its range and unit
+are listed there); np=N runs on N MPI ranks; preset=NAME applies a line of
+inputs/presets.txt (reference, fast, small, converged).
+
+  --check   check the arguments and print what would run (the parameters
+            changed, the ranks, whether the bed is cached or will be built);
+            nothing is run or written; exit 0 if accepted, 2 if not
+  --quiet   no progress lines (errors and warnings still go to stderr, the
+            result line still to stdout); sets ROCKSHED_QUIET=1 for LIGGGHTS
+  --help    this text
+
+Examples:
+  scripts/run_case.sh runs/reference h=10        # the reference case
+  scripts/run_case.sh runs/h4 h=4 preset=fast    # a cheaper case
+  scripts/run_case.sh --check h=4 np=2           # what would run, nothing runs
+
+Expected times (one core, README.md): the reference bed is built once per
+soil in about 2 minutes, then each drop takes about half a minute; a cached
+bed is read in seconds. preset=fast is several times cheaper
+(docs/speed-accuracy.md).
+
+OUTDIR must be new, empty, or a case folder of run_case.sh that did not
+finish (a folder with DONE is refused; anything else in it is refused, never
+deleted). Progress and the result line go to stdout, errors and warnings
+to stderr. Exit status: 0 done, 1 the case failed or was interrupted
+(OUTDIR/FAILED says why), 2 refused before anything ran.
+Environment: LIGGGHTS_PFC, ROCKSHED_BED_CACHE, ROCKSHED_PYTHON,
+ROCKSHED_MPIRUN (e.g. "mpirun --hostfile hosts"), ROCKSHED_QUIET=1.
+EOF
+}
+say() { [ "$quiet" = 1 ] || echo "run_case.sh: $*"; }   # progress: stdout
+refuse() {                                              # refused: nothing ran
+  echo "run_case.sh: $*" >&2
+  echo "run_case.sh: usage: scripts/run_case.sh OUTDIR [NAME=VALUE ...] (--help for more)" >&2
+  exit 2
+}
+# LIGGGHTS splits its file names at blanks and substitutes $, #, quotes and
+# &; dump names take * (the step) and % (the rank): refuse them up front
+# rather than fail inside LIGGGHTS with a message that names no file.
+check_path() {  # check_path WHAT PATH
+  case "$2" in
+    *[[:space:]\'\"\#\$\*%\&\;\\]*)
+      refuse "$1 '$2' holds a blank or one of ' \" # \$ * % & ; \\, which LIGGGHTS cannot take in a file name; choose another" ;;
+  esac
 }
 
-if [ $# -lt 1 ] || [ "$1" = "-h" ] || [ "$1" = "--help" ]; then
-  usage
-  exit 2
-fi
-if [ "$1" = "--check" ]; then
-  shift
-  "$PY" "$helper" validate -- "$@" > /dev/null || exit 2
+# ---- 0. options (anywhere), then OUTDIR and NAME=VALUE words
+quiet="${ROCKSHED_QUIET:-0}"
+check=0
+words=()
+for arg in "$@"; do
+  case "$arg" in
+    -h|--help|help) usage; exit 0 ;;
+    -q|--quiet) quiet=1 ;;
+    --check) check=1 ;;
+    -*) refuse "unknown option '$arg' (options: --check, --quiet, --help; an output folder may not start with '-')" ;;
+    *) words+=("$arg") ;;
+  esac
+done
+[ "$quiet" = 1 ] && export ROCKSHED_QUIET=1
+cache="${ROCKSHED_BED_CACHE:-$repo/cache/beds}"
+[ -d "$cache" ] && cache="$(cd "$cache" && pwd)"
+
+if [ "$check" = 1 ]; then
+  lig_version="$("$LMP" -log none -h 2>/dev/null | grep -m1 -o 'LIGGGHTS-PUBLIC [0-9.]*' || true)"
+  "$PY" "$helper" validate --plan --cache "$cache" --liggghts-version "${lig_version:-unknown}" \
+    -- "${words[@]}" || exit 2
   exit 0
 fi
-outdir="$1"
-shift
-case "$outdir" in
-  *=*) echo "run_case.sh: the first argument must be the output folder, got '$outdir'" >&2; usage; exit 2 ;;
-esac
+[ ${#words[@]} -ge 1 ] || refuse "no output folder given"
+outdir="${words[0]}"
+set -- "${words[@]:1}"
+[ -n "$outdir" ] || refuse "the output folder is an empty word ('')"
+if [[ "$outdir" =~ ^[A-Za-z_][A-Za-z0-9_]*= ]]; then
+  refuse "the first argument must be the output folder, got '$outdir' (a NAME=VALUE; for a folder of that name write ./$outdir)"
+fi
+check_path "the output folder" "$outdir"
+check_path "the repository path" "$repo"
+check_path "the bed cache (ROCKSHED_BED_CACHE)" "$cache"
 
 # ---- 1. arguments (nothing has run yet, nothing is written on refusal)
 for tool in "$PY" "$LMP"; do
@@ -70,16 +133,45 @@ while read -r kind a b; do
   esac
 done <<< "$setup"
 
-if [ -e "$outdir/DONE" ]; then
-  echo "run_case.sh: $outdir already holds a finished case (DONE); remove the folder to run it again" >&2
-  exit 2
+# ---- the output folder: never delete what is not ours
+ours=(raw FAILED metadata.json summary.json figures post.log run_case.log)
+if [ -e "$outdir" ] && [ ! -d "$outdir" ]; then
+  refuse "the output folder '$outdir' exists and is not a folder"
 fi
-mkdir -p "$outdir" || exit 2
+if [ -e "$outdir/DONE" ]; then
+  refuse "$outdir already holds a finished case (DONE); remove the folder to run it again"
+fi
+if [ -d "$outdir" ]; then
+  foreign=()
+  while IFS= read -r -d '' entry; do
+    name="$(basename "$entry")"
+    [[ " ${ours[*]} " == *" $name "* ]] || foreign+=("$name")
+  done < <(find "$outdir" -mindepth 1 -maxdepth 1 -print0)
+  # figures/ alone is not a trace of a case: a case writes raw/ first
+  if [ -e "$outdir/figures" ] && [ ! -e "$outdir/raw" ] && [ ! -e "$outdir/FAILED" ] \
+      && [ ! -e "$outdir/metadata.json" ]; then
+    foreign+=(figures)
+  fi
+  if [ ${#foreign[@]} -gt 0 ]; then
+    refuse "the output folder $outdir holds files that run_case.sh did not write (${foreign[*]:0:5}); give a new or empty folder (nothing was deleted)"
+  fi
+fi
+if ! err="$(mkdir -p "$outdir" 2>&1)"; then
+  refuse "cannot create the output folder '$outdir' (${err##*: })"
+fi
 outdir="$(cd "$outdir" && pwd)"
-rm -rf "$outdir/raw" "$outdir/FAILED" "$outdir/metadata.json" "$outdir/summary.json" "$outdir/figures"
+if [ ! -w "$outdir" ] || ! touch "$outdir/.run_case.write_test" 2>/dev/null; then
+  refuse "the output folder $outdir is not writable"
+fi
+rm -f "$outdir/.run_case.write_test"
+# one case at a time in a folder: a second run_case.sh on it is refused
+exec 8< "$outdir"
+flock -n 8 || refuse "another run_case.sh is running in $outdir; wait for it or choose another folder"
+rm -rf "$outdir/raw" "$outdir/FAILED" "$outdir/metadata.json" "$outdir/summary.json" "$outdir/figures" \
+  "$outdir/post.log"
 mkdir -p "$outdir/raw"
 
-fail() {  # fail "reason" [log file]
+record_failed() {  # record_failed "reason" [log file]
   local reason="$1" log="${2:-}"
   {
     echo "$reason"
@@ -90,19 +182,88 @@ fail() {  # fail "reason" [log file]
       echo
     fi
   } > "$outdir/FAILED"
-  echo "run_case.sh: FAILED: $reason" >&2
-  [ -n "$log" ] && echo "run_case.sh: see $log" >&2
+}
+fail() {  # fail "reason" [log file]
+  record_failed "$@"
+  echo "run_case.sh: FAILED: $1" >&2
+  if [ -n "${2:-}" ]; then
+    if [ -f "$2" ]; then echo "run_case.sh: see $2" >&2; else echo "run_case.sh: ($2 was not written)" >&2; fi
+  fi
   exit 1
 }
 
+# ---- every signal that ends the case ends what it started
+child=""       # the running step (LIGGGHTS launcher, lock wait, post-processing)
+child_cwd=""   # where LIGGGHTS runs (it writes restart_forced_*.data there on a signal)
+stage="checking the arguments"
+tmp=""         # a bed being built: never cached when cut short
+descendants() {
+  local c
+  for c in $(pgrep -P "$1" 2>/dev/null); do descendants "$c"; echo "$c"; done
+}
+stop_tree() {  # stop_tree PID: TERM to PID and all its descendants, KILL after 10 s
+  local pids k
+  pids="$(descendants "$1") $1"
+  # shellcheck disable=SC2086
+  kill -TERM $pids 2>/dev/null
+  for k in $(seq 100); do
+    # shellcheck disable=SC2086
+    kill -0 $pids 2>/dev/null || break
+    sleep 0.1
+  done
+  # shellcheck disable=SC2086
+  kill -KILL $pids 2>/dev/null
+  wait "$1" 2>/dev/null
+}
+on_signal() {
+  trap '' INT TERM HUP
+  [ -n "$child" ] && stop_tree "$child"
+  [ -n "$child_cwd" ] && rm -f "$child_cwd"/restart_forced_liggghts_*.data
+  local note=""
+  [ -n "$tmp" ] && { rm -rf "$tmp"; note="; the bed being built was discarded, nothing was cached"; }
+  record_failed "interrupted (SIG$1) while $stage$note; run the same command again to rerun the case"
+  echo "run_case.sh: interrupted (SIG$1) while $stage; $outdir/FAILED records it" >&2
+  case "$1" in INT) exit 130 ;; HUP) exit 129 ;; *) exit 143 ;; esac
+}
+trap 'on_signal INT' INT
+trap 'on_signal TERM' TERM
+trap 'on_signal HUP' HUP
+
+# in_background CMD...: run CMD so that a signal to this script reaches the
+# trap at once (bash runs traps only between foreground commands)
+in_background() {
+  "$@" &
+  child=$!
+  wait "$child"
+  local rc=$?
+  child=""
+  return $rc
+}
+# lmp_in DIR NP SCREEN ARGS...: LIGGGHTS with DIR as its working directory
+run_lmp_in() { cd "$1" && shift && run_lmp "$@"; }
+lmp_in() {
+  local dir="$1"
+  shift
+  child_cwd="$dir"
+  in_background run_lmp_in "$dir" "$@"
+  local rc=$?
+  # a LIGGGHTS stopped by a signal writes a 3 MB restart file where it runs
+  rm -f "$dir"/restart_forced_liggghts_*.data
+  child_cwd=""
+  return $rc
+}
 
 # why LIGGGHTS stopped, from its screen output
 lmp_reason() {
-  local screen="$1" r
+  local screen="$1" rc="${2:-1}" r
   r="$(grep -m1 -o 'ROCKSHED-ERROR: .*' "$screen" 2>/dev/null)"
   [ -n "$r" ] || r="$(grep -m1 -E '^ERROR' "$screen" 2>/dev/null)"
   [ -n "$r" ] || r="$(grep -m1 -iE 'error|signal|abort' "$screen" 2>/dev/null)"
-  [ -n "$r" ] || r="LIGGGHTS exited with an error and no message"
+  if [ -z "$r" ]; then
+    if [ "$rc" -gt 128 ]; then r="LIGGGHTS was stopped by signal $((rc - 128)) (killed from outside?)"
+    elif [ -f "$screen" ]; then r="LIGGGHTS exited with status $rc and no message"
+    else r="LIGGGHTS could not be started (exit status $rc; no screen output $screen)"; fi
+  fi
   # LIGGGHTS' own words, with what happened and what to change
   case "$r" in
     *"Lost atoms"*)
@@ -114,50 +275,77 @@ lmp_reason() {
 }
 
 # ---- 2. the settled bed (built once per key, also when cases run in parallel)
-mkdir -p "$cache" || fail "cannot create the bed cache $cache"
+stage="preparing the bed cache"
+mkdir -p "$cache" 2>/dev/null || fail "cannot create the bed cache $cache (ROCKSHED_BED_CACHE)"
+cache="$(cd "$cache" && pwd)"
 bed="$cache/$bedkey"
 lock="$cache/$bedkey.lock"
 bed_reused=yes
 wall_bed=0
-exec 9> "$lock" || fail "cannot open the lock $lock"
+exec 9> "$lock" || fail "cannot open the lock $lock (ROCKSHED_BED_CACHE)"
 if ! flock -n 9; then
-  echo "run_case.sh: bed $bedkey is being built by another case; waiting" >&2
-  flock 9
+  say "bed $bedkey is being built by another case; waiting"
+  stage="waiting for another case to build the bed"
+  in_background flock 9
 fi
-if [ -f "$bed/bed.restart" ] && [ -f "$bed/bed.json" ]; then
-  echo "run_case.sh: reusing the settled bed $bed" >&2
+bad_bed=""
+if [ -e "$bed" ]; then
+  bad_bed="$("$PY" "$helper" checkbed "$bed" "$bedkey")"
+fi
+if [ -e "$bed" ] && [ -z "$bad_bed" ]; then
+  say "reusing the settled bed $bed"
 else
+  if [ -n "$bad_bed" ]; then
+    mkdir -p "$cache/failed"
+    rm -rf "$cache/failed/$bedkey"
+    mv "$bed" "$cache/failed/$bedkey"
+    echo "run_case.sh: warning: the cached bed $bed is unusable ($bad_bed); moved to $cache/failed/$bedkey, building it again" >&2
+  fi
   bed_reused=no
   tmp="$cache/.build.$bedkey.$$"
   rm -rf "$tmp"
   mkdir -p "$tmp"
-  echo "run_case.sh: building the settled bed $bedkey (np=$np)" >&2
+  say "building the settled bed $bedkey (np=$np)"
+  stage="building the settled bed"
   tb0=$(date +%s%N)
-  if ! run_lmp "$np" "$tmp/screen.bed.txt" -in "$inputs/bed.lmp" -var inputs "$inputs" -var out "$tmp" \
-      "${vars[@]}" -log "$tmp/log.bed.lammps"; then
-    reason="$(lmp_reason "$tmp/screen.bed.txt")"
+  lmp_in "$tmp" "$np" "$tmp/screen.bed.txt" -in "$inputs/bed.lmp" -var inputs "$inputs" -var out "$tmp" \
+      "${vars[@]}" -log "$tmp/log.bed.lammps"
+  rc=$?
+  if [ "$rc" -ne 0 ]; then
+    reason="$(lmp_reason "$tmp/screen.bed.txt" "$rc")"
     mkdir -p "$cache/failed"
     rm -rf "$cache/failed/$bedkey"
     mv "$tmp" "$cache/failed/$bedkey"
+    tmp=""
     fail "bed build failed: $reason" "$cache/failed/$bedkey/screen.bed.txt"
   fi
   wall_bed=$(seconds_since "$tb0")
-  if ! "$PY" "$helper" bedstats "$tmp" --key "$bedkey" --np "$np" --wall-time "$wall_bed" \
-      --liggghts-version "$lig_version" -- "$@" >&2; then
+  if ! bedline="$("$PY" "$helper" bedstats "$tmp" --key "$bedkey" --np "$np" --wall-time "$wall_bed" \
+      --liggghts-version "$lig_version" -- "$@")"; then
     fail "bed statistics failed (scripts/lib/rockshed_case.py bedstats $tmp)"
   fi
+  say "$bedline"
   rm -rf "$bed"
   mv "$tmp" "$bed" || fail "cannot move the bed into the cache ($tmp -> $bed)"
+  tmp=""
 fi
 flock -u 9
 exec 9>&-
 
 # ---- 3. the drop
-echo "run_case.sh: drop into $outdir (np=$np)" >&2
+say "drop into $outdir (np=$np)"
+stage="running the drop"
 td0=$(date +%s%N)
-if ! run_lmp "$np" "$outdir/raw/screen.drop.txt" -in "$inputs/drop.lmp" -var inputs "$inputs" \
-    -var out "$outdir/raw" -var bed "$bed/bed.restart" "${vars[@]}" -log "$outdir/raw/log.drop.lammps"; then
-  fail "drop failed: $(lmp_reason "$outdir/raw/screen.drop.txt")" "$outdir/raw/screen.drop.txt"
+lmp_in "$outdir/raw" "$np" "$outdir/raw/screen.drop.txt" -in "$inputs/drop.lmp" -var inputs "$inputs" \
+    -var out "$outdir/raw" -var bed "$bed/bed.restart" "${vars[@]}" -log "$outdir/raw/log.drop.lammps"
+rc=$?
+if [ "$rc" -ne 0 ]; then
+  reason="$(lmp_reason "$outdir/raw/screen.drop.txt" "$rc")"
+  case "$reason" in
+    *"read_restart"*|*"restart file"*|*"Did not assign all atoms"*)
+      reason="$reason (reading the cached bed $bed; remove it to have it built again)" ;;
+  esac
+  fail "drop failed: $reason" "$outdir/raw/screen.drop.txt"
 fi
 grep -q 'ROCKSHED-END' "$outdir/raw/screen.drop.txt" || \
   fail "drop ended without its end line (ROCKSHED-END)" "$outdir/raw/screen.drop.txt"
@@ -165,6 +353,7 @@ wall_drop=$(seconds_since "$td0")
 wall_all=$(seconds_since "$t_start")
 
 # ---- 4. metadata, post-processing, DONE
+stage="post-processing"
 cmdline="scripts/run_case.sh $outdir $*"
 "$PY" "$helper" finalize "$outdir" --bed-json "$bed/bed.json" --bed-reused "$bed_reused" \
     --liggghts-version "$lig_version" --wall-time "$wall_all" --wall-time-drop "$wall_drop" \
@@ -173,13 +362,18 @@ cmdline="scripts/run_case.sh $outdir $*"
 
 post="$repo/scripts/rockshed-post"
 if [ -f "$post" ] && [ -x "$post" ]; then
-  if ! "$post" run "$outdir" > "$outdir/post.log" 2>&1; then
-    fail "post-processing failed: scripts/rockshed-post run $outdir" "$outdir/post.log"
+  say "post-processing (summary.json, figures/)"
+  if ! in_background "$post" run "$outdir" > "$outdir/post.log" 2>&1; then
+    fail "post-processing failed: $(grep -m1 'error' "$outdir/post.log" || echo "scripts/rockshed-post run $outdir")" \
+      "$outdir/post.log"
   fi
 fi
-grep -h 'ROCKSHED-END' "$outdir/raw/screen.drop.txt" | sed 's/^/run_case.sh: /' >&2
 # the summary's warnings (energy made by the numerics, a budget that does not
-# close, ...) are said here too, not only written into summary.json
+# close, too coarse a sampling, ...) are said here too, not only written into
+# summary.json
 grep -h 'warning' "$outdir/post.log" 2>/dev/null | sed 's/^rockshed-post: /run_case.sh: /' >&2
 date -u +%Y-%m-%dT%H:%M:%SZ > "$outdir/DONE"
-echo "run_case.sh: done: $outdir (wall time ${wall_all} s)" >&2
+trap - INT TERM HUP
+result="no summary.json (scripts/rockshed-post not found)"
+[ -f "$outdir/summary.json" ] && result="$("$PY" "$helper" endline "$outdir")"
+echo "run_case.sh: done: $outdir: $result (wall time $(printf '%.0f' "$wall_all") s)"

@@ -82,10 +82,21 @@ def read_defaults(path=DEFAULTS):
     return params
 
 
+# LIGGGHTS reads its seeds as C ints and wants primes above 10000; the bed
+# also uses the next prime above the seed (seed_psd), which must fit too.
+INT_MAX = 2**31 - 1
+SEED_MIN = 10007                       # the first prime above 10000
+SEED_MAX = 2147483629                  # the prime before INT_MAX (a prime): its next prime is INT_MAX
+
+
 def is_prime(n):
-    if n < 2 or n != int(n):
+    """Exact test on integers (n is at most INT_MAX here: see SEED_MAX)."""
+    if isinstance(n, float):
+        if not n.is_integer():
+            return False
+        n = int(n)
+    if n < 2:
         return False
-    n = int(n)
     if n % 2 == 0:
         return n == 2
     f = 3
@@ -103,23 +114,72 @@ def next_prime(n):
     return k
 
 
+_TERM = re.compile(r"^(>=|<=|>|<)?\s*([-+0-9.eE]+)$")
+
+
+def _term_ok(value, term):
+    if term == "int":
+        return value == int(value)
+    if ".." in term:
+        lo, hi = (float(x) for x in term.split(".."))
+        return lo <= value <= hi
+    m = _TERM.match(term)
+    op, x = m.group(1), float(m.group(2))
+    return {None: value == x, ">": value > x, ">=": value >= x, "<": value < x, "<=": value <= x}[op]
+
+
+def _term_text(term):
+    if term == "int":
+        return "a whole number"
+    if ".." in term:
+        lo, hi = term.split("..")
+        return f"in [{lo}, {hi}]"
+    m = _TERM.match(term)
+    if m.group(1) is None:
+        return m.group(2)
+    return f"{m.group(1)} {m.group(2)}"
+
+
+def range_text(spec):
+    """What a range of defaults.lmp allows, in words."""
+    if spec == "prime":
+        return (f"a prime number from {SEED_MIN} to {SEED_MAX} (LIGGGHTS takes primes above 10000 "
+                f"that fit a C int, and the size classes use the next prime above it)")
+    if spec == "0|1":
+        return "0 (off) or 1 (on)"
+    alts = []
+    for alt in spec.split("|"):
+        terms = alt.split()
+        words = [_term_text(t) for t in terms]
+        if words and words[0] == "a whole number":
+            alts.append("a whole number " + " and ".join(words[1:]) if len(words) > 1 else words[0])
+        elif len(terms) == 1 and ".." not in terms[0] and _TERM.match(terms[0]).group(1) is None:
+            alts.append(words[0])
+        else:
+            alts.append("a number " + " and ".join(words))
+    return " or ".join(alts)
+
+
 def _check_range(name, value, spec):
-    """None if value satisfies spec, else what is allowed."""
+    """None if value satisfies spec, else what is allowed.
+
+    A spec is alternatives separated by '|', each a conjunction of terms
+    separated by spaces: '>0', '>=1e-8', '<=100', 'LO..HI' (inclusive), a
+    plain number (that value), 'int' (a whole number); 'prime' is a seed.
+    The legacy forms '0..1', '0|1' and 'int>=1' are spelled the same way."""
     if not spec:
         return None
-    if spec == ">0":
-        return None if value > 0 else "a number > 0"
-    if spec == ">=0":
-        return None if value >= 0 else "a number >= 0"
-    if spec == "0..1":
-        return None if 0 <= value <= 1 else "a number in [0, 1]"
-    if spec == "0|1":
-        return None if value in (0, 1) else "0 (off) or 1 (on)"
-    if spec == "int>=1":
-        return None if value >= 1 and value == int(value) else "a whole number >= 1"
+    spec = spec.replace("int>=1", "int >=1")
     if spec == "prime":
-        return None if value > 10000 and is_prime(value) else "a prime number > 10000 (LIGGGHTS seeds must be primes > 10000)"
-    raise ParameterError(f"unknown range '{{{spec}}}' for parameter '{name}' in defaults.lmp")
+        ok = SEED_MIN <= value <= SEED_MAX and is_prime(value)
+        return None if ok else range_text(spec)
+    try:
+        for alt in spec.split("|"):
+            if all(_term_ok(value, t) for t in alt.split()):
+                return None
+    except (AttributeError, ValueError):
+        raise ParameterError(f"unknown range '{{{spec}}}' for parameter '{name}' in defaults.lmp") from None
+    return range_text(spec)
 
 
 def read_presets(path=PRESETS):
@@ -229,6 +289,103 @@ def case_parameters(assignments, params=None):
     if values["r_min"] >= values["r_max"]:
         raise ParameterError(f"r_min ({values['r_min']:g}) must be below r_max ({values['r_max']:g})")
     return values
+
+
+# Sensors P3..P7 lie along +x from the impact point (inputs/drop.lmp).
+SENSORS = ("P3", "P4", "P5", "P6", "P7")
+# Density of the block implied by its mass and radius: bounds wide enough
+# for any rock or metal block (the extremes benchmark uses 25 600 kg/m^3),
+# narrow enough to catch a mass or radius typed in the wrong unit.
+BLOCK_DENSITY = (10.0, 1e5)
+# Rows of the time series within t_max, and within the time the block takes
+# to cross the cushion at its impact speed (the impact lasts about that long:
+# 19 ms against 36 ms in results-ref/h10-reference); the post-processing
+# also warns when few rows lie between first contact and the peak force
+# (scripts/rockshed/readers.py).
+MIN_ROWS = 10
+
+
+def max_ranks(environ=None):
+    """(largest np, why): the Slurm allocation when there is one; with a
+    launcher of one's own (ROCKSHED_MPIRUN, e.g. a hostfile) no limit here;
+    else twice the cores of this machine (more ranks only slow a case down)."""
+    import os
+    env = os.environ if environ is None else environ
+    if env.get("SLURM_NTASKS", "").isdigit():
+        return int(env["SLURM_NTASKS"]), "the tasks of this Slurm allocation (SLURM_NTASKS)"
+    if env.get("ROCKSHED_MPIRUN"):
+        return None, ""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        cores = os.cpu_count() or 1
+    return 2 * cores, f"twice the {cores} cores of this machine; more ranks only slow a case down"
+
+
+def check_together(values, assignments, command="drop", environ=None):
+    """(errors, warnings) about what only makes sense together: the block
+    and the sensors on the bed, the sampling against t_max, the ranks against
+    the cores, the names that do nothing in this command. Each message names
+    the arguments and what is allowed."""
+    errors, warnings = [], []
+    params = read_defaults()
+    given = {n for n in assignments if n not in RUN_CONTROL}
+    useless = {"drop": ("calib",), "calibration": ("drop", "out")}[command]
+    for n in sorted(given):
+        if params.get(n, {}).get("group") in useless:
+            what = "the calibration test" if params[n]["group"] == "calib" else "the drop"
+            other = "scripts/run_calibration.sh" if command == "drop" else "scripts/run_case.sh"
+            errors.append(f"argument '{n}={assignments[n][1]}': {n} is a parameter of {what} "
+                          f"({other}), it does nothing here")
+    if "np" in assignments:
+        limit, why = max_ranks(environ)
+        np_ = int(assignments["np"][0])
+        if limit is not None and np_ > limit:
+            errors.append(f"argument 'np={assignments['np'][1]}': np must be a whole number from 1 to "
+                          f"{limit} ({why})")
+    v = values
+    if command == "calibration":
+        return errors, warnings
+    half = 0.5 * v["L"]
+    if v["block_radius"] > 0.25 * v["L"]:
+        errors.append(f"block_radius ({v['block_radius']:g} m) must be at most L/4 = {0.25 * v['L']:g} m "
+                      f"(the block's width at most half the bed's side L = {v['L']:g} m, so that the "
+                      "side walls do not hold the cushion under it)")
+    rho = v["block_mass"] / (4.0 / 3.0 * 3.141592653589793 * v["block_radius"] ** 3)
+    if not BLOCK_DENSITY[0] <= rho <= BLOCK_DENSITY[1]:
+        errors.append(f"block_mass ({v['block_mass']:g} kg) and block_radius ({v['block_radius']:g} m) "
+                      f"give a block density of {rho:.3g} kg/m^3; it must lie in "
+                      f"[{BLOCK_DENSITY[0]:g}, {BLOCK_DENSITY[1]:g}] kg/m^3 (rock: about 2600)")
+    off = []
+    for k, name in enumerate(SENSORS):
+        x = v["sensor_x0"] + k * v["sensor_dx"]
+        if x - 0.5 * v["sensor_size"] >= half:
+            off.append(f"{name} (x = {x:g} m)")
+    if len(off) == len(SENSORS):
+        errors.append(f"sensor_x0 ({v['sensor_x0']:g} m): every sensor lies off the slab (the slab "
+                      f"spans |x| <= L/2 = {half:g} m); sensor_x0 must be below {half:g} m")
+    elif off:
+        warnings.append(f"sensors {', '.join(off)} lie off the slab (|x| <= L/2 = {half:g} m): "
+                        "their forces will be 0 (sensor_x0, sensor_dx)")
+    v0 = math.sqrt(2.0 * v["g"] * v["h"])
+    if v0 > 0 and v["out_dt"] > v["thickness"] / (MIN_ROWS * v0):
+        errors.append(f"out_dt ({v['out_dt']:g} s) must be at most thickness / ({MIN_ROWS} v0) = "
+                      f"{v['thickness'] / (MIN_ROWS * v0):.3g} s: the block enters the "
+                      f"{v['thickness']:g} m cushion at v0 = {v0:.3g} m/s and is stopped within about "
+                      f"thickness / v0, which the time series must sample at least {MIN_ROWS} times "
+                      "to resolve the impact")
+    if v["out_dt"] * MIN_ROWS > v["t_max"]:
+        errors.append(f"out_dt ({v['out_dt']:g} s) must be at most t_max / {MIN_ROWS} = "
+                      f"{v['t_max'] / MIN_ROWS:g} s: the time series needs at least {MIN_ROWS} rows "
+                      f"within t_max = {v['t_max']:g} s")
+    if v["dt"] > 0:
+        if v["t_max"] / v["dt"] > 1e9:
+            errors.append(f"t_max / dt = {v['t_max'] / v['dt']:.3g} steps: at most 1e9 (LIGGGHTS counts "
+                          "steps in C ints); raise dt or lower t_max")
+        for n in ("slab_dt", "check_dt"):
+            if v[n] < v["dt"]:
+                errors.append(f"{n} ({v[n]:g} s) must be at least the time step dt ({v['dt']:g} s)")
+    return errors, warnings
 
 
 def deck_value(v):

@@ -1,8 +1,11 @@
 """Helpers of scripts/run_case.sh (run with /usr/bin/python3).
 
   validate [opts] -- NAME=VALUE ...        check the arguments, print the case setup
+                                           (--plan: what will run, for run_case.sh --check)
+  checkbed DIR KEY                         is the cached bed DIR usable? (exit 1 and why if not)
   bedstats DIR [opts] -- NAME=VALUE ...    DIR/bed.json from a bed built by inputs/bed.lmp
   finalize OUTDIR [opts] -- NAME=VALUE ... slab files, metadata.json of a finished drop
+  endline OUTDIR                           the end line of run_case.sh, from summary.json
 
 The run folder layout is docs/run-outputs.md.
 """
@@ -25,14 +28,24 @@ import params as P  # noqa: E402
 # ---------------------------------------------------------------- validate
 
 def cmd_validate(a):
+    prog = a.prog
     try:
         assignments = P.parse_assignments(a.assignments)
         values = P.case_parameters(assignments)
+        errors, warnings = P.check_together(values, assignments, a.command)
+        if errors:
+            raise P.ParameterError("\n".join(errors))
     except P.ParameterError as e:
         for line in str(e).splitlines():
-            print(f"run_case.sh: {line}", file=sys.stderr)
+            print(f"{prog}: {line}", file=sys.stderr)
         return 2
+    for w in warnings:
+        print(f"{prog}: warning: {w}", file=sys.stderr)
     np_ = int(assignments.get("np", (1, "1"))[0])
+    key = P.bed_key(values, a.liggghts_version)
+    if a.plan:
+        print_plan(assignments, values, np_, key, a.cache)
+        return 0
     print(f"np {np_}")
     # overrides given by the user, plus the derived seed of the size classes
     for name, (v, _) in assignments.items():
@@ -40,7 +53,122 @@ def cmd_validate(a):
             continue
         print(f"var {name} {P.deck_value(v)}")
     print(f"var seed_psd {P.deck_value(values['seed_psd'])}")
-    print(f"bedkey {P.bed_key(values, a.liggghts_version)}")
+    print(f"bedkey {key}")
+    return 0
+
+
+def print_plan(assignments, values, np_, key, cache):
+    """What run_case.sh OUTDIR ARGS would run, in words (run_case.sh --check)."""
+    params = P.read_defaults()
+    changed = [f"{n}={t}" for n, (v, t) in assignments.items() if n not in P.RUN_CONTROL]
+    print("run_case.sh --check: the arguments are accepted; a case with them would run:")
+    print(f"  preset      {assignments['preset'][1]}"
+          + ("" if assignments["preset"][1] == "reference" else " (inputs/presets.txt)"))
+    print(f"  changed     {' '.join(changed) if changed else 'nothing (the defaults of inputs/defaults.lmp)'}")
+    print(f"  ranks       {np_}" + (" (serial, no mpirun)" if np_ == 1 else " MPI ranks (mpirun)"))
+    bed = Path(cache) / key if cache else None
+    soil = ", ".join(f"{n}={P.deck_value(values[n])}" for n in ("L", "thickness", "r_min", "r_max", "seed"))
+    if bed is not None and not check_bed(bed, key):
+        st = json.loads((bed / "bed.json").read_text()).get("stats", {})
+        print(f"  bed         cached: {bed} ({st.get('particles', '?')} spheres), reused "
+              "(reading it takes seconds)")
+    else:
+        where = f" into {bed}" if bed is not None else ""
+        print(f"  bed         not cached: built first{where} ({soil}); the reference bed takes "
+              "about 2 minutes on one core (README.md)")
+    v0 = math.sqrt(2.0 * values["g"] * values["h"])
+    print(f"  drop        h = {values['h']:g} m (v0 = {v0:.3g} m/s), block {values['block_mass']:g} kg, "
+          f"R = {values['block_radius']:g} m; until rest or t_max = {values['t_max']:g} s")
+    print(f"  outputs     a row every {values['out_dt'] * 1e3:g} ms, slab maps every "
+          f"{values['slab_dt'] * 1e3:g} ms up to {values['slab_tmax'] * 1e3:g} ms, "
+          f"VTK {'on' if values['vtk'] == 1 else 'off'} (docs/run-outputs.md)")
+    del params
+
+
+def check_bed(bed, key):
+    """None if the cached bed folder BED is usable for KEY, else why not:
+    bed.json must be the JSON that bedstats wrote for this key, and
+    bed.restart must have the size and checksum it recorded (a bed cut short
+    by a full disk or a killed copy must never be reused)."""
+    bed = Path(bed)
+    meta, restart = bed / "bed.json", bed / "bed.restart"
+    if not meta.is_file() or not restart.is_file():
+        return "bed.json or bed.restart is missing"
+    try:
+        info = json.loads(meta.read_text())
+    except (ValueError, UnicodeDecodeError) as e:
+        return f"bed.json is not valid JSON ({e})"
+    if not isinstance(info, dict) or not isinstance(info.get("stats"), dict):
+        return "bed.json has no bed statistics"
+    if info.get("key") != key:
+        return f"bed.json is for key {info.get('key')!r}, not {key}"
+    rec = info.get("restart")
+    if not isinstance(rec, dict) or "sha256" not in rec or "bytes" not in rec:
+        return "bed.json records no checksum of bed.restart (a bed cached by an older version)"
+    size = restart.stat().st_size
+    if size != rec["bytes"]:
+        return f"bed.restart has {size} bytes, bed.json recorded {rec['bytes']} (truncated?)"
+    if file_sha256(restart) != rec["sha256"]:
+        return "bed.restart does not match the checksum recorded in bed.json"
+    return None
+
+
+def file_sha256(path):
+    import hashlib
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def cmd_checkbed(a):
+    why = check_bed(a.dir, a.key)
+    if why:
+        print(why)
+        return 1
+    return 0
+
+
+def _fmt(v, scale, digits=4):
+    if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+        return None
+    return f"{v * scale:.{digits}g}"
+
+
+def end_line(outdir):
+    """One line of results in kN, ms and mm, taken from summary.json (and the
+    end reason from metadata.json), so that it says what the files say."""
+    out = Path(outdir)
+    summ = json.loads((out / "summary.json").read_text())
+    try:
+        meta = json.loads((out / "metadata.json").read_text())
+    except (OSError, ValueError):
+        meta = {}
+    parts = []
+    for label, key, tkey in (("peak slab load", "peak_slab_force_N", "time_of_peak_slab_force_s"),
+                             ("peak block force", "peak_block_force_N", "time_of_peak_block_force_s")):
+        f, t = _fmt(summ.get(key), 1e-3), _fmt(summ.get(tkey), 1e3, 3)
+        if f is not None:
+            parts.append(f"{label} {f} kN" + (f" at {t} ms" if t is not None else ""))
+    pen = _fmt(summ.get("max_penetration_m"), 1e3)
+    if pen is not None:
+        parts.append(f"max penetration {pen} mm")
+    dur = _fmt(summ.get("impact_duration_s"), 1e3, 3)
+    if dur is not None:
+        parts.append(f"impact {dur} ms")
+    end = meta.get("end", {})
+    te = _fmt(end.get("time_s"), 1e3, 4)
+    if end.get("reason") and te is not None:
+        parts.append(f"ended ({end['reason']}) at {te} ms")
+    return "; ".join(parts) if parts else "no impact quantities in summary.json"
+
+
+def cmd_endline(a):
+    try:
+        print(end_line(a.outdir))
+    except (OSError, ValueError) as e:
+        print(f"(no summary: {e})")
     return 0
 
 
@@ -162,6 +290,8 @@ def cmd_bedstats(a):
         "wall_time_s": a.wall_time,
         "liggghts_version": a.liggghts_version,
         "built": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        # checked before every reuse (check_bed): a cut-short restart is never reused
+        "restart": {"bytes": (d / "bed.restart").stat().st_size, "sha256": file_sha256(d / "bed.restart")},
     }
     (d / "bed.json").write_text(json.dumps(bed, indent=2) + "\n")
     s = stats
@@ -278,6 +408,15 @@ def main(argv=None):
     sub = ap.add_subparsers(dest="cmd", required=True)
     v = sub.add_parser("validate")
     v.add_argument("--liggghts-version", default="")
+    v.add_argument("--command", choices=("drop", "calibration"), default="drop")
+    v.add_argument("--prog", default="run_case.sh")
+    v.add_argument("--plan", action="store_true")
+    v.add_argument("--cache", default="")
+    c = sub.add_parser("checkbed")
+    c.add_argument("dir")
+    c.add_argument("key")
+    e = sub.add_parser("endline")
+    e.add_argument("outdir")
     b = sub.add_parser("bedstats")
     b.add_argument("dir")
     b.add_argument("--key", default="")
@@ -301,7 +440,8 @@ def main(argv=None):
         argv, assignments = argv[:k], argv[k + 1:]
     a = ap.parse_args(argv)
     a.assignments = assignments
-    return {"validate": cmd_validate, "bedstats": cmd_bedstats, "finalize": cmd_finalize}[a.cmd](a)
+    return {"validate": cmd_validate, "bedstats": cmd_bedstats, "finalize": cmd_finalize,
+            "checkbed": cmd_checkbed, "endline": cmd_endline}[a.cmd](a)
 
 
 if __name__ == "__main__":
