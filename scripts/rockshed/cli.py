@@ -26,7 +26,7 @@ def _add_figure_options(p):
     p.add_argument("--experiments", default=str(paths.EXPERIMENTS_DIR),
                    help="folder of experimental CSV series to overlay (default: results-ref/experiments)")
     p.add_argument("--no-experiments", action="store_true", help="overlay no experimental series")
-    p.add_argument("--me-kpa", type=float, nargs="+", default=[],
+    p.add_argument("--me-kpa", type=_positive, nargs="+", default=[],
                    help="plate modulus M_E [kPa] values for the Labiouse et al. (1996) curves")
 
 
@@ -171,10 +171,22 @@ def cmd_stability(args):
 
 def cmd_sweep_cases(args):
     """Print the cases of a sweep table for scripts/sweep.sh: one line each,
-    the case name, a tab, then its NAME=VALUE arguments separated by spaces."""
-    from .sweeptable import read_table
-    for case in read_table(args.table):
-        print(case.name + "\t" + " ".join(case.arguments()))
+    the case name, a tab, then its NAME=VALUE arguments separated by spaces.
+    With --status OUTDIR: the name, its status in OUTDIR (todo, done, or
+    changed: done with other parameters than the row's) and the detail,
+    separated by tabs."""
+    from .sweeptable import case_status, read_table
+    cases = read_table(args.table)
+    if args.index is not None:
+        if not 1 <= args.index <= len(cases):
+            raise InputFileError(args.table, f"has no case number {args.index} (it has {len(cases)})")
+        cases = [cases[args.index - 1]]
+    for case in cases:
+        if args.status is None:
+            print(case.name + "\t" + " ".join(case.arguments()))
+        else:
+            status, detail = case_status(args.status, case, args.extra)
+            print(f"{case.name}\t{status}\t{detail}")
     return 0
 
 
@@ -210,13 +222,50 @@ def cmd_reference_sweep(args):
     return 0
 
 
+def _positive(text):
+    """A finite number > 0 (--me-kpa)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"'{text}': must be a finite number > 0")
+    return v
+
+
+def _tolerance(text):
+    """--energy-tol: a finite number in (0, 1]."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
+    if not (0 < v <= 1):
+        raise argparse.ArgumentTypeError(f"'{text}': the tolerance must be a number in (0, 1] "
+                                         "(a fraction of the energy put in)")
+    return v
+
+
+EPILOG = """Examples:
+  scripts/rockshed-post run runs/reference           # summary.json and figures/ of a case (seconds)
+  scripts/rockshed-post sweep runs/validation        # summary.csv, Table 2, plots of a sweep
+  scripts/rockshed-post report runs/validation --html
+  scripts/rockshed-post compare runs/reference results-ref/h10-reference
+  scripts/rockshed-post SUBCOMMAND --help            # the options of one subcommand
+
+Every subcommand takes seconds (a sweep's: a few seconds per case without a
+summary.json). Results go to stdout, errors and warnings to stderr.
+Exit status: 0 success, 1 a comparison outside tolerance, 2 unusable input.
+Definitions: docs/postprocessing.md."""
+
+
 def build_parser():
-    ap = argparse.ArgumentParser(prog="rockshed-post", description=__doc__.splitlines()[0])
-    sub = ap.add_subparsers(dest="command", required=True)
+    ap = argparse.ArgumentParser(prog="rockshed-post", description=__doc__.splitlines()[0],
+                                 epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="command", required=True, metavar="SUBCOMMAND")
 
     def energy_opt(p):
-        p.add_argument("--energy-tol", type=float, default=DEFAULT_TOLERANCE,
-                       help="relative energy-balance tolerance (default %(default)s)")
+        p.add_argument("--energy-tol", type=_tolerance, default=DEFAULT_TOLERANCE,
+                       help="relative energy-balance tolerance, in (0, 1] (default %(default)s)")
 
     p = sub.add_parser("summarize", help="write RUNDIR/summary.json")
     p.add_argument("rundir")
@@ -237,7 +286,7 @@ def build_parser():
 
     p = sub.add_parser("sweep", help="OUTDIR/summary.csv, table2.csv/.md, figures/ from case folders")
     p.add_argument("outdir")
-    p.add_argument("--me-kpa", type=float, nargs="+", default=[], help="plate modulus M_E [kPa] values")
+    p.add_argument("--me-kpa", type=_positive, nargs="+", default=[], help="plate modulus M_E [kPa] values")
     p.add_argument("--recompute", action="store_true", help="recompute summary.json of every finished case")
     p.set_defaults(func=cmd_sweep)
 
@@ -276,6 +325,11 @@ def build_parser():
 
     p = sub.add_parser("sweep-cases", help="list the cases of a sweep table (read by scripts/sweep.sh)")
     p.add_argument("table")
+    p.add_argument("--status", metavar="OUTDIR",
+                   help="print each case's status in the sweep folder OUTDIR (todo, done, changed)")
+    p.add_argument("--index", type=int, help="only case number INDEX (1-based)")
+    p.add_argument("--extra", nargs="*", default=[], metavar="NAME=VALUE",
+                   help="words the sweep adds to every row (np=N), compared too")
     p.set_defaults(func=cmd_sweep_cases)
 
     p = sub.add_parser("reference", help="store RUNDIR's summary as results-ref/NAME with provenance")
@@ -288,9 +342,19 @@ def build_parser():
 
 
 def main(argv=None):
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if argv in (["help"], []):
+        # the usual words for "what can this do?": the help, not an error
+        parser.print_help()
+        return 0 if argv else 2
+    args = parser.parse_args(argv)
     try:
         return args.func(args)
     except InputFileError as e:
         print(f"rockshed-post: error: {e}", file=sys.stderr)
+        return 2
+    except UnicodeDecodeError as e:
+        print(f"rockshed-post: error: a file is not UTF-8 text (byte 0x{e.object[e.start]:02x} at "
+              f"offset {e.start})", file=sys.stderr)
         return 2

@@ -182,8 +182,37 @@ def read_table(path, required_units, other_unit=None, min_other_columns=0, time_
     return Table(path=path, columns=columns, units=dict(zip(names, units)), line_numbers=linenos)
 
 
+# The post-processing takes second-order derivatives and looks for peaks
+# after first contact: fewer rows cannot give them.
+MIN_TIMESERIES_ROWS = 3
+# Rows between first contact and the peak block force below which the
+# sampling cannot resolve the impact (out_dt too coarse): a warning.
+MIN_RISE_ROWS = 4
+
+
 def read_timeseries(path):
-    return read_table(path, TIMESERIES_UNITS)
+    table = read_table(path, TIMESERIES_UNITS)
+    if len(table) < MIN_TIMESERIES_ROWS:
+        raise InputFileError(path, f"{len(table)} data row(s); at least {MIN_TIMESERIES_ROWS} are needed "
+                             "(out_dt is too coarse for t_max: lower out_dt)")
+    return table
+
+
+def sampling_warning(ts):
+    """A warning when few rows lie between first contact and the peak of the
+    block force, or None. With out_dt = 2 ms on the reference case there are
+    4 rows and the peak reads 4.8 % low (docs/speed-accuracy.md)."""
+    f = ts["block_fz"]
+    hits = np.flatnonzero(f > 0)
+    if hits.size == 0:
+        return None
+    i0 = int(hits[0])
+    k = i0 + int(np.argmax(f[i0:]))
+    rows = k - i0 + 1
+    if rows < MIN_RISE_ROWS:
+        return (f"only {rows} row(s) of the time series from first contact to the peak block force: the "
+                "sampling cannot resolve the impact and the peaks read low (lower out_dt)")
+    return None
 
 
 def read_sensors(path):
@@ -207,7 +236,10 @@ def read_metadata(path):
     path = Path(path)
     if not path.is_file():
         raise InputFileError(path, "file not found")
-    text = path.read_text()
+    try:
+        text = path.read_text()
+    except UnicodeDecodeError:
+        raise InputFileError(path, "not UTF-8 text") from None
     if not text.strip():
         raise InputFileError(path, "empty file")
     try:
@@ -270,7 +302,10 @@ def read_slab_dump(path, dt_s, drop_start_step=0):
     path = Path(path)
     if not path.is_file():
         raise InputFileError(path, "file not found")
-    lines = path.read_text().splitlines()
+    try:
+        lines = path.read_text().splitlines()
+    except UnicodeDecodeError:
+        raise InputFileError(path, "not a text file") from None
     if not any(s.strip() for s in lines):
         raise InputFileError(path, "empty file")
 
@@ -374,6 +409,9 @@ def load_run(path):
     if meta.get("gravity_m_s2") is None:
         warnings.append("metadata has no gravity_m_s2; 9.81 m/s^2 assumed")
     ts = read_timeseries(path / "raw" / "timeseries.txt")
+    w = sampling_warning(ts)
+    if w:
+        warnings.append(w)
     sensors = None
     sp = path / "raw" / "sensors.txt"
     if sp.is_file():

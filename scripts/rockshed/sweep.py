@@ -46,7 +46,8 @@ def discover(outdir):
     if not outdir.is_dir():
         raise InputFileError(outdir, "not a directory")
     markers = ("metadata.json", "DONE", "FAILED", "raw")
-    cases = sorted(p for p in outdir.iterdir() if p.is_dir() and any((p / m).exists() for m in markers))
+    cases = sorted(p for p in outdir.iterdir() if p.is_dir() and not p.name.startswith(".")
+                   and any((p / m).exists() for m in markers))
     if not cases:
         # Almost always a wrong path; an empty table would hide that.
         raise InputFileError(outdir, "no case folders (sub-folders with metadata.json, DONE, FAILED or raw/)")
@@ -76,6 +77,8 @@ def collect(outdir, recompute=False, energy_tolerance=None):
             status, reason = "error", str(e)
         except ValueError as e:
             status, reason = "error", f"{p / 'summary.json'}: {e}"
+        except Exception as e:  # noqa: BLE001 - one bad case must not block the others' tables
+            status, reason = "error", f"{p}: post-processing failed ({type(e).__name__}: {e})"
         records.append(CaseRecord(p.name, p, status, reason, meta, summ))
     return records
 

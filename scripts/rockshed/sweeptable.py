@@ -22,7 +22,9 @@ This module is the one reader of the format: scripts/sweep.sh calls
 ``rockshed-post sweep-cases TABLE`` and Python code imports ``read_table``.
 """
 
+import json
 import re
+from pathlib import Path
 
 from .errors import InputFileError
 
@@ -30,7 +32,16 @@ CASE_COLUMN = "case"
 PRESET_COLUMN = "preset"
 NOT_GIVEN = "-"
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
-_CASE = re.compile(r"^[A-Za-z0-9_.+=-]+$")
+_CASE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+=-]*$")
+# What scripts/sweep.sh and the post-processing write beside the case
+# folders: a case of that name would overwrite it or be taken for it.
+RESERVED = ("table.txt", "sweep.log", "summary.csv", "table2.md", "table2.csv", "figures",
+            "report.md", "report.html", "provenance.json", "beds")
+MAX_NAME = 100
+# Columns the sweep sets itself, not a row.
+NOT_COLUMNS = {"np": "the MPI ranks of every case are sweep.sh's option --np"}
+# The record of the row a case ran with, in its folder (written by sweep_case.sh).
+ROW_FILE = "sweep_row.txt"
 
 
 class Case:
@@ -55,14 +66,91 @@ def _is_number(text):
     return text.lower() not in ("nan", "inf", "-inf", "+inf", "infinity", "-infinity")
 
 
+def check_case_name(path, text, number):
+    """A case name is a folder name beside the sweep's own files."""
+    if not _CASE.match(text):
+        raise InputFileError(path, "case name '%s' may hold only letters, digits and _ . + = - "
+                             "and must start with a letter, a digit or _" % text[:60], line=number)
+    if text in RESERVED:
+        raise InputFileError(path, "case name '%s' is a file or folder of the sweep itself (%s); "
+                             "choose another" % (text, ", ".join(RESERVED)), line=number)
+    if len(text) > MAX_NAME:
+        raise InputFileError(path, "case name '%s...' has %d characters, at most %d (give the "
+                             "table a 'case' column with shorter names)" % (text[:40], len(text), MAX_NAME),
+                             line=number)
+
+
+def _normalised(args):
+    """{name: value} of NAME=VALUE words, numbers as floats (1 == 1.0)."""
+    out = {}
+    for a in args:
+        name, _, text = a.partition("=")
+        try:
+            out[name] = float(text)
+        except ValueError:
+            out[name] = text
+    return out
+
+
+def case_status(outdir, case, extra=()):
+    """('todo' | 'done' | 'changed', detail) of CASE in the sweep folder
+    OUTDIR. A case is done only when its folder holds DONE and the parameters
+    it ran with are the row's: those recorded by sweep_case.sh (ROW_FILE),
+    and those in its metadata.json. EXTRA: words the sweep adds (np=N)."""
+    d = Path(outdir) / case.name
+    if not (d / "DONE").is_file():
+        return "todo", ""
+    want = _normalised(list(case.arguments()) + list(extra))
+    diffs = []
+    row = d / ROW_FILE
+    if row.is_file():
+        had = _normalised(row.read_text(errors="replace").split())
+        for k in sorted(set(want) | set(had)):
+            if want.get(k) != had.get(k):
+                diffs.append("%s %s -> %s" % (k, _show(had.get(k)), _show(want.get(k))))
+    try:
+        meta = json.loads((d / "metadata.json").read_text())
+    except (OSError, ValueError):
+        meta = None
+    if isinstance(meta, dict):
+        params = meta.get("parameters") or {}
+        for k, v in want.items():
+            if k == PRESET_COLUMN:
+                got = meta.get("preset", "reference")
+            elif k in params:
+                got = params[k]
+            else:
+                continue
+            same = got == v if not isinstance(v, float) else (
+                isinstance(got, (int, float)) and float(got) == v)
+            if not same:
+                d_ = "%s %s -> %s" % (k, _show(got), _show(v))
+                if not any(x.startswith(k + " ") for x in diffs):
+                    diffs.append(d_)
+    if diffs:
+        return "changed", ", ".join(diffs)
+    return "done", ""
+
+
+def _show(v):
+    if v is None:
+        return "(not given)"
+    if isinstance(v, float):
+        return "%g" % v
+    return str(v)
+
+
 def read_table(path):
     """The cases of a sweep table, in order; InputFileError names the file,
     the line and the problem."""
     try:
-        with open(path) as handle:
-            lines = handle.read().splitlines()
+        with open(path, "rb") as handle:
+            data = handle.read()
     except OSError as exc:
         raise InputFileError(path, "cannot read the sweep table (%s)" % exc.strerror)
+    # UTF-8, with or without a byte-order mark; a byte that is not UTF-8 is
+    # kept as a stand-in and refused only where it matters (not in comments)
+    lines = data.decode("utf-8-sig", errors="surrogateescape").splitlines()
 
     header = None
     cases = []
@@ -71,6 +159,14 @@ def read_table(path):
         fields = _fields(raw.split("#", 1)[0])
         if not fields:
             continue
+        for f in fields:
+            bad = [c for c in f if "\udc80" <= c <= "\udcff" or c == "\ufeff"]
+            if bad:
+                what = ("a byte-order mark" if bad[0] == "\ufeff"
+                        else "byte 0x%02x, which is not UTF-8 text" % (ord(bad[0]) - 0xdc00))
+                raise InputFileError(path, "'%s' holds %s (save the table as UTF-8 or ASCII)"
+                                     % (f.encode("utf-8", "replace").decode("utf-8", "replace"), what),
+                                     line=number)
         if header is None:
             for col in fields:
                 if not _NAME.match(col):
@@ -81,6 +177,10 @@ def read_table(path):
                 raise InputFileError(path, "header names column '%s' twice" % dup[0], line=number)
             if fields == [CASE_COLUMN]:
                 raise InputFileError(path, "header has no parameter column", line=number)
+            for col in fields:
+                if col in NOT_COLUMNS:
+                    raise InputFileError(path, "column '%s' is not a case parameter in a table: %s"
+                                         % (col, NOT_COLUMNS[col]), line=number)
             header = fields
             continue
         if len(fields) != len(header):
@@ -91,9 +191,7 @@ def read_table(path):
             if text == NOT_GIVEN and col != CASE_COLUMN:
                 continue
             if col == CASE_COLUMN:
-                if not _CASE.match(text):
-                    raise InputFileError(path, "case name '%s' may hold only letters, digits "
-                                         "and _ . + = -" % text, line=number)
+                check_case_name(path, text, number)
                 name = text
             elif col == PRESET_COLUMN:
                 if not _NAME.match(text.replace("-", "_")):
@@ -106,6 +204,7 @@ def read_table(path):
                 values.append((col, text))
         if name is None:
             name = "_".join("%s=%s" % kv for kv in values) or "defaults"
+            check_case_name(path, name, number)
         if name in names:
             raise InputFileError(path, "case '%s' appears twice" % name, line=number)
         names.add(name)
