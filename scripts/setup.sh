@@ -5,6 +5,29 @@
 set -euo pipefail
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 
+case "${1:-}" in
+  -h|--help|help)
+    cat <<'EOF'
+usage: bash scripts/setup.sh
+       bash scripts/setup.sh --help
+
+Installs the Debian (bookworm) packages the project needs with apt-get
+(LIGGGHTS 3.8, Open MPI, cmake, g++, GoogleTest, numpy, matplotlib, scipy,
+pytest; with sudo when not root), then builds build/liggghts-pfc and the
+tests with cmake. Safe to run again: what is installed stays, the build is
+brought up to date.
+
+Example:
+  bash scripts/setup.sh && scripts/run_case.sh runs/reference h=10
+
+Expected time: a few minutes, mostly apt-get (README.md). It ends with
+"== built <repo>/build/liggghts-pfc".
+EOF
+    exit 0 ;;
+  "") ;;
+  *) echo "setup.sh: unknown argument '$1' (it takes none; --help)" >&2; exit 2 ;;
+esac
+
 packages=(
   # LIGGGHTS 3.8 (executable, library, headers, manual) and Open MPI
   liggghts libliggghts-dev liggghts-doc openmpi-bin libopenmpi-dev
