@@ -119,3 +119,93 @@ def test_bad_options_are_refused(tmp_path):
                              (["--fast"], "unknown option '--fast'")):
         r = sweep(table, tmp_path / "out", *options)
         assert r.returncode == 2 and message in r.stdout, (options, r.stdout)
+
+
+def test_one_sweep_at_a_time_in_an_outdir(tmp_path):
+    """A second sweep on the same OUTDIR (a "resume" while the first still
+    runs) is refused and does not touch the first one's running case."""
+    table = write(tmp_path / "table.txt", "case h sleep\nslow 1 20\n")
+    out = tmp_path / "out"
+    first = sweep(table, out, wait=False)
+    try:
+        deadline = time.time() + 60
+        while not (out / "slow" / "run_case.log").exists():
+            assert time.time() < deadline and first.poll() is None
+            time.sleep(0.1)
+        second = sweep(table, out)
+        assert second.returncode == 2, second.stdout
+        assert "another sweep is running in" in second.stdout
+        assert (out / "slow" / "run_case.log").exists() and first.poll() is None
+    finally:
+        os.killpg(first.pid, signal.SIGTERM)
+        first.wait(timeout=30)
+
+
+def test_an_edited_row_is_run_again(tmp_path):
+    table = write(tmp_path / "table.txt", "case h\na 1\nb 4\n")
+    out = tmp_path / "out"
+    assert sweep(table, out).returncode == 0
+    write(table, "case h\na 10\nb 4\n")
+    r = sweep(table, out)
+    assert r.returncode == 0, r.stdout
+    assert "rerun  a: it ran with other parameters than its row now (h 1 -> 10)" in r.stdout, r.stdout
+    assert "skip   b (done before)" in r.stdout
+    meta = json.load(open(out / "a" / "metadata.json"))
+    assert meta["parameters"]["h"] == 10.0
+    # and the ranks are part of the row: another --np reruns every case
+    r = sweep(table, out, "--np", "2")
+    assert r.stdout.count("rerun  ") == 2, r.stdout
+
+
+def test_progress_and_quiet(tmp_path):
+    table = write(tmp_path / "table.txt", "case h fail\na 1 0\nb 4 1\nc 7 0\n")
+    r = sweep(table, tmp_path / "out")
+    assert r.returncode == 1
+    lines = [l for l in r.stdout.splitlines() if l.startswith("sweep: ") and " of 3 cases" in l]
+    assert lines[-1] == "sweep: 3 of 3 cases finished (0 done before), 1 failed, none left", r.stdout
+    assert any(l.endswith(" left") and "about" in l for l in lines[:-1]), lines
+    r = sweep(table, tmp_path / "out")      # a resume: the done cases count as done before
+    assert "(2 done before)" in r.stdout, r.stdout
+    q = sweep(table, tmp_path / "quiet", "--quiet")
+    assert q.returncode == 1 and " of 3 cases" not in q.stdout and "start  " in q.stdout
+    assert "3 cases, 2 done, 1 failed" in q.stdout
+
+
+def test_outdir_problems_are_refused_with_2(tmp_path):
+    table = write(tmp_path / "table.txt", "h\n1\n")
+    afile = write(tmp_path / "afile", "x")
+    foreign = tmp_path / "home"
+    foreign.mkdir()
+    write(foreign / "thesis.tex", "keep me")
+    (foreign / "h=1").mkdir()
+    write(foreign / "h=1" / "notes.txt", "keep me too")
+    for outdir, message in ((afile, "exists and is not a folder"),
+                            (foreign, "is not empty and is not a sweep folder"),
+                            (tmp_path / "with space", "holds a blank"),
+                            (tmp_path / "afile" / "sub", "cannot create OUTDIR")):
+        r = sweep(table, outdir)
+        assert r.returncode == 2 and message in r.stdout, (outdir, r.stdout)
+    assert (foreign / "h=1" / "notes.txt").read_text() == "keep me too"
+
+
+def test_a_folder_that_is_not_a_case_folder_is_never_removed(tmp_path):
+    table = write(tmp_path / "table.txt", "case h\nmine 1\n")
+    out = tmp_path / "out"
+    assert sweep(table, out).returncode == 0
+    # someone's folder where a case of the sweep would go
+    import shutil
+    shutil.rmtree(out / "mine")
+    (out / "mine").mkdir()
+    write(out / "mine" / "data.csv", "precious")
+    r = sweep(table, out)
+    assert r.returncode == 1, r.stdout
+    assert (out / "mine" / "data.csv").read_text() == "precious"
+
+
+def test_help_has_no_side_effects(tmp_path):
+    for script in ("sweep.sh", "sweep_case.sh"):
+        for word in ("--help", "-h", "help"):
+            r = subprocess.run(["bash", os.path.join(REPO, "scripts", script), word], cwd=str(tmp_path),
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True)
+            assert r.returncode == 0 and r.stdout.startswith("usage:") and "Example" in r.stdout, (script, word)
+    assert list(tmp_path.iterdir()) == []
