@@ -111,13 +111,15 @@ check_path "the output folder" "$outdir"
 check_path "the repository path" "$repo"
 check_path "the bed cache (ROCKSHED_BED_CACHE)" "$cache"
 
-# ---- 1. arguments (nothing has run yet, nothing is written on refusal)
+# ---- 1. arguments (nothing has run yet, nothing is written on refusal);
 for tool in "$PY" "$LMP"; do
   if [ ! -x "$tool" ] && ! command -v "$tool" >/dev/null 2>&1; then
     echo "run_case.sh: '$tool' not found or not executable (LIGGGHTS_PFC / ROCKSHED_PYTHON; build with cmake -S . -B build && cmake --build build)" >&2
     exit 2
   fi
 done
+# refused first without asking LIGGGHTS its version (that takes a second)
+"$PY" "$helper" validate --errors-only -- "$@" || exit 2
 lig_version="$("$LMP" -log none -h 2>/dev/null | grep -m1 -o 'LIGGGHTS-PUBLIC [0-9.]*' || true)"
 [ -n "$lig_version" ] || lig_version="unknown"
 setup="$("$PY" "$helper" validate --liggghts-version "$lig_version" -- "$@")" || exit 2

@@ -39,6 +39,8 @@ def cmd_validate(a):
         for line in str(e).splitlines():
             print(f"{prog}: {line}", file=sys.stderr)
         return 2
+    if a.errors_only:
+        return 0
     for w in warnings:
         print(f"{prog}: warning: {w}", file=sys.stderr)
     np_ = int(assignments.get("np", (1, "1"))[0])
@@ -411,6 +413,8 @@ def main(argv=None):
     v.add_argument("--command", choices=("drop", "calibration"), default="drop")
     v.add_argument("--prog", default="run_case.sh")
     v.add_argument("--plan", action="store_true")
+    v.add_argument("--errors-only", action="store_true",
+                   help="only refuse (exit 2 with the messages); print nothing when accepted")
     v.add_argument("--cache", default="")
     c = sub.add_parser("checkbed")
     c.add_argument("dir")

@@ -17,7 +17,21 @@ import params as P
     ("seed=12345", ["'seed=12345'", "prime"]),
     ("alpha_soil=1.5", ["'alpha_soil=1.5'", "[0, 1]"]),
     ("np=0", ["'np=0'", "whole number"]),
-    ("kn=-1", ["'kn=-1'", "> 0"]),
+    ("kn=-1", ["'kn=-1'", ">= 1e3"]),
+    # bounded in defaults.lmp, so that LIGGGHTS never fails on them without
+    # naming them (issue 15)
+    ("h=1e300", ["'h=1e300'", "h must be a number >= 0 and <= 100"]),
+    ("slab_dt=1e-6", ["'slab_dt=1e-6'", ">= 1e-4"]),
+    ("dt=1e-300", ["'dt=1e-300'", "0 or a number in [1e-8, 1e-3]"]),
+    ("block_mass=1e-300", ["block density", "kg/m^3"]),
+    ("seed=4294967311", ["'seed=4294967311'", "from 10007 to 2147483629"]),
+    ("seed=2147483647", ["'seed=2147483647'", "next prime"]),
+    ("seed=18446744073709551629", ["from 10007 to 2147483629"]),
+    ("np=100000", ["'np=100000'", "cores"]),
+    ("block_radius=5", ["block_radius (5 m) must be at most L/4"]),
+    ("sensor_x0=5", ["every sensor lies off the slab"]),
+    ("cal_size=1", ["'cal_size=1'", "run_calibration.sh", "does nothing here"]),
+    ("out_dt=0.05", ["out_dt (0.05 s) must be at most", "resolve the impact"]),
     ("seed_psd=10007", ["'seed_psd=10007'", "set by run_case.sh"]),
     ("h", ["'h' is not NAME=VALUE"]),
     ("vtk=2", ["'vtk=2'", "0 (off) or 1 (on)"]),
@@ -43,6 +57,103 @@ def test_check_mode():
 def test_first_argument_is_the_folder(tmp_path):
     p = subprocess.run([str(RUN_CASE), "h=4"], capture_output=True, text=True, cwd=tmp_path)
     assert p.returncode == 2 and "output folder" in p.stderr
+    # a folder named like a sweep's default case name is a folder (a path)
+    out = tmp_path / "h=1"
+    p = run_case(out, ["h=x"], tmp_path / "beds", check=False)
+    assert p.returncode == 2 and "'h=x'" in p.stderr and "output folder" not in p.stderr, p.stderr
+
+
+def test_sampling_that_cannot_resolve_the_impact_is_refused(tmp_path):
+    """out_dt = t_max = 0.02 s ran 0.04 s, kept 3 rows and gave a peak block
+    force of 131 kN against 556 kN (issue 15): refused now."""
+    p = run_case(tmp_path / "c", ["t_max=0.02", "out_dt=0.02"], tmp_path / "beds", check=False)
+    assert p.returncode == 2
+    assert "at least 10 rows within t_max" in p.stderr and "resolve the impact" in p.stderr, p.stderr
+    # a 16-digit prime is refused at once, not after seconds of trial division
+    import time
+    t0 = time.time()
+    p = run_case(tmp_path / "c", ["seed=1000000000000037"], tmp_path / "beds", check=False)
+    assert p.returncode == 2 and time.time() - t0 < 5
+
+
+def test_ranges_in_words():
+    assert P._check_range("x", 2147483629, "prime") is None and P.next_prime(2147483629) == 2**31 - 1
+    assert P._check_range("x", 1e-300, "0|1e-8..1e-3") == "0 or a number in [1e-8, 1e-3]"
+    assert P._check_range("x", 0, "0|1e-8..1e-3") is None
+    assert P._check_range("x", 2, "0..1") == "a number in [0, 1]"
+    assert P._check_range("x", 0.5, "int >=0") == "a whole number >= 0"
+    # the ranks: the allocation, a launcher of one's own, or the cores here
+    assert P.max_ranks({"SLURM_NTASKS": "64"})[0] == 64
+    assert P.max_ranks({"ROCKSHED_MPIRUN": "mpirun --hostfile h"})[0] is None
+    assert P.max_ranks({})[0] >= 2
+    # the sensors: all off the slab refused, some off the slab warned
+    a = P.parse_assignments(["L=2.0"])
+    errors, warnings = P.check_together(P.case_parameters(a), a)
+    assert not errors and "P7 (x = 1.4 m)" in warnings[0]
+
+
+@pytest.mark.parametrize("outdir, words", [
+    ("", ["empty word"]),
+    ("-x", ["unknown option '-x'"]),
+    ("with space", ["holds a blank"]),
+    ("afile", ["exists and is not a folder"]),
+    ("afile/sub", ["cannot create the output folder"]),
+])
+def test_bad_output_folders(tmp_path, outdir, words):
+    (tmp_path / "afile").write_text("x")
+    p = subprocess.run([str(RUN_CASE), outdir, "h=4"], capture_output=True, text=True, cwd=tmp_path,
+                       env=dict(__import__("os").environ, ROCKSHED_BED_CACHE=str(tmp_path / "beds")))
+    assert p.returncode == 2, p.stderr
+    for w in words:
+        assert w in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr and not (tmp_path / "beds").exists()
+
+
+def test_a_folder_that_is_not_a_case_is_kept(tmp_path):
+    """run_case.sh deleted figures/, raw/ and summary.json of any folder
+    (issue 15): a folder with files it did not write is refused, untouched."""
+    d = tmp_path / "D"
+    (d / "figures").mkdir(parents=True)
+    (d / "figures" / "a.png").write_text("x")
+    p = run_case(d, ["h=4", "t_max=0.02"], tmp_path / "beds", check=False)
+    assert p.returncode == 2 and "did not write (figures)" in p.stderr, p.stderr
+    assert (d / "figures" / "a.png").read_text() == "x"
+    (d / "summary.json").write_text("{}")
+    (d / "notes.txt").write_text("mine")
+    p = run_case(d, ["h=4", "t_max=0.02"], tmp_path / "beds", check=False)
+    assert p.returncode == 2 and "notes.txt" in p.stderr
+    assert sorted(x.name for x in d.iterdir()) == ["figures", "notes.txt", "summary.json"]
+
+
+SCRIPTS = ["run_case.sh", "sweep.sh", "sweep_case.sh", "run_study.sh", "run_calibration.sh", "setup.sh"]
+
+
+@pytest.mark.parametrize("script", SCRIPTS)
+@pytest.mark.parametrize("word", ["--help", "-h", "help"])
+def test_help_exits_0_without_side_effects(tmp_path, script, word):
+    """run_study.sh --help took --help for its folder and started the study."""
+    p = subprocess.run(["bash", str(REPO / "scripts" / script), word], capture_output=True, text=True,
+                       cwd=tmp_path, timeout=30)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith("usage:") and "Example" in p.stdout and "time" in p.stdout.lower()
+    assert list(tmp_path.iterdir()) == [], "--help must not write anything"
+
+
+def test_no_option_like_word_is_a_folder(tmp_path):
+    for cmd in (["run_study.sh", "--fast"], ["run_calibration.sh", "-o"], ["sweep.sh", "-x", "t"]):
+        p = subprocess.run(["bash", str(REPO / "scripts" / cmd[0]), *cmd[1:]], capture_output=True,
+                           text=True, cwd=tmp_path, timeout=30)
+        assert p.returncode == 2 and "unknown option" in p.stderr, (cmd, p.stderr)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_check_says_what_will_run(tmp_path):
+    env = dict(__import__("os").environ, ROCKSHED_BED_CACHE=str(tmp_path / "beds"))
+    p = subprocess.run([str(RUN_CASE), "--check", "h=4", "np=2"], capture_output=True, text=True, env=env)
+    assert p.returncode == 0, p.stderr
+    assert "changed     h=4" in p.stdout and "ranks       2 MPI ranks" in p.stdout
+    assert "bed         not cached: built first" in p.stdout
+    assert not (tmp_path / "beds").exists()
 
 
 def test_defaults_file_is_the_one_list():
@@ -99,5 +210,5 @@ def test_bad_preset_file_is_refused(tmp_path):
     with pytest.raises(P.ParameterError, match="not a deck parameter assignment"):
         P.read_presets(f)
     f.write_text("fast L=-1\n")
-    with pytest.raises(P.ParameterError, match="L must be a number > 0"):
+    with pytest.raises(P.ParameterError, match="L must be a number >= 0.2"):
         P.parse_assignments(["preset=fast"], presets=P.read_presets(f))

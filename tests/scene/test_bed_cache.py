@@ -17,7 +17,8 @@ def test_second_case_reuses_the_bed(tiny, cache, tmp_path):
     p = run_case(out, TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.5", "t_max=0.01"], cache)
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["bed"]["key"] == key and meta["bed"]["reused"] is True
-    assert "reusing the settled bed" in p.stderr and "building" not in p.stderr
+    # progress on stdout, diagnostics on stderr (issue 16)
+    assert "reusing the settled bed" in p.stdout and "building" not in p.stdout + p.stderr
     assert (restart.stat().st_mtime_ns, restart.stat().st_size) == before
     assert meta["particles"] == tiny.meta["particles"]
     # a drop parameter does not change the bed key, a soil parameter does
@@ -37,11 +38,52 @@ def test_parallel_cases_build_one_bed(tmp_path):
     args = ["L=0.6", "seed=49979687", "block_radius=0.12", "block_mass=18", "t_max=0.005"]
     procs = [subprocess.Popen([str(RUN_CASE), str(tmp_path / f"c{k}"), *args, f"h={k + 1}"], env=env,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for k in range(2)]
-    errs = [p.communicate(timeout=600)[1] for p in procs]
+    errs = [p.communicate(timeout=600)[0] for p in procs]   # progress: stdout
     assert [p.returncode for p in procs] == [0, 0], errs
     assert sum("building the settled bed" in e for e in errs) == 1, errs
     assert sum("reusing the settled bed" in e for e in errs) == 1, errs
+    assert all("waiting" not in e or "being built by another case" in e for e in errs)
     beds = [d for d in cache.iterdir() if d.is_dir()]
     assert len(beds) == 1 and (beds[0] / "bed.restart").is_file(), beds
     keys = {json.loads((tmp_path / f"c{k}" / "metadata.json").read_text())["bed"]["key"] for k in range(2)}
     assert keys == {beds[0].name}
+
+
+def _copy_bed(tiny, cache, tmp_path):
+    """A private cache holding a copy of the tiny case's bed."""
+    import shutil
+    key = tiny.meta["bed"]["key"]
+    mine = tmp_path / "beds"
+    shutil.copytree(cache / key, mine / key)
+    return mine, key
+
+
+def test_a_damaged_cached_bed_is_never_used(tiny, cache, tmp_path):
+    """An empty bed.json was reused (a traceback after the whole drop), a
+    truncated bed.restart gave "Did not assign all atoms correctly" and
+    stayed cached (issue 15). Checked before every reuse now."""
+    import shutil
+    import rockshed_case as RC
+    mine, key = _copy_bed(tiny, cache, tmp_path)
+    bed = mine / key
+    assert RC.check_bed(bed, key) is None
+    restart = bed / "bed.restart"
+    data = restart.read_bytes()
+    restart.write_bytes(data[: len(data) // 2])
+    assert "truncated" in RC.check_bed(bed, key)
+    restart.write_bytes(data[:-1] + bytes([data[-1] ^ 1]))
+    assert "checksum" in RC.check_bed(bed, key)
+    restart.write_bytes(data)
+    assert "for key" in RC.check_bed(bed, "0" * 20)
+    (bed / "bed.json").write_text("")
+    assert "not valid JSON" in RC.check_bed(bed, key)
+    # a run on it says so, naming the cache, moves it aside and builds the bed again
+    out = tmp_path / "case"
+    p = run_case(out, TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.5", "t_max=0.005"], mine)
+    assert f"the cached bed {bed} is unusable (bed.json is not valid JSON" in p.stderr, p.stderr
+    assert "building the settled bed" in p.stdout
+    assert (mine / "failed" / key / "bed.json").read_text() == ""
+    assert RC.check_bed(bed, key) is None
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["bed"]["reused"] is False and meta["particles"] == tiny.meta["particles"]
+    shutil.rmtree(mine)
