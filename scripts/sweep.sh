@@ -113,16 +113,24 @@ cp "$table" "$outdir/table.txt"
 # 2. JOBS cases at a time. A Ctrl-C or a kill stops the running cases too
 # (with everything they started); their folders have no DONE, so the next call
 # runs them again.
-kill_tree() {
+kill_tree() {  # kill_tree PID SIGNAL
   local child
-  for child in $(pgrep -P "$1" 2>/dev/null); do kill_tree "$child"; done
-  kill -TERM "$1" 2>/dev/null || true
+  for child in $(pgrep -P "$1" 2>/dev/null); do kill_tree "$child" "$2"; done
+  kill "-$2" "$1" 2>/dev/null || true
 }
 pids=()
 stop() {
   trap - INT TERM HUP
   echo "sweep.sh: interrupted; run the same command again to resume" >&2
-  for pid in "${pids[@]}"; do kill_tree "$pid"; done
+  # each case first, so that it stops its LIGGGHTS and records "interrupted"
+  # (docs/run-outputs.md, Guarantees); what is left after 20 s is killed
+  local pid k
+  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null; done
+  for k in $(seq 200); do
+    jobs -rp | grep -q . || break
+    sleep 0.1
+  done
+  for pid in "${pids[@]}"; do kill_tree "$pid" KILL; done
   wait 2>/dev/null || true
   echo "# sweep interrupted after $(( $(date +%s) - start )) s" >> "$log"
   exit 130

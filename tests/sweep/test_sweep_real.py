@@ -50,3 +50,36 @@ def test_tiny_sweep_shares_the_bed_and_records_the_failure(tmp_path):
     rows = list(csv.DictReader(open(out / "summary.csv")))
     assert sorted(row["case"] for row in rows) == ["broken", "h0.5", "h1", "h2"]
     assert (out / "table2.md").exists()
+
+
+def test_ctrl_c_of_a_real_sweep_leaves_nothing_behind(tmp_path):
+    """Ctrl-C of a sweep left a 3 MB restart_forced_liggghts_<N>.data in the
+    caller's folder, twice out of two tries (issue 15). Ctrl-C signals the
+    whole foreground process group, as killpg does here."""
+    import signal
+    import time
+    table = tmp_path / "long.txt"
+    table.write_text("case  L    block_radius  block_mass  t_max  h  rest_v\n"
+                     "long  0.8  0.15          36          5      1  1e-9\n")
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    out = tmp_path / "sweep"
+    env = dict(os.environ, ROCKSHED_BED_CACHE=str(tmp_path / "beds"), LIGGGHTS_PFC=str(LMP))
+    proc = subprocess.Popen(["bash", str(SWEEP), str(table), str(out)], env=env, cwd=str(cwd),
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True,
+                            start_new_session=True)
+    ts = out / "long" / "raw" / "timeseries.txt"
+    deadline = time.time() + 600
+    while not (ts.exists() and ts.stat().st_size > 2000):
+        assert proc.poll() is None and time.time() < deadline, proc.communicate()[0]
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGINT)
+    text = proc.communicate(timeout=120)[0]
+    assert proc.returncode != 0, text
+    time.sleep(0.5)
+    left = subprocess.run(["pgrep", "-f", str(out)], stdout=subprocess.PIPE, universal_newlines=True)
+    assert left.stdout == "", "processes left running: " + left.stdout
+    assert list(cwd.iterdir()) == [], list(cwd.iterdir())
+    assert not list(out.rglob("restart_forced*"))
+    assert (out / "long" / "FAILED").exists() and not (out / "long" / "DONE").exists()
+    assert "interrupted" in (out / "sweep.log").read_text()
