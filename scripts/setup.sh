@@ -15,6 +15,9 @@ packages=(
   # coreutils' stdbuf keeps LIGGGHTS' messages when a rank aborts; flock for bed
   # caches; pgrep to stop a sweep's cases
   coreutils util-linux procps
+  # Slurm and its authentication daemon: tests/cluster starts a one-node
+  # cluster (no systemd needed) to run sweeps through scripts/cluster/submit.sh
+  slurm-wlm munge
 )
 
 sudo=""

@@ -27,13 +27,15 @@ usage() {
 }
 die() { echo "sweep.sh: $*" >&2; exit 2; }
 
-table="" outdir="" jobs=1 np=1
+table="" outdir="" jobs=1 np=1 check_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     -j) [ $# -ge 2 ] || die "-j needs a number of jobs"; jobs=$2; shift 2 ;;
     -j*) jobs=${1#-j}; shift ;;
     --np) [ $# -ge 2 ] || die "--np needs a number of MPI ranks"; np=$2; shift 2 ;;
     --np=*) np=${1#--np=}; shift ;;
+    # only the checks of step 1, for scripts/cluster/submit.sh (exit 0: accepted)
+    --check) check_only=1; shift ;;
     -h|--help) usage ;;
     -*) die "unknown option '$1' (options: -j JOBS, --np RANKS)" ;;
     *) if [ -z "$table" ]; then table=$1; elif [ -z "$outdir" ]; then outdir=$1;
@@ -62,6 +64,7 @@ for i in "${!names[@]}"; do
   fi
 done
 [ "$bad" -eq 0 ] || die "the table was refused; nothing was run"
+[ "$check_only" -eq 0 ] || exit 0
 
 mkdir -p "$outdir"
 outdir=$(cd "$outdir" && pwd)

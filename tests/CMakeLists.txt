@@ -48,6 +48,13 @@ add_pytest(sweep.machinery ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_machiner
 add_pytest(sweep.tiny ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_real.py)
 set_tests_properties(sweep.machinery sweep.tiny PROPERTIES LABELS sweep TIMEOUT 1200)
 
+# Sweeps on a one-node Slurm cluster that the test starts and stops (the
+# Slurm route of docs/sweeps.md against sweep.sh), and MPI ranks from a Slurm
+# allocation and from an Open MPI hostfile (tiny bed; needs slurm-wlm, munge
+# and root; a minute of 2 cores).
+add_pytest(cluster.slurm ${PROJECT_SOURCE_DIR}/tests/cluster)
+set_tests_properties(cluster.slurm PROPERTIES LABELS cluster TIMEOUT 1200 COST 150)
+
 # Scene decks and run_case.sh on a tiny bed (LIGGGHTS runs, about a minute).
 # ROCKSHED_LONG=1 in the environment adds the full reference case.
 # The extremes (test_extremes.py, two minutes) run as their own test, so

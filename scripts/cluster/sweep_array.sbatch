@@ -1,25 +1,24 @@
 #!/bin/bash
-# A sweep on a Slurm cluster: one array task per row of the table, each
-# running scripts/sweep_case.sh (the same unit of work as scripts/sweep.sh).
-# Submit from the repository's top folder (Slurm runs a copy of this script,
-# so the repository is found as $SLURM_SUBMIT_DIR, or $ROCKSHED_REPO):
+# A sweep on a Slurm cluster: one array task per case of the table, each
+# running scripts/sweep_case.sh (the same unit of work as scripts/sweep.sh,
+# with its skip, retry and failure rules). Submit it with
 #
-#   n=$(scripts/rockshed-post sweep-cases TABLE | wc -l)
-#   jid=$(sbatch --parsable --array=1-$n scripts/cluster/sweep_array.sbatch TABLE OUTDIR)
-#   sbatch --dependency=afterany:$jid --wrap "scripts/rockshed-post sweep OUTDIR"
+#   scripts/cluster/submit.sh TABLE OUTDIR [SBATCH OPTIONS ...]
 #
-# Resubmitting the same array resumes the sweep (finished cases are skipped).
-# Each task gets --ntasks MPI ranks; run_case.sh starts them with mpirun,
-# which takes the ranks and hosts of the Slurm allocation. Check the table
-# first with `scripts/sweep.sh` semantics: `run_case.sh --check NAME=VALUE ...`.
-# OUTDIR and the bed cache must be on a file system shared by the nodes; the
-# bed cache lock uses flock, which some NFS setups do not honour: build the
-# beds once beforehand (one case per soil) if in doubt.
+# which checks the table, submits this array over the cases not yet done and
+# the post-processing job (sweep_post.sbatch) after it (docs/sweeps.md, "On a
+# cluster"). By hand: sbatch --array=1-N sweep_array.sbatch TABLE OUTDIR, N the
+# number of cases (scripts/rockshed-post sweep-cases TABLE | wc -l), from the
+# repository's top folder or with ROCKSHED_REPO set (Slurm runs a copy of this
+# script, so the repository is not found from the script's own path).
 #
-# Not tested here (no cluster is available to this project): the script is
-# only checked for syntax by the tests.
+# Each task gets --ntasks MPI ranks for its case (np): run_case.sh starts them
+# with mpirun, which takes the ranks and hosts of the task's allocation. One
+# rank per case is the default: a sweep is many cases, and cases side by side
+# use the cores better than ranks within a case (docs/sweeps.md, "Toward
+# scale"). OUTDIR and the bed cache must be on a file system every node sees.
 #SBATCH --job-name=rockshed-sweep
-#SBATCH --ntasks=2
+#SBATCH --ntasks=1
 #SBATCH --time=02:00:00
 #SBATCH --output=rockshed-sweep-%A_%a.out
 set -euo pipefail

@@ -1,0 +1,122 @@
+#!/usr/bin/env bash
+# Submits a sweep to a Slurm cluster in one command: a job array with one task
+# per case of the table (scripts/cluster/sweep_array.sbatch; each task runs
+# scripts/sweep_case.sh, the unit of work of scripts/sweep.sh), and a job that
+# starts when every task has ended and writes the sweep tables
+# (scripts/cluster/sweep_post.sbatch).
+#
+# Usage: scripts/cluster/submit.sh TABLE OUTDIR [--max-running K] [SBATCH OPTIONS ...]
+#
+#   TABLE          sweep table (docs/sweeps.md), checked exactly as sweep.sh
+#                  checks it; nothing is submitted when it is refused
+#   OUTDIR         the sweep folder of sweep.sh, plus slurm/ (the jobs' output);
+#                  on a file system that every node sees, as the bed cache
+#   --max-running  at most K array tasks at once (sbatch --array=...%K)
+#   SBATCH OPTIONS given to both sbatch calls (--partition, --account,
+#                  --time, ...); --ntasks=N gives every case N MPI ranks
+#                  (default 1); the post-processing job always has one task
+#
+# Submitting the same command again resumes the sweep: only the cases without
+# DONE are submitted (failed and unfinished ones run again). A sweep whose
+# jobs are still queued or running is not submitted twice. The environment
+# (LIGGGHTS_PFC, ROCKSHED_BED_CACHE, ROCKSHED_MPIRUN, ...) reaches the jobs
+# through sbatch --export=ALL. SBATCH and SQUEUE name other commands.
+set -euo pipefail
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+post="$repo/scripts/rockshed-post"
+sbatch_cmd=${SBATCH:-sbatch}
+squeue_cmd=${SQUEUE:-squeue}
+
+usage() {
+  sed -n '8,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+  exit 2
+}
+die() { echo "submit.sh: $*" >&2; exit 2; }
+
+[ $# -ge 1 ] && { [ "$1" = "-h" ] || [ "$1" = "--help" ]; } && usage
+[ $# -ge 2 ] || usage
+table=$1 outdir=$2
+shift 2
+limit="" opts=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --max-running) [ $# -ge 2 ] || die "--max-running needs a number of tasks"; limit=$2; shift 2 ;;
+    --max-running=*) limit=${1#--max-running=}; shift ;;
+    -a|--array|--array=*|-a*) die "'$1': the array is made from the table (use --max-running K to limit it)" ;;
+    -d|--dependency|--dependency=*) die "'$1': submit.sh sets the dependency of its post-processing job itself" ;;
+    *) opts+=("$1"); shift ;;
+  esac
+done
+[ -z "$limit" ] || [[ "$limit" =~ ^[1-9][0-9]*$ ]] || die "--max-running: '$limit' is not a whole number >= 1"
+command -v "$sbatch_cmd" > /dev/null || die "'$sbatch_cmd' not found: run this on a Slurm login node (or set SBATCH)"
+
+# 1. The checks of the local sweep, before anything is submitted or written.
+"$repo/scripts/sweep.sh" "$table" "$outdir" --check || exit 2
+table=$(cd "$(dirname "$table")" && pwd)/$(basename "$table")
+listing=$("$post" sweep-cases "$table") || exit 2
+names=()
+while IFS=$'\t' read -r name _; do names+=("$name"); done <<< "$listing"
+n=${#names[@]}
+
+mkdir -p "$outdir/slurm"
+outdir=$(cd "$outdir" && pwd)
+tag="rockshed-sweep:$outdir"
+
+# 2. Not twice at once: two tasks of one case would remove each other's folder.
+if command -v "$squeue_cmd" > /dev/null; then
+  busy=$("$squeue_cmd" -h -u "$(id -un)" -o '%i %k' 2>/dev/null | awk -v t="$tag" '
+    { id = $1; $1 = ""; sub(/^ /, ""); if ($0 == t) printf "%s%s", (n++ ? " " : ""), id }')
+  if [ -n "$busy" ]; then
+    die "a sweep into $outdir is still queued or running (jobs $busy): wait for it, or scancel it, then submit again"
+  fi
+fi
+
+# 3. The cases to run: those without DONE, as ranges of table rows (1-based).
+todo=()
+for i in "${!names[@]}"; do
+  [ -f "$outdir/${names[$i]}/DONE" ] || todo+=("$((i + 1))")
+done
+spec=$(printf '%s\n' "${todo[@]+"${todo[@]}"}" | awk '
+  NF { if (s == "") { s = p = $1 } else if ($1 == p + 1) { p = $1 }
+       else { out = out sep (s == p ? s : s "-" p); sep = ","; s = p = $1 } }
+  END { if (s != "") out = out sep (s == p ? s : s "-" p); print out }')
+
+# The tasks read this copy, so the table may be edited while they are queued.
+cp "$table" "$outdir/table.txt"
+{
+  echo "# sweep submitted to Slurm $(date -u +%Y-%m-%dT%H:%M:%SZ)"
+  echo "# command: $0 $table $outdir ${opts[*]+"${opts[*]}"}"
+  echo "# commit: $(git -C "$repo" rev-parse HEAD 2>/dev/null || echo unknown)"
+} >> "$outdir/sweep.log"
+
+export ROCKSHED_REPO="$repo"
+common=(--parsable --export=ALL "--comment=$tag")
+jid=""
+if [ ${#todo[@]} -gt 0 ]; then
+  jid=$("$sbatch_cmd" "${common[@]}" "--array=$spec${limit:+%$limit}" \
+          "--output=$outdir/slurm/%x-%A_%a.out" "${opts[@]+"${opts[@]}"}" \
+          "$repo/scripts/cluster/sweep_array.sbatch" "$outdir/table.txt" "$outdir") \
+    || { echo "submit.sh: sbatch refused the array (above); nothing was submitted" >&2; exit 1; }
+  jid=${jid%%;*}
+fi
+dep=()
+[ -z "$jid" ] || dep=("--dependency=afterany:$jid")
+if ! pid=$("$sbatch_cmd" "${common[@]}" "${dep[@]+"${dep[@]}"}" \
+             "--output=$outdir/slurm/%x-%j.out" "${opts[@]+"${opts[@]}"}" --nodes=1 --ntasks=1 \
+             "$repo/scripts/cluster/sweep_post.sbatch" "$outdir"); then
+  echo "submit.sh: sbatch refused the post-processing job (above); array job ${jid:-none} runs:" \
+       "write the tables when it has ended with scripts/rockshed-post sweep $outdir" >&2
+  exit 1
+fi
+pid=${pid%%;*}
+echo "# submitted: array job ${jid:-none} (rows ${spec:-none}), post job $pid" >> "$outdir/sweep.log"
+
+skipped=$((n - ${#todo[@]}))
+if [ -n "$jid" ]; then
+  echo "submit: $n cases; $skipped done before (skipped); array job $jid: ${#todo[@]} tasks (rows $spec)"
+else
+  echo "submit: $n cases, all done before; nothing to run"
+fi
+echo "submit: post-processing job $pid (summary.csv, table2.md, figures/ when the array has ended)"
+echo "watch:  squeue -j ${jid:+$jid,}$pid     tail -f $outdir/sweep.log     ls $outdir/slurm/"
+echo "cancel: scancel ${jid:+$jid }$pid       resume: the same submit.sh command again"
