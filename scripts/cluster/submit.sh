@@ -14,7 +14,9 @@
 #   --max-running  at most K array tasks at once (sbatch --array=...%K)
 #   SBATCH OPTIONS given to both sbatch calls (--partition, --account,
 #                  --time, ...); --ntasks=N gives every case N MPI ranks
-#                  (default 1); the post-processing job always has one task
+#                  (default 1); the post-processing job always has one task;
+#                  --dependency=LIST holds the array (e.g. until the beds
+#                  are built), the post job waits for the array
 #
 # Submitting the same command again resumes the sweep: only the cases without
 # DONE are submitted (failed and unfinished ones run again). A sweep whose
@@ -28,22 +30,24 @@ sbatch_cmd=${SBATCH:-sbatch}
 squeue_cmd=${SQUEUE:-squeue}
 
 usage() {
-  sed -n '8,17p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
+  sed -n '8,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
   exit 2
 }
 die() { echo "submit.sh: $*" >&2; exit 2; }
 
 [ $# -ge 1 ] && { [ "$1" = "-h" ] || [ "$1" = "--help" ]; } && usage
 [ $# -ge 2 ] || usage
+cmdline="$0 $*"
 table=$1 outdir=$2
 shift 2
-limit="" opts=()
+limit="" after="" opts=()
 while [ $# -gt 0 ]; do
   case "$1" in
     --max-running) [ $# -ge 2 ] || die "--max-running needs a number of tasks"; limit=$2; shift 2 ;;
     --max-running=*) limit=${1#--max-running=}; shift ;;
     -a|--array|--array=*|-a*) die "'$1': the array is made from the table (use --max-running K to limit it)" ;;
-    -d|--dependency|--dependency=*) die "'$1': submit.sh sets the dependency of its post-processing job itself" ;;
+    -d|--dependency) [ $# -ge 2 ] || die "$1 needs a dependency list"; after=$2; shift 2 ;;
+    --dependency=*) after=${1#--dependency=}; shift ;;
     *) opts+=("$1"); shift ;;
   esac
 done
@@ -57,6 +61,14 @@ listing=$("$post" sweep-cases "$table") || exit 2
 names=()
 while IFS=$'\t' read -r name _; do names+=("$name"); done <<< "$listing"
 n=${#names[@]}
+
+# Slurm numbers array tasks from 0 to MaxArraySize - 1, and task i runs row i.
+if command -v scontrol > /dev/null; then
+  max=$(scontrol show config 2>/dev/null | awk '$1 == "MaxArraySize" { print $3 }')
+  if [ -n "$max" ] && [ "$n" -ge "$max" ]; then
+    die "$table has $n cases, more than this cluster's MaxArraySize - 1 = $((max - 1)) array tasks: split the table (one OUTDIR per part)"
+  fi
+fi
 
 mkdir -p "$outdir/slurm"
 outdir=$(cd "$outdir" && pwd)
@@ -85,7 +97,7 @@ spec=$(printf '%s\n' "${todo[@]+"${todo[@]}"}" | awk '
 cp "$table" "$outdir/table.txt"
 {
   echo "# sweep submitted to Slurm $(date -u +%Y-%m-%dT%H:%M:%SZ)"
-  echo "# command: $0 $table $outdir ${opts[*]+"${opts[*]}"}"
+  echo "# command: $cmdline"
   echo "# commit: $(git -C "$repo" rev-parse HEAD 2>/dev/null || echo unknown)"
 } >> "$outdir/sweep.log"
 
@@ -94,15 +106,16 @@ common=(--parsable --export=ALL "--comment=$tag")
 jid=""
 if [ ${#todo[@]} -gt 0 ]; then
   jid=$("$sbatch_cmd" "${common[@]}" "--array=$spec${limit:+%$limit}" \
-          "--output=$outdir/slurm/%x-%A_%a.out" "${opts[@]+"${opts[@]}"}" \
+          "--output=$outdir/slurm/%x-%A_%a.out" "${opts[@]+"${opts[@]}"}" ${after:+"--dependency=$after"} \
           "$repo/scripts/cluster/sweep_array.sbatch" "$outdir/table.txt" "$outdir") \
     || { echo "submit.sh: sbatch refused the array (above); nothing was submitted" >&2; exit 1; }
   jid=${jid%%;*}
 fi
+# sbatch takes the last of a repeated option: the post job's own come last
 dep=()
-[ -z "$jid" ] || dep=("--dependency=afterany:$jid")
-if ! pid=$("$sbatch_cmd" "${common[@]}" "${dep[@]+"${dep[@]}"}" \
-             "--output=$outdir/slurm/%x-%j.out" "${opts[@]+"${opts[@]}"}" --nodes=1 --ntasks=1 \
+if [ -n "$jid" ]; then dep=("--dependency=afterany:$jid"); elif [ -n "$after" ]; then dep=("--dependency=$after"); fi
+if ! pid=$("$sbatch_cmd" "${common[@]}" "--output=$outdir/slurm/%x-%j.out" "${opts[@]+"${opts[@]}"}" \
+             "${dep[@]+"${dep[@]}"}" --nodes=1 --ntasks=1 \
              "$repo/scripts/cluster/sweep_post.sbatch" "$outdir"); then
   echo "submit.sh: sbatch refused the post-processing job (above); array job ${jid:-none} runs:" \
        "write the tables when it has ended with scripts/rockshed-post sweep $outdir" >&2

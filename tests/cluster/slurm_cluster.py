@@ -60,9 +60,11 @@ class ClusterError(RuntimeError):
 
 
 class SlurmCluster:
-    def __init__(self, workdir=None):
+    def __init__(self, workdir=None, conf=()):
         """workdir: an empty folder for the cluster's files, kept afterwards
-        (default: a new temporary folder, removed by stop())."""
+        (default: a new temporary folder, removed by stop()); conf: more
+        lines of slurm.conf."""
+        self.extra_conf = list(conf)
         self.node = socket.gethostname().split(".")[0]
         self.cpus = len(os.sched_getaffinity(0))  # what nproc says
         # munge's socket path must fit in a sockaddr_un (108 bytes)
@@ -150,8 +152,7 @@ class SlurmCluster:
             "KillWait=5",
             "NodeName=%s NodeAddr=127.0.0.1 CPUs=%d State=UNKNOWN" % (self.node, self.cpus),
             "PartitionName=test Nodes=%s Default=YES MaxTime=INFINITE State=UP" % self.node,
-            "",
-        ]))
+        ] + self.extra_conf + [""]))
         env = dict(os.environ, SLURM_CONF=str(self.conf))
         for var in list(env):  # a test run inside an allocation must not leak it in
             if var.startswith("SLURM_") and var != "SLURM_CONF":

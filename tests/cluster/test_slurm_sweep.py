@@ -83,7 +83,8 @@ def cluster(tmp_path_factory):
     # a TERM (e.g. from a test runner) unwinds through the fixture's teardown
     old = signal.signal(signal.SIGTERM, lambda *a: (_ for _ in ()).throw(KeyboardInterrupt()))
     try:
-        with SlurmCluster(tmp_path_factory.mktemp("slurm")) as c:
+        # array tasks 0-3 at most: a table of 4 rows is too long (checked below)
+        with SlurmCluster(tmp_path_factory.mktemp("slurm"), conf=["MaxArraySize=4"]) as c:
             yield c
     finally:
         signal.signal(signal.SIGTERM, old)
@@ -136,6 +137,12 @@ def test_slurm_sweep_matches_the_local_sweep(cluster, bed_cache, tmp_path):
     bad.write_text(TABLE.replace("blowup", "blowupp"))
     r = run([SUBMIT, bad, out, "--ntasks=1"], env, tmp_path)
     assert r.returncode == 2 and "case 'h1'" in r.stdout and "blowupp" in r.stdout, r.stdout
+    assert not out.exists() and not cluster.run(["squeue", "-h"]).stdout.strip()
+    # so is a table with more rows than the cluster has array task numbers
+    long = tmp_path / "long.txt"
+    long.write_text(TABLE + "h3 0.8 0.15 36 0.01 3 3\n")
+    r = run([SUBMIT, long, out], env, tmp_path)
+    assert r.returncode == 2 and "MaxArraySize - 1 = 3" in r.stdout, r.stdout
     assert not out.exists() and not cluster.run(["squeue", "-h"]).stdout.strip()
 
     # 1. Submit: an array of three tasks and a post job that waits for it.
@@ -227,13 +234,18 @@ def test_np2_in_a_slurm_allocation_takes_its_ranks(cluster, bed_cache, tmp_path)
     out = tmp_path / "sweep"
     # --display-allocation: Open MPI prints the slots it was given
     env = base_env(bed_cache, cluster, ROCKSHED_MPIRUN="mpirun --display-allocation")
-    r = run([SUBMIT, table, out, "--ntasks=2"], env, tmp_path)
-    assert r.returncode == 0, r.stdout
     # np=2 in an allocation of one task: Open MPI takes the allocation, not the machine
     one = tmp_path / "one-slot"
     r1 = run(["sbatch", "--parsable", "--ntasks=1", "-o", tmp_path / "one-slot.out",
               "--wrap", " ".join([str(RUN_CASE), str(one)] + TINY + ["h=1", "np=2"])], env, tmp_path)
     assert r1.returncode == 0, r1.stdout
+    # the sweep after it: a --dependency of the user's holds the array
+    r = run([SUBMIT, table, out, "--ntasks=2", "--dependency=afterany:%s" % r1.stdout.strip()],
+            env, tmp_path)
+    assert r.returncode == 0, r.stdout
+    array, _ = submitted(r.stdout)
+    (a,) = jobs(cluster, array)
+    assert a["Dependency"].startswith("afterany:%s" % r1.stdout.strip()), a
     wait(cluster, "the np=2 case")
 
     meta = json.loads((out / "np2" / "metadata.json").read_text())
