@@ -20,6 +20,7 @@ OUTDIR/summary.csv, Table 2 (table2.md, table2.csv) and the influence plots.
   --np RANKS   MPI ranks of each case (default 1)
   --quiet      no progress lines (the final verdict is still printed);
                sets ROCKSHED_QUIET=1 for the cases
+  --check      only check the table (every row, as below), run nothing
   --help       this text
 
 Every row is checked before anything runs. Cases whose folder holds DONE
@@ -46,7 +47,7 @@ EOF
 die() { echo "sweep.sh: $*" >&2; exit 2; }
 quiet="${ROCKSHED_QUIET:-0}"
 
-table="" outdir="" jobs=1 np=1
+table="" outdir="" jobs=1 np=1 check_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     -j) [ $# -ge 2 ] || die "-j needs a number of jobs"; jobs=$2; shift 2 ;;
@@ -54,8 +55,10 @@ while [ $# -gt 0 ]; do
     --np) [ $# -ge 2 ] || die "--np needs a number of MPI ranks"; np=$2; shift 2 ;;
     --np=*) np=${1#--np=}; shift ;;
     -q|--quiet) quiet=1; shift ;;
+    # only the checks of the table, for scripts/cluster/submit.sh (exit 0: accepted)
+    --check) check_only=1; shift ;;
     -h|--help|help) usage; exit 0 ;;
-    -*) die "unknown option '$1' (options: -j JOBS, --np RANKS, --quiet, --help)" ;;
+    -*) die "unknown option '$1' (options: -j JOBS, --np RANKS, --quiet, --check, --help)" ;;
     *) if [ -z "$table" ]; then table=$1; elif [ -z "$outdir" ]; then outdir=$1;
        else die "unexpected argument '$1' (usage: sweep.sh TABLE OUTDIR [-j JOBS] [--np RANKS] [--quiet])"; fi
        shift ;;
@@ -88,6 +91,7 @@ for i in "${!names[@]}"; do
   fi
 done
 [ "$bad" -eq 0 ] || die "the table was refused; nothing was run"
+[ "$check_only" -eq 0 ] || exit 0
 
 # An OUTDIR that holds anything but a sweep's files is not ours to fill.
 if [ -d "$outdir" ] && [ -n "$(ls -A "$outdir")" ] && [ ! -e "$outdir/sweep.log" ] && [ ! -e "$outdir/table.txt" ]; then
