@@ -177,6 +177,22 @@ if [ -f "$post" ] && [ -x "$post" ]; then
     fail "post-processing failed: scripts/rockshed-post run $outdir" "$outdir/post.log"
   fi
 fi
+# ---- 4b. ParaView pictures (render=1, docs/paraview.md): a case does not
+# fail for want of them, it says so
+render="$("$PY" -c 'import json, sys; print(int(json.load(open(sys.argv[1]))["parameters"].get("render", 0)))' \
+    "$outdir/metadata.json" 2>/dev/null)"
+if [ "$render" = 1 ] && [ -d "$outdir/raw/vtk" ]; then
+  echo "run_case.sh: rendering the force chains with ParaView (render=0 to skip)" >&2
+  tr0=$(date +%s%N)
+  if "$here/render_case.sh" "$outdir" > /dev/null 2> "$outdir/render.err"; then
+    echo "run_case.sh: ParaView figures in $outdir/figures ($(seconds_since "$tr0") s)" >&2
+  else
+    echo "run_case.sh: warning: no ParaView figures: $(tail -n 1 "$outdir/render.err")" >&2
+  fi
+  rm -f "$outdir/render.err"
+elif [ "$render" = 1 ]; then
+  echo "run_case.sh: no ParaView figures: the case has no VTK snapshots (vtk=0)" >&2
+fi
 grep -h 'ROCKSHED-END' "$outdir/raw/screen.drop.txt" | sed 's/^/run_case.sh: /' >&2
 # the summary's warnings (energy made by the numerics, a budget that does not
 # close, ...) are said here too, not only written into summary.json

@@ -15,6 +15,9 @@ packages=(
   # coreutils' stdbuf keeps LIGGGHTS' messages when a rank aborts; flock for bed
   # caches; pgrep to stop a sweep's cases
   coreutils util-linux procps
+  # ParaView (pvbatch) renders the force-chain figures, offscreen in Xvfb when
+  # there is no display (scripts/render_case.sh); liggghts only recommends it
+  paraview xvfb
 )
 
 sudo=""

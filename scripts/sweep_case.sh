@@ -30,6 +30,12 @@ mkdir -p "$dir"
 t0=$(date +%s)
 echo "start  $name" | tee -a "$log"
 rc=0
+# ParaView pictures cost about 30 s a case: only when the table has a render
+# column or ROCKSHED_SWEEP_RENDER=1
+case " ${args[*]} " in
+  *" render="*) ;;
+  *) args+=("render=${ROCKSHED_SWEEP_RENDER:-0}") ;;
+esac
 "$run_case" "$dir" "${args[@]}" np="$np" > "$dir/run_case.log" 2>&1 || rc=$?
 if [ "$rc" -eq 0 ] && [ -f "$dir/DONE" ]; then
   echo "done   $name ($(( $(date +%s) - t0 )) s)" | tee -a "$log"

@@ -59,6 +59,16 @@ def cmd_run(args):
     print(Path(args.rundir) / "summary.json")
     for p in make_figures(analysis, _experiments_dir(args), args.me_kpa):
         print(p)
+    return cmd_vtk(args)
+
+
+def cmd_vtk(args):
+    from .vtkfiles import write_paraview_files
+    written = write_paraview_files(args.rundir, paths.REPO_ROOT / "scripts" / "render_paraview.py")
+    for p in written:
+        print(p)
+    if not written:
+        print(f"rockshed-post: {args.rundir}: no VTK snapshots (vtk=0): no ParaView files", file=sys.stderr)
     return 0
 
 
@@ -234,6 +244,11 @@ def build_parser():
     energy_opt(p)
     _add_figure_options(p)
     p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("vtk", help="RUNDIR/raw/vtk/particles.pvd, contacts.pvd, XML files, walls "
+                       "(docs/paraview.md)")
+    p.add_argument("rundir")
+    p.set_defaults(func=cmd_vtk)
 
     p = sub.add_parser("sweep", help="OUTDIR/summary.csv, table2.csv/.md, figures/ from case folders")
     p.add_argument("outdir")
