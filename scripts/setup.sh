@@ -41,6 +41,9 @@ packages=(
   # Slurm and its authentication daemon: tests/cluster starts a one-node
   # cluster (no systemd needed) to run sweeps through scripts/cluster/submit.sh
   slurm-wlm munge
+  # ParaView (pvbatch) renders the force-chain figures, offscreen in Xvfb when
+  # there is no display (scripts/render_case.sh); liggghts only recommends it
+  paraview xvfb
 )
 
 sudo=""

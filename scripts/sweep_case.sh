@@ -79,6 +79,12 @@ printf '%s\n' "${args[@]}" "np=$np" > "$dir/sweep_row.txt"
 t0=$(date +%s)
 echo "start  $name" | tee -a "$log"
 rc=0
+# ParaView pictures cost about 30 s a case: only when the table has a render
+# column or ROCKSHED_SWEEP_RENDER=1
+case " ${args[*]} " in
+  *" render="*) ;;
+  *) args+=("render=${ROCKSHED_SWEEP_RENDER:-0}") ;;
+esac
 "$run_case" "$dir" "${args[@]}" np="$np" > "$dir/run_case.log" 2>&1 &
 child=$!
 # a signal to this script ends the case too (bash runs traps between commands)
