@@ -5,7 +5,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import energy, signals
+from . import energy, sensors, signals
 from .readers import read_slab_dump
 
 # Window before first contact over which the static slab force is averaged.
@@ -29,7 +29,11 @@ class RunAnalysis:
     static_slab_force: float
     static_window: tuple
     static_samples: int
-    t_rest: float                 # nan if the block never stops descending
+    t_stop: float                 # first stop (end of the impact); nan if none
+    t_rebound_top: float          # highest point after the first stop; nan if no rebound
+    came_to_rest: object          # True, False or None (unknown: no raw/drop_summary.txt)
+    t_end_rest: float             # when the deck found the block at rest; nan if it did not
+    sensor_load: object           # sensors.SensorLoad or None
     energy: energy.EnergyBudget
     scalars: dict
     warnings: list = field(default_factory=list)
@@ -47,6 +51,35 @@ def _peak_after(t, y, start):
         return float("nan"), float("nan")
     v, tp, _ = signals.peak(t, y, start)
     return v, tp
+
+
+def read_keyvalues(path):
+    """{key: text} of a 'key value' file (raw/drop_summary.txt)."""
+    out = {}
+    for line in path.read_text(errors="replace").splitlines():
+        parts = line.split(None, 1)
+        if len(parts) == 2:
+            out[parts[0]] = parts[1].strip()
+    return out
+
+
+def end_of_drop(run):
+    """(reason, end time) of the drop as the deck decided it: from
+    raw/drop_summary.txt, else metadata 'end'; (None, nan) if neither says."""
+    path = run.path / "raw" / "drop_summary.txt"
+    if path.is_file():
+        kv = read_keyvalues(path)
+        try:
+            tend = float(kv.get("end_time_s", "nan"))
+        except ValueError:
+            tend = float("nan")
+        if "reason" in kv:
+            return kv["reason"], tend
+    end = run.metadata.get("end") or {}
+    if isinstance(end, dict) and end.get("reason"):
+        tend = end.get("time_s")
+        return str(end["reason"]), float(tend) if isinstance(tend, (int, float)) else float("nan")
+    return None, float("nan")
 
 
 def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
@@ -79,13 +112,37 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
         static, n_static, w0, t_end_static = float(ts["slab_fz"][0]), 1, float(t[0]), float(t[0])
         warnings.append("no sample before first contact: static slab force is the first sample")
 
-    t_rest = nan
+    # The first stop (end of the impact): the block no longer descends faster
+    # than the deck's rest speed rest_v. With a rebound this is the zero
+    # crossing of block_vz to within rest_v; without one, the end of the
+    # deceleration before the slow creep, which a zero crossing misses.
+    params = meta.get("parameters", {})
+    v_stop = float(params.get("rest_v", 0.0) or 0.0)
+    t_stop = t_top = nan
     if ic is not None:
-        tr = signals.first_rise_to(t, vz, 0.0, ic)
-        if tr is None:
-            warnings.append("the block is still descending at the end of the record: impact duration undefined")
+        ts_ = signals.first_stop(t, vz, ic, v_stop)
+        if ts_ is None:
+            warnings.append(f"the block still descends faster than rest_v = {v_stop:g} m/s at the end of the "
+                            "record: first stop and impact duration undefined")
         else:
-            t_rest = tr
+            t_stop = ts_
+            _, tt = signals.rebound(t[ic:], penetration[ic:], t_stop)
+            t_top = nan if tt is None else tt
+
+    reason, t_end_deck = end_of_drop(run)
+    came_to_rest = None if reason is None else reason == "rest"
+    if reason is None:
+        warnings.append("no raw/drop_summary.txt and no 'end' in metadata.json: whether the block came to rest is unknown")
+    elif reason == "t_max":
+        warnings.append(f"the drop reached t_max = {params.get('t_max', float('nan')):g} s before the block came to rest "
+                        f"(speed at the end {abs(float(vz[-1])):.3g} m/s vertical, rest_v = {v_stop:g} m/s): "
+                        "final_penetration_m is not at rest; run again with a larger t_max")
+    elif reason != "rest":
+        warnings.append(f"the drop ended by '{reason}', not at rest")
+
+    sensor_load, why = sensors.slab_force_from_sensors(run)
+    if sensor_load is None and run.sensors is not None:
+        warnings.append(f"slab load from the sensors not computed: {why}")
 
     eb = energy.energy_budget(ts, meta.get("parameters", {}), energy_tolerance)
     warnings.extend(eb.warnings)
@@ -103,15 +160,26 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     s["peak_block_acceleration_m_s2"], s["time_of_peak_block_acceleration_s"] = _peak_after(t, acc_diff, ic)
     s["peak_block_acceleration_from_force_m_s2"], _ = _peak_after(t, acc_force, ic)
     s["peak_block_acceleration_logged_m_s2"], _ = _peak_after(t, ts["block_az"], ic)
+    s["came_to_rest"] = came_to_rest
+    s["rest_time_s"] = t_end_deck if came_to_rest else nan
+    s["end_reason"] = reason
+    s["first_stop_speed_m_s"] = v_stop
+    s["time_of_first_stop_s"] = t_stop
     if ic is not None:
         k = ic + int(np.argmax(penetration[ic:]))
         s["max_penetration_m"], s["time_of_max_penetration_s"] = float(penetration[k]), float(t[k])
         s["final_penetration_m"] = float(penetration[-1])
     else:
         s["max_penetration_m"] = s["time_of_max_penetration_s"] = s["final_penetration_m"] = nan
-    s["impact_duration_s"] = t_rest - tc if np.isfinite(t_rest) else nan
-    s["contact_impulse_N_s"] = (signals.integral(t, ts["block_fz"], tc, t_rest)
-                                if np.isfinite(t_rest) else nan)
+    if np.isfinite(t_stop):
+        s["penetration_first_stop_m"] = signals.value_at(t[ic:], penetration[ic:], t_stop)
+        s["rebound_m"], _ = signals.rebound(t[ic:], penetration[ic:], t_stop)
+    else:
+        s["penetration_first_stop_m"] = s["rebound_m"] = nan
+    s["time_of_rebound_top_s"] = t_top
+    s["impact_duration_s"] = t_stop - tc if np.isfinite(t_stop) else nan
+    s["contact_impulse_N_s"] = (signals.integral(t, ts["block_fz"], tc, t_stop)
+                                if np.isfinite(t_stop) else nan)
     for key in ("energy_input_J", "energy_dissipated_damping_J", "energy_dissipated_friction_J",
                 "energy_residual_end_J", "energy_residual_min_J", "energy_negative_residual_rel",
                 "energy_balance_error", "energy_balance_definition", "energy_residual_drawdown_rel",
@@ -130,13 +198,27 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     if run.sensors is not None:
         sens = run.sensors
         s["peak_sensor_force_N"] = {n: float(np.max(sens[n])) for n in sens.names if n != "time"}
+    if sensor_load is not None:
+        st = sensor_load.time
+        s["peak_slab_force_from_sensors_N"], s["time_of_peak_slab_force_from_sensors_s"], _ = \
+            signals.peak(st, sensor_load.force)
+        s["static_slab_force_from_sensors_N"], _ = signals.window_mean(st, sensor_load.force, w0, t_end_static)
+        s["sensor_rings"] = [{"sensor": r.name, "radius_m": r.radius_m, "inner_m": r.inner_m,
+                              "outer_m": r.outer_m if np.isfinite(r.outer_m) else None,
+                              "area_m2": r.area_m2, "sensor_area_m2": r.gauge_area_m2}
+                             for r in sensor_load.rings]
+        s["sensor_ring_outer_edge"] = sensor_load.edge
+    else:
+        s["peak_slab_force_from_sensors_N"] = s["time_of_peak_slab_force_from_sensors_s"] = nan
+        s["static_slab_force_from_sensors_N"] = nan
 
     return RunAnalysis(
         run=run, t=t, contact_index=ic, t_contact=tc, z_contact=zc, penetration=penetration,
         vz=vz, acc_diff=acc_diff, acc_force=acc_force, acc_logged=ts["block_az"],
         block_fz=ts["block_fz"], slab_fz=ts["slab_fz"], static_slab_force=static,
-        static_window=(w0, t_end_static), static_samples=n_static, t_rest=t_rest,
-        energy=eb, scalars=s, warnings=warnings)
+        static_window=(w0, t_end_static), static_samples=n_static, t_stop=t_stop,
+        t_rebound_top=t_top, came_to_rest=came_to_rest, t_end_rest=s["rest_time_s"],
+        sensor_load=sensor_load, energy=eb, scalars=s, warnings=warnings)
 
 
 def slab_frame_at(run, time_s):

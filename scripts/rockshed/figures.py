@@ -15,6 +15,8 @@ from .errors import InputFileError
 from .plotting import finish, new_figure, run_caption
 
 EXP_STYLE = {"color": "k", "lw": 1.2, "ls": "--"}
+# Time since contact drawn linearly in the penetration figure (the impact).
+LINEAR_MS = 100.0
 
 
 def _tau_ms(a, t):
@@ -60,10 +62,28 @@ def fig_penetration(a, out, series):
     else:
         ax.text(0.5, 0.5, "no contact: penetration undefined", transform=ax.transAxes, ha="center")
     s = a.scalars
+    if np.isfinite(s["penetration_first_stop_m"]):
+        ax.plot(_tau_ms(a, s["time_of_first_stop_s"]), s["penetration_first_stop_m"], "o", color="C3",
+                label=f"first stop (end of impact, {s['impact_duration_s'] * 1e3:.1f} ms): "
+                      f"{s['penetration_first_stop_m']:.3f} m")
+    if np.isfinite(a.t_rebound_top):
+        ax.plot(_tau_ms(a, a.t_rebound_top), s["penetration_first_stop_m"] - s["rebound_m"], "^", color="C2",
+                label=f"top of the rebound: {s['rebound_m']:.3f} m above the first stop")
     if np.isfinite(s["max_penetration_m"]):
-        ax.plot(_tau_ms(a, s["time_of_max_penetration_s"]), s["max_penetration_m"], "v", color="C3",
+        ax.plot(_tau_ms(a, s["time_of_max_penetration_s"]), s["max_penetration_m"], "v", color="C1",
                 label=f"maximum {s['max_penetration_m']:.3f} m")
+    if sel.any():
+        if a.came_to_rest:
+            end_label = f"at rest (t = {a.t_end_rest:.3g} s after release): {s['final_penetration_m']:.3f} m"
+        else:
+            why = "t_max" if s.get("end_reason") == "t_max" else "rest unknown"
+            end_label = f"end of record, NOT at rest ({why}): {s['final_penetration_m']:.3f} m"
+        ax.plot(_tau_ms(a, a.t[-1]), s["final_penetration_m"], "s", color="k", mfc="none", label=end_label)
     _time_axes(ax, a, series, "penetration", "penetration below first-contact height [m]")
+    if sel.any() and _tau_ms(a, a.t[-1]) > 3 * LINEAR_MS:
+        # A rest a second after contact would squeeze the impact into the origin.
+        ax.set_xscale("symlog", linthresh=LINEAR_MS, linscale=2)
+        ax.set_xlabel(_time_label(a) + f", linear to {LINEAR_MS:g} ms, logarithmic beyond")
     ax.invert_yaxis()
     return finish(fig, out / "penetration.png", "Block penetration (seed Fig. 6)", run_caption(a.run.metadata))
 
@@ -71,10 +91,15 @@ def fig_penetration(a, out, series):
 def fig_slab_load(a, out, series):
     fig, axes = new_figure()
     ax = axes[0, 0]
-    ax.plot(_tau_ms(a, a.t), a.slab_fz / 1e3, label="simulation: total force on the slab")
+    ax.plot(_tau_ms(a, a.t), a.slab_fz / 1e3, label="simulation: total force on the slab (DEM sum)")
+    s = a.scalars
+    if a.sensor_load is not None:
+        ax.plot(_tau_ms(a, a.sensor_load.time), a.sensor_load.force / 1e3, color="C1", lw=1,
+                label="simulation: gauges P3-P7 integrated over rings (the experiment's way)")
+        ax.plot(_tau_ms(a, s["time_of_peak_slab_force_from_sensors_s"]), s["peak_slab_force_from_sensors_N"] / 1e3,
+                "^", color="C1", mfc="none", label=f"peak from the gauges {s['peak_slab_force_from_sensors_N'] / 1e3:.1f} kN")
     ax.axhline(a.static_slab_force / 1e3, color="C2", ls="--", lw=1,
                label=f"static slab force {a.static_slab_force / 1e3:.2f} kN (before contact)")
-    s = a.scalars
     ax.plot(_tau_ms(a, s["time_of_peak_slab_force_s"]), s["peak_slab_force_N"] / 1e3, "^", color="C3",
             label=f"peak {s['peak_slab_force_N'] / 1e3:.1f} kN")
     _time_axes(ax, a, series, "slab_force", "slab force [kN]", 1e-3)
@@ -85,9 +110,9 @@ def fig_velocity(a, out, series):
     fig, axes = new_figure()
     ax = axes[0, 0]
     ax.plot(_tau_ms(a, a.t), a.vz, label="simulation: block_vz")
-    if np.isfinite(a.t_rest):
-        ax.axvline(_tau_ms(a, a.t_rest), color="C3", ls=":", lw=1,
-                   label=f"block stops descending: impact duration {a.scalars['impact_duration_s'] * 1e3:.1f} ms")
+    if np.isfinite(a.t_stop):
+        ax.axvline(_tau_ms(a, a.t_stop), color="C3", ls=":", lw=1,
+                   label=f"first stop: impact duration {a.scalars['impact_duration_s'] * 1e3:.1f} ms")
     _time_axes(ax, a, series, "block_velocity", "block vertical velocity [m/s] (up positive)")
     return finish(fig, out / "block_velocity.png", "Block velocity (seed Fig. 8)", run_caption(a.run.metadata))
 

@@ -1,5 +1,8 @@
 """Common figure layout: Agg backend, parameter captions, saving."""
 
+import functools
+import importlib.util
+import math
 import textwrap
 
 import matplotlib
@@ -7,6 +10,8 @@ import matplotlib
 # Runs happen on machines without a display; Agg must be chosen before pyplot.
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+from .paths import REPO_ROOT  # noqa: E402
 
 DPI = 120
 
@@ -20,24 +25,76 @@ def param_label(name):
     return f"{name} [{PARAM_UNITS.get(name, 'unit not stated')}]"
 
 
-def fmt(v):
-    if isinstance(v, float):
-        return f"{v:.4g}"
-    return str(v)
+def fmt(v, digits=4):
+    """A value as a caption or table shows it: an integer whole (a seed of
+    32452843 stays rerunnable), any other number to `digits` significant
+    digits, unless fewer digits give it exactly (1e+07, 0.7)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return str(v)
+    if isinstance(v, int):
+        return str(v)
+    if not math.isfinite(v):
+        return str(v)
+    short = f"{v:.{digits}g}"
+    if float(short) == v:
+        return short
+    if v == int(v) and abs(v) < 1e15:
+        return str(int(v))
+    return short
+
+
+@functools.lru_cache(maxsize=1)
+def deck_defaults():
+    """{name: {default, group, unit, ...}} of inputs/defaults.lmp, read by the
+    decks' own parser (scripts/lib/params.py); {} if it cannot be read."""
+    try:
+        spec = importlib.util.spec_from_file_location("rockshed_deck_params", REPO_ROOT / "scripts" / "lib" / "params.py")
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        return mod.read_defaults()
+    except Exception:  # a caption must not cost a run its figures
+        return {}
+
+
+# Shown apart (packing seed) or derived from one that is shown.
+NOT_IN_CAPTION = ("seed", "seed_psd")
+
+
+def non_default(parameters):
+    """The parameters whose value differs from the deck default (all of them
+    when the defaults cannot be read), internal ones left out."""
+    d = deck_defaults()
+    out = {}
+    for k, v in parameters.items():
+        if k in NOT_IN_CAPTION or (k in d and d[k].get("group") == "internal"):
+            continue
+        if k in d and isinstance(v, (int, float)) and not isinstance(v, bool) and float(v) == d[k]["default"]:
+            continue
+        out[k] = v
+    return out
+
+
+def _with_unit(k, v):
+    unit = deck_defaults().get(k, {}).get("unit", PARAM_UNITS.get(k, ""))
+    return f"{k} = {fmt(v)}" + (f" {unit}" if unit and unit != "-" else "")
 
 
 def parameter_text(parameters, skip=()):
     keys = [k for k in PRIORITY if k in parameters] + sorted(k for k in parameters if k not in PRIORITY)
-    return ", ".join(f"{k} = {fmt(parameters[k])}" for k in keys if k not in skip)
+    return ", ".join(_with_unit(k, parameters[k]) for k in keys if k not in skip)
 
 
 def run_caption(meta):
-    head = f"case {meta.get('case', '?')}"
+    changed = non_default(meta.get("parameters", {}))
+    text = (parameter_text(changed) + " (the other parameters at their defaults, inputs/defaults.lmp)"
+            if changed else "all parameters at their defaults (inputs/defaults.lmp)")
     extra = []
-    for key, label in (("seed", "packing seed"), ("particles", "particles"), ("dt_s", "dt [s]")):
-        if meta.get(key) is not None:
-            extra.append(f"{label} = {fmt(meta[key])}")
-    return f"{head}: {parameter_text(meta.get('parameters', {}))}; {', '.join(extra)}"
+    seed = meta.get("seed", meta.get("parameters", {}).get("seed"))
+    if seed is not None:
+        extra.append(f"packing seed {fmt(seed)}")
+    if meta.get("particles") is not None:
+        extra.append(f"{fmt(meta['particles'])} spheres")
+    return f"case {meta.get('case', '?')}: {text}; " + ", ".join(extra)
 
 
 def new_figure(nrows=1, ncols=1, size=(7.5, 4.8), sharex=False, height_ratios=None):

@@ -57,6 +57,28 @@ def first_rise_to(t, y, level, start_index=0):
     return float(t[j - 1] + frac * (t[j] - t[j - 1]))
 
 
+def first_stop(t, vz, start_index, v_stop=0.0):
+    """First time at or after sample start_index when the vertical velocity vz
+    (up positive) reaches -v_stop, i.e. the block no longer descends faster
+    than v_stop; None if it never does. v_stop = 0: the first zero crossing."""
+    return first_rise_to(t, vz, -abs(v_stop), start_index)
+
+
+def rebound(t, penetration, t_stop):
+    """(height, time) of the largest rise of the block above its position at
+    t_stop over the rest of the record: penetration(t_stop) - min of the
+    penetration after t_stop. (0, None) when it never rises above it."""
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(penetration, dtype=float)
+    p_stop = value_at(t, p, t_stop)
+    after = np.flatnonzero(t > t_stop)
+    if after.size == 0:
+        return 0.0, None
+    k = after[0] + int(np.argmin(p[after]))
+    rise = p_stop - float(p[k])
+    return (rise, float(t[k])) if rise > 0 else (0.0, None)
+
+
 def derivative(t, y):
     """dy/dt by second-order central differences on the samples (one-sided
     second-order at both ends), valid for uneven spacing; no smoothing, so

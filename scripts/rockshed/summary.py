@@ -84,7 +84,35 @@ def summarize(rundir, energy_tolerance=DEFAULT_TOLERANCE, write=True):
     summary = build_summary(analysis)
     if write:
         write_json(Path(rundir) / "summary.json", summary)
+        write_sensor_table(analysis)
     return summary, analysis
+
+
+SENSOR_TABLE = Path("processed") / "slab_force_from_sensors.txt"
+
+
+def write_sensor_table(analysis):
+    """RUNDIR/processed/slab_force_from_sensors.txt: time, each gauge's
+    pressure and ring share, their sum, and the DEM total at the same times
+    (same '# name[unit]' format as raw/, readable by readers.read_table)."""
+    load = analysis.sensor_load
+    if load is None:
+        return None
+    path = Path(analysis.run.path) / SENSOR_TABLE
+    path.parent.mkdir(exist_ok=True)
+    cols = [("time", "s", load.time)]
+    cols += [(f"p_{r.name}", "Pa", load.pressures[r.name]) for r in load.rings]
+    cols += [(f"ring_{r.name}", "N", load.pressures[r.name] * r.area_m2) for r in load.rings]
+    cols += [("slab_fz_sensors", "N", load.force),
+             ("slab_fz", "N", np.interp(load.time, analysis.t, analysis.slab_fz))]
+    ring_text = "; ".join(f"{r.name}: r = {r.radius_m:g} m, ring {r.inner_m:g} to "
+                          + (f"{r.outer_m:g} m" if math.isfinite(r.outer_m) else "the slab edge")
+                          + f", {r.area_m2:.6g} m^2" for r in load.rings)
+    with open(path, "w") as fh:
+        fh.write(f"# slab load from the gauges (docs/postprocessing.md); rings: {ring_text}; outermost ring to the {load.edge}\n")
+        fh.write("# " + " ".join(f"{n}[{u}]" for n, u, _ in cols) + "\n")
+        np.savetxt(fh, np.column_stack([c for _, _, c in cols]), fmt="%.10g")
+    return path
 
 
 def write_json(path, obj):

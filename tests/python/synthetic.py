@@ -160,7 +160,7 @@ class Impact:
 
     def parameters(self):
         p = {"h": self.h, "kn": 1e7, "ks": 5e6, "mu_soil": 0.7, "mu_block": 0.5,
-             "alpha_soil": 0.3, "alpha_block": 0.05}
+             "alpha_soil": 0.3, "alpha_block": 0.05, "L": BED_L}
         p.update(self.params)
         return p
 
@@ -187,8 +187,10 @@ DROP_START = 20000
 
 
 def make_run(path, impact=None, *, seed=1, done=True, failed=None, slab_frames=True, sensors=True,
-             frame_every=20):
-    """Write a run folder for `impact` at path; return the Impact."""
+             frame_every=20, end_reason="rest"):
+    """Write a run folder for `impact` at path; return the Impact. end_reason:
+    what raw/drop_summary.txt says ended the drop ('rest', 't_max'); None:
+    no such file."""
     imp = impact or Impact()
     path = Path(path)
     (path / "raw" / "slab").mkdir(parents=True, exist_ok=True)
@@ -207,6 +209,9 @@ def make_run(path, impact=None, *, seed=1, done=True, failed=None, slab_frames=T
     cols = imp.columns()
     write_table(path / "raw" / "timeseries.txt", cols, UNITS)
     t = cols["time"]
+    if end_reason is not None:
+        (path / "raw" / "drop_summary.txt").write_text(
+            f"reason {end_reason}\nend_step {DROP_START + len(t) - 1}\nend_time_s {t[-1]!r}\ndt_s {DT_S!r}\n")
     if sensors:
         sc = {"time": t}
         sc.update({n: imp.sensor(n, t) for n in SENSOR_X})
