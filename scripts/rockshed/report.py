@@ -42,9 +42,7 @@ def unit_of(key):
 def _value(v):
     if v is None:
         return "undefined"
-    if isinstance(v, float):
-        return f"{v:.6g}"
-    return str(v)
+    return fmt(v, 6)
 
 
 def _blank(v):
@@ -120,7 +118,7 @@ def run_blocks(rundir, summary, n_experiments):
     if summary.get("warnings"):
         blocks += [("h2", "Warnings"), ("ul", summary["warnings"])]
     params = summary.get("parameters", {})
-    blocks += [("h2", "Parameters"), ("table", ["parameter", "value"], [[k, fmt(v)] for k, v in params.items()])]
+    blocks += [("h2", "Parameters"), ("table", ["parameter", "value"], [[k, fmt(v, 12)] for k, v in params.items()])]
     scal = flatten({k: v for k, v in summary.items() if k not in ("parameters", "warnings")})
     blocks += [("h2", "Results"), ("table", ["quantity", "value", "unit"],
                                     [[k, _value(v), unit_of(k)] for k, v in scal.items()])]
@@ -144,7 +142,8 @@ def run_report(rundir, experiments_dir=None, me_kpa=(), refresh=False, html_too=
     return _write(rundir, blocks, f"Run report {summary.get('case')}", html_too)
 
 
-SWEEP_COLUMNS = ("max_penetration_m", "peak_block_acceleration_m_s2", "peak_slab_force_N",
+SWEEP_COLUMNS = ("came_to_rest", "penetration_first_stop_m", "final_penetration_m", "max_penetration_m",
+                 "peak_block_acceleration_m_s2", "peak_slab_force_N", "peak_slab_force_from_sensors_N",
                  "impact_duration_s", "energy_balance_error")
 
 

@@ -17,7 +17,8 @@ from .errors import InputFileError
 from .readers import read_metadata, run_status
 from .summary import flatten, summarize
 
-SEED_KEYS = ("seed",)
+# seed_psd is derived from seed by run_case.sh (the next prime): a replicate too.
+SEED_KEYS = ("seed", "seed_psd")
 # The seed's parameters come first wherever varied parameters are listed.
 ORDER = ("alpha_soil", "mu_soil", "kn", "ks", "h", "alpha_block", "mu_block")
 

@@ -7,13 +7,17 @@ import numpy as np
 
 from . import sweep
 from .design import labiouse_peak_force_N
-from .plotting import finish, new_figure, param_label, parameter_text
+from .plotting import finish, fmt, new_figure, non_default, param_label, parameter_text
 from .table2 import LABELS, group_text
 
 SEED_FIGURE = {"kn": "seed Fig. 10", "mu_soil": "seed Fig. 12", "alpha_soil": "seed Fig. 13"}
-PANELS = (("max_penetration_m", "max. penetration [m]", 1.0),
-          ("peak_block_acceleration_m_s2", "peak block acceleration [m/s²]", 1.0),
-          ("peak_slab_force_N", "peak slab force [kN]", 1e-3))
+# One panel per response of Table 2; two definitions of one response share a panel.
+PANELS = (((("penetration_first_stop_m", "at first stop"), ("final_penetration_m", "at rest")),
+           "penetration [m]", 1.0),
+          ((("peak_block_acceleration_m_s2", ""),), "peak block acceleration [m/s²]", 1.0),
+          ((("peak_slab_force_N", "DEM total"), ("peak_slab_force_from_sensors_N", "from the gauges")),
+           "peak slab force [kN]", 1e-3))
+MARKERS = ("o", "s")
 
 
 def _common_parameters(records, skip):
@@ -35,38 +39,44 @@ def plot_influence(records, pclass, classes, outdir):
     fig, axes = new_figure(1, 3, size=(12, 4.4))
     xs = [r.parameters[param] for v in grouped.values() for r in v]
     logx = min(xs) > 0 and max(xs) / min(xs) >= 10
-    for col, (key, ylabel, scale) in enumerate(PANELS):
+    for col, (keys, ylabel, scale) in enumerate(PANELS):
         ax = axes[0, col]
         for gi, (gkey, recs) in enumerate(grouped.items()):
-            pts = sweep.aggregate(recs, param, key)
-            if not pts:
-                continue
-            x = np.array([p[0] for p in pts])
-            m = np.array([p[1] for p in pts]) * scale
-            sd = np.array([p[2] for p in pts]) * scale
-            nmax = max(p[3] for p in pts)
-            color = f"C{gi % 10}"
-            # With one group its fixed values go to the caption, keeping the legend short.
-            prefix = f"{group_text(gkey)}: " if len(grouped) > 1 else ""
-            if nmax > 1:
-                ax.errorbar(x, m, yerr=np.where(np.isfinite(sd), sd, 0), marker="o", capsize=3, color=color,
-                            label=f"{prefix}mean ± 1 s.d. over packings")
-                xi = np.concatenate([np.full(p[3], p[0]) for p in pts])
-                yi = np.concatenate([p[4] for p in pts]) * scale
-                ax.plot(xi, yi, "x", ms=5, color="k", alpha=0.6, label=f"{prefix}single packings")
-            else:
-                ax.plot(x, m, marker="o", color=color, label=f"{prefix}one packing per value")
+            for ki, (key, what) in enumerate(keys):
+                pts = sweep.aggregate(recs, param, key)
+                if not pts:
+                    continue
+                x = np.array([p[0] for p in pts])
+                m = np.array([p[1] for p in pts]) * scale
+                sd = np.array([p[2] for p in pts]) * scale
+                nmax = max(p[3] for p in pts)
+                color = f"C{(gi * len(keys) + ki) % 10}"
+                # With one group its fixed values go to the caption, keeping the legend short.
+                prefix = f"{group_text(gkey)}: " if len(grouped) > 1 else ""
+                prefix += f"{what}, " if what else ""
+                mk = MARKERS[ki % len(MARKERS)]
+                if nmax > 1:
+                    ax.errorbar(x, m, yerr=np.where(np.isfinite(sd), sd, 0), marker=mk, capsize=3, color=color,
+                                label=f"{prefix}mean ± 1 s.d. over packings")
+                    xi = np.concatenate([np.full(p[3], p[0]) for p in pts])
+                    yi = np.concatenate([p[4] for p in pts]) * scale
+                    ax.plot(xi, yi, "x", ms=5, color=color, alpha=0.6, label=f"{prefix}single packings")
+                else:
+                    ax.plot(x, m, marker=mk, color=color, label=f"{prefix}one packing per value")
         if logx:
             ax.set_xscale("log")
         ax.set_xlabel(param_label(param) + (" (with " + ", ".join(pclass[1:]) + ")" if len(pclass) > 1 else ""))
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
-        if col == 0:
-            ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:
+            ax.legend(fontsize=6)
     title = (f"Influence of {LABELS.get(param, param).lower()} ({param})"
              + (f", {SEED_FIGURE[param]}" if param in SEED_FIGURE else ""))
-    fixed = _common_parameters(records, set(pclass))
-    caption = f"Fixed in all cases: {parameter_text(fixed)}." if fixed else "No parameter fixed in all cases."
+    fixed = non_default(_common_parameters(records, set(pclass)))
+    caption = (f"Fixed in all cases, away from the defaults: {parameter_text(fixed)}." if fixed
+               else "Every other parameter at its default (inputs/defaults.lmp).")
+    seeds = sorted({r.seed for r in sweep.done(records) if r.seed is not None})
+    caption += f" Packing seeds: {', '.join(fmt(x) for x in seeds)}." if seeds else ""
     if len(grouped) == 1:
         only = next(iter(grouped))
         if only:
@@ -136,8 +146,9 @@ def sweep_figures(records, outdir, me_kpa=()):
     recs = sweep.done(records)
     if recs:
         s0 = recs[0].summary
-        fixed = _common_parameters(records, {"h"})
-        caption = f"{len(recs)} finished cases; fixed: {parameter_text(fixed)}" if fixed else f"{len(recs)} finished cases"
+        fixed = non_default(_common_parameters(records, {"h"}))
+        caption = (f"{len(recs)} finished cases; fixed away from the defaults: {parameter_text(fixed)}" if fixed
+                   else f"{len(recs)} finished cases")
         paths.append(plot_peak_force_vs_height(peak_force_groups(records), me_kpa, s0.get("block_radius_m"),
                                                s0.get("block_mass_kg"), s0.get("gravity_m_s2") or 9.81,
                                                outdir / "peak_force_vs_drop_height.png", caption))
