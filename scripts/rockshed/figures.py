@@ -42,11 +42,22 @@ def _overlay(ax, series, quantity, scale=1.0):
     return n
 
 
+def _time_scale(ax, a):
+    """A run to rest lasts a second or more after a contact of some 20 ms: drawn
+    linearly, the impact would be squeezed into the origin. Such records get
+    a time axis linear up to LINEAR_MS and logarithmic beyond."""
+    if a.has_contact and _tau_ms(a, a.t[-1]) > 3 * LINEAR_MS:
+        ax.set_xscale("symlog", linthresh=LINEAR_MS, linscale=2)
+        ax.set_xlabel(_time_label(a) + f", linear to {LINEAR_MS:g} ms, logarithmic beyond")
+    else:
+        ax.set_xlabel(_time_label(a))
+
+
 def _time_axes(ax, a, series, quantity, ylabel, scale=1.0):
     """What every curve against time gets: the experimental overlay of its
     quantity, the time axis, the y label, a grid and a legend (if any)."""
     _overlay(ax, series, quantity, scale)
-    ax.set_xlabel(_time_label(a))
+    _time_scale(ax, a)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
@@ -80,10 +91,6 @@ def fig_penetration(a, out, series):
             end_label = f"end of record, NOT at rest ({why}): {s['final_penetration_m']:.3f} m"
         ax.plot(_tau_ms(a, a.t[-1]), s["final_penetration_m"], "s", color="k", mfc="none", label=end_label)
     _time_axes(ax, a, series, "penetration", "penetration below first-contact height [m]")
-    if sel.any() and _tau_ms(a, a.t[-1]) > 3 * LINEAR_MS:
-        # A rest a second after contact would squeeze the impact into the origin.
-        ax.set_xscale("symlog", linthresh=LINEAR_MS, linscale=2)
-        ax.set_xlabel(_time_label(a) + f", linear to {LINEAR_MS:g} ms, logarithmic beyond")
     ax.invert_yaxis()
     return finish(fig, out / "penetration.png", "Block penetration (seed Fig. 6)", run_caption(a.run.metadata))
 
@@ -130,7 +137,7 @@ def fig_acceleration(a, out, series):
     ax.legend(fontsize=7)
     axd.plot(tau, a.acc_diff - a.acc_force, color="C3", label="(a) - (b)")
     axd.axhline(0, color="k", lw=0.5)
-    axd.set_xlabel(_time_label(a))
+    _time_scale(axd, a)
     axd.set_ylabel("difference [m/s²]")
     axd.grid(alpha=0.3)
     axd.legend(fontsize=7)
@@ -179,7 +186,7 @@ def fig_sensors(a, out, series):
     for name in sens.names:
         if name != "time":
             _overlay(ax, series, f"sensor_force_{name}", 1e-3)
-    ax.set_xlabel(_time_label(a))
+    _time_scale(ax, a)
     ax.set_ylabel("sensor force [kN]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
