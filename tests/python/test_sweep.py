@@ -77,34 +77,82 @@ def test_varied_parameters_and_coupling(swept):
 def test_table2_directions_and_sizes(swept):
     out, _, rows = swept
     got = {(r["parameter"], r["response"]): r for r in rows}
+    # no gauges in these synthetic cases: four responses
+    keys = [k for k, _ in table2.RESPONSES if k != "peak_slab_force_from_sensors_N"]
     expect = {
-        "kn": ("down", "up", "up"),
-        "mu_soil": ("down", "up", "up"),
-        "alpha_soil": ("flat", "flat", "flat"),
+        "kn": ("down", "down", "up", "up"),
+        "mu_soil": ("down", "down", "up", "up"),
+        # damping has no effect here: the paired differences are exactly 0
+        "alpha_soil": ("not resolved",) * 4,
     }
     for p, dirs in expect.items():
-        for (rkey, _), d in zip(table2.RESPONSES, dirs):
+        for rkey, d in zip(keys, dirs):
             assert got[(p, rkey)]["direction"] == d, (p, rkey)
-    # Penetration ~ v T ~ kn^-1/2 in this synthetic model.
-    assert -0.7 < got[("kn", "max_penetration_m")]["elasticity"] < -0.3
-    assert got[("kn", "max_penetration_m")]["threshold_basis"].startswith("2 x pooled")
+            assert got[(p, rkey)]["pairing"] == "paired by seed (2 pairs)"
+        assert (p, "peak_slab_force_from_sensors_N") not in got
+    # Penetration ~ v T ~ kn^-1/2 in this synthetic model: x0.5 -> x2 gives 2^-1 - 1 = -50 %.
+    r = got[("kn", "penetration_first_stop_m")]
+    assert r["relative_change"] == pytest.approx(-0.5, abs=0.03)
+    assert -0.7 < r["elasticity"] < -0.3
+    assert r["seed_direction"] == "down" and r["comparison"] == "agrees"
+    assert got[("alpha_soil", "peak_slab_force_N")]["comparison"] == "not resolved"
     md = (out / "table2.md").read_text()
-    assert "↓ down" in md and "→ flat" in md and "Stiffness of the soil (kn)" in md
+    assert "↓ down: -" in md and "· not resolved" in md and "Stiffness of the soil (kn" in md
+    assert "seed ↓ down: agrees" in md
     assert (out / "table2.csv").read_text().startswith(",".join(table2.FIELDS))
 
 
-def test_trend_on_known_line():
-    # y = 2 + 3x with two packings at each x, s.d. 0.1: slope 3, change 6,
-    # elasticity 3 * mean(x) / mean(y) = 3 * 2 / 8.
-    pts = [(x, 2 + 3 * x, 0.1, 2, np.array([1.9 + 3 * x, 2.1 + 3 * x])) for x in (1.0, 2.0, 3.0)]
-    r = table2.trend(pts)
-    assert r["delta"] == pytest.approx(6.0) and r["elasticity"] == pytest.approx(0.75)
-    assert r["direction"] == "up" and r["packing_sd"] == pytest.approx(0.1)
-    flat = [(x, 5 + 0.01 * x, 0.1, 2, None) for x in (1.0, 2.0, 3.0)]
-    assert table2.trend(flat)["direction"] == "flat"
-    single = [(x, 100 - x, float("nan"), 1, None) for x in (1.0, 2.0)]
-    r = table2.trend(single)
-    assert r["direction"] == "flat" and r["threshold_basis"].startswith("no packing replicates")
+def test_paired_change_and_its_standard_error():
+    # y = seed offset + effect: pairing cancels the offsets exactly.
+    off = {11: 0.0, 13: 5.0, 17: -3.0, 19: 1.0, 23: 2.0}
+    eff = {11: 1.0, 13: 1.2, 17: 0.8, 19: 1.1, 23: 0.9}
+    lo = {s: 10 + o for s, o in off.items()}
+    hi = {s: 10 + o + eff[s] for s, o in off.items()}
+    change, se, n, how = table2.change_between(lo, hi)
+    d = np.array(list(eff.values()))
+    assert change == pytest.approx(d.mean()) and n == 5 and how == "paired by seed (5 pairs)"
+    assert se == pytest.approx(d.std(ddof=1) / math.sqrt(5))
+    assert table2.direction_of(change, se) == "up"
+    # The same values without common seeds: the offsets swamp the effect.
+    hi_other = {s + 100: v for s, v in hi.items()}
+    change_u, se_u, n_u, how_u = table2.change_between(lo, hi_other)
+    a, b = np.array(list(lo.values())), np.array(list(hi.values()))
+    assert change_u == pytest.approx(b.mean() - a.mean()) and n_u == 0 and how_u.startswith("unpaired")
+    assert se_u == pytest.approx(math.sqrt(a.var(ddof=1) / 5 + b.var(ddof=1) / 5))
+    assert table2.direction_of(change_u, se_u) == "not resolved"
+
+
+def test_direction_needs_twice_the_standard_error():
+    assert table2.direction_of(-2.01, 1.0) == "down"
+    assert table2.direction_of(-1.99, 1.0) == "not resolved"
+    assert table2.direction_of(2.01, 1.0) == "up"
+    assert table2.direction_of(5.0, float("nan")) == "not resolved"
+    change, se, n, how = table2.change_between({1: 1.0}, {1: 2.0})
+    assert change == 1.0 and math.isnan(se) and "no standard error" in how
+    assert table2.direction_of(change, se) == "not resolved"
+
+
+def test_seed_directions_and_comparison():
+    assert table2.seed_direction("alpha_soil", "peak_slab_force_from_sensors_N") == "down"
+    assert table2.seed_direction("kn_drop", "final_penetration_m") == "down"
+    assert table2.seed_direction("mu_soil", "peak_block_acceleration_m_s2") == "up"
+    assert table2.seed_direction("h", "peak_slab_force_N") is None
+    assert table2.compare_with_seed("up", "down") == "disagrees"
+    assert table2.compare_with_seed("not resolved", "down") == "not resolved"
+    assert table2.compare_with_seed("up", None) == "no seed direction"
+
+
+def test_penetration_at_rest_only_from_cases_that_rested(tmp_path):
+    for seed, reason in ((1, "rest"), (2, "rest"), (3, "t_max")):
+        for kn in (5e6, 2e7):
+            imp = synthetic.Impact(T=0.04 * (kn / 1e7) ** -0.5 * (1 + 0.01 * seed), rest=0.005,
+                                   params=dict(BASE, kn=kn, ks=kn / 2))
+            synthetic.make_run(tmp_path / f"kn{kn:g}_s{seed}", imp, seed=seed, slab_frames=False, sensors=False,
+                               end_reason=reason)
+    rows = table2.build(sweep.collect(tmp_path))
+    got = {r["response"]: r for r in rows}
+    assert got["penetration_first_stop_m"]["n_pairs"] == 3
+    assert got["final_penetration_m"]["n_pairs"] == 2
 
 
 def test_sweep_figures(swept):
