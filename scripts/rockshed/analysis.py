@@ -29,7 +29,8 @@ class RunAnalysis:
     static_slab_force: float
     static_window: tuple
     static_samples: int
-    t_stop: float                 # first stop (end of the impact); nan if none
+    t_stop: float                 # first stop; nan if none
+    t_impact_end: float           # end of the impact: first stop or end of deceleration; nan if neither
     t_rebound_top: float          # highest point after the first stop; nan if no rebound
     came_to_rest: object          # True, False or None (unknown: no raw/drop_summary.txt)
     t_end_rest: float             # when the deck found the block at rest; nan if it did not
@@ -118,16 +119,28 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     # deceleration before the slow creep, which a zero crossing misses.
     params = meta.get("parameters", {})
     v_stop = float(params.get("rest_v", 0.0) or 0.0)
-    t_stop = t_top = nan
+    # The end of the impact: the first stop, or the end of the deceleration
+    # (the soil's force on the block back down to its weight after the peak)
+    # if that comes first. A block dropped from 1 m is slowed in some 40 ms to
+    # about 0.5 m/s and then sinks for a second under little more than its
+    # weight; its first stop is its rest, and the impact is the deceleration.
+    t_stop = t_top = t_decel = nan
     if ic is not None:
         ts_ = signals.first_stop(t, vz, ic, v_stop)
         if ts_ is None:
             warnings.append(f"the block still descends faster than rest_v = {v_stop:g} m/s at the end of the "
-                            "record: first stop and impact duration undefined")
+                            "record: first stop undefined")
         else:
             t_stop = ts_
             _, tt = signals.rebound(t[ic:], penetration[ic:], t_stop)
             t_top = nan if tt is None else tt
+        kp = ic + int(np.argmax(ts["block_fz"][ic:]))
+        td = signals.first_fall_to(t, ts["block_fz"], m * g, kp)
+        t_decel = nan if td is None else td
+    t_end_impact = float(np.nanmin([t_stop, t_decel])) if np.isfinite([t_stop, t_decel]).any() else nan
+    if ic is not None and not np.isfinite(t_end_impact):
+        warnings.append("the block neither stops nor stops being decelerated before the end of the record: "
+                        "impact duration undefined")
 
     reason, t_end_deck = end_of_drop(run)
     came_to_rest = None if reason is None else reason == "rest"
@@ -177,9 +190,18 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     else:
         s["penetration_first_stop_m"] = s["rebound_m"] = nan
     s["time_of_rebound_top_s"] = t_top
-    s["impact_duration_s"] = t_stop - tc if np.isfinite(t_stop) else nan
-    s["contact_impulse_N_s"] = (signals.integral(t, ts["block_fz"], tc, t_stop)
-                                if np.isfinite(t_stop) else nan)
+    s["time_of_end_of_deceleration_s"] = t_decel
+    s["time_of_end_of_impact_s"] = t_end_impact
+    if np.isfinite(t_end_impact):
+        s["end_of_impact_by"] = "first stop" if t_end_impact == t_stop else "end of deceleration"
+        s["penetration_end_of_impact_m"] = signals.value_at(t[ic:], penetration[ic:], t_end_impact)
+        s["velocity_end_of_impact_m_s"] = signals.value_at(t, vz, t_end_impact)
+    else:
+        s["end_of_impact_by"] = None
+        s["penetration_end_of_impact_m"] = s["velocity_end_of_impact_m_s"] = nan
+    s["impact_duration_s"] = t_end_impact - tc if np.isfinite(t_end_impact) else nan
+    s["contact_impulse_N_s"] = (signals.integral(t, ts["block_fz"], tc, t_end_impact)
+                                if np.isfinite(t_end_impact) else nan)
     for key in ("energy_input_J", "energy_dissipated_damping_J", "energy_dissipated_friction_J",
                 "energy_residual_end_J", "energy_residual_min_J", "energy_negative_residual_rel",
                 "energy_balance_error", "energy_balance_definition", "energy_residual_drawdown_rel",
@@ -216,7 +238,7 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
         run=run, t=t, contact_index=ic, t_contact=tc, z_contact=zc, penetration=penetration,
         vz=vz, acc_diff=acc_diff, acc_force=acc_force, acc_logged=ts["block_az"],
         block_fz=ts["block_fz"], slab_fz=ts["slab_fz"], static_slab_force=static,
-        static_window=(w0, t_end_static), static_samples=n_static, t_stop=t_stop,
+        static_window=(w0, t_end_static), static_samples=n_static, t_stop=t_stop, t_impact_end=t_end_impact,
         t_rebound_top=t_top, came_to_rest=came_to_rest, t_end_rest=s["rest_time_s"],
         sensor_load=sensor_load, energy=eb, scalars=s, warnings=warnings)
 

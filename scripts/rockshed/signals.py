@@ -64,6 +64,12 @@ def first_stop(t, vz, start_index, v_stop=0.0):
     return first_rise_to(t, vz, -abs(v_stop), start_index)
 
 
+def first_fall_to(t, y, level, start_index=0):
+    """First time at or after sample start_index when y falls to level or
+    below (linear interpolation between samples), or None."""
+    return first_rise_to(t, -np.asarray(y, dtype=float), -level, start_index)
+
+
 def rebound(t, penetration, t_stop):
     """(height, time) of the largest rise of the block above its position at
     t_stop over the rest of the record: penetration(t_stop) - min of the

@@ -167,3 +167,62 @@ def test_end_read_from_metadata_when_drop_summary_is_missing(tmp_path):
     (tmp_path / "r" / "metadata.json").write_text(json.dumps(meta))
     s, _ = summarize(tmp_path / "r")
     assert s["came_to_rest"] is True and s["rest_time_s"] == 0.123
+
+
+def test_fall_to_interpolates():
+    t = np.linspace(0, 1, 11)
+    y = 5.0 - 4.0 * t
+    assert signals.first_fall_to(t, y, 2.0) == pytest.approx(0.75, abs=1e-12)
+    assert signals.first_fall_to(t, y, -1.0) is None
+
+
+def test_impact_of_a_block_that_creeps_ends_with_its_deceleration(tmp_path):
+    # Contact at speed Vc, deceleration A down to 0.5 m/s, then 50 ms of
+    # sinking under its weight alone (contact force m g), then a gentle
+    # deceleration a1 to rest: the impact is the first deceleration, the
+    # first stop comes at the end, and there is no rebound.
+    imp = synthetic.Impact(h=1.0, T=0.03, params={"rest_v": 0.005})
+    run = tmp_path / "creep"
+    synthetic.make_run(run, imp, sensors=False, slab_frames=False)
+    cols = imp.columns()
+    t = cols["time"]
+    Acc, vcreep, a1, m, g = 120.0, 0.5, 5.0, imp.m, imp.g
+    Vc = imp.V
+    pieces = [((Vc - vcreep) / Acc, Acc), (0.05, 0.0), (vcreep / a1, a1), (1.0, 0.0)]
+    # contact on a sample, so that the first-contact height is exact
+    k0 = int(np.ceil(imp.t0 / DT))
+    t = imp.t0 + (np.arange(int((pieces[0][0] + 0.05 + vcreep / a1 + 0.03) / DT) + k0) - k0) * DT
+    v, x = piecewise(t, imp.t0, -Vc, pieces)
+    before = t < imp.t0
+    vz = np.where(before, -imp.v0 - g * t, v)
+    z = np.where(before, imp.z0 - imp.v0 * t - 0.5 * g * t ** 2, imp.z_c + np.nan_to_num(x))
+    acc = np.select([t < imp.t0, t < imp.t0 + pieces[0][0], t < imp.t0 + pieces[0][0] + 0.05,
+                     t < imp.t0 + pieces[0][0] + 0.05 + vcreep / a1], [-g, Acc, 0.0, a1], 0.0)
+    fz = np.where(before, 0.0, m * (acc + g))
+    n = len(t)
+    new = {k: (np.resize(c, n) if k not in ("time",) else t) for k, c in cols.items()}
+    new.update(time=t, block_vz=vz, block_z=z, block_fz=fz, block_az=acc, slab_fz=np.resize(cols["slab_fz"], n))
+    synthetic.write_table(run / "raw" / "timeseries.txt", new, synthetic.UNITS)
+    s, _ = summarize(run)
+    t_decel = imp.t0 + (Vc - vcreep) / Acc
+    assert s["end_of_impact_by"] == "end of deceleration"
+    assert s["time_of_end_of_impact_s"] == pytest.approx(t_decel, abs=DT)
+    assert s["impact_duration_s"] == pytest.approx((Vc - vcreep) / Acc, abs=DT)
+    assert s["velocity_end_of_impact_m_s"] == pytest.approx(-vcreep, abs=Acc * DT)
+    assert s["penetration_end_of_impact_m"] == pytest.approx((Vc ** 2 - vcreep ** 2) / (2 * Acc), abs=vcreep * DT)
+    t_stop = t_decel + 0.05 + (vcreep - 0.005) / a1
+    assert s["time_of_first_stop_s"] == pytest.approx(t_stop, abs=1e-9)
+    assert s["rebound_m"] == 0.0
+    total = (Vc ** 2 - vcreep ** 2) / (2 * Acc) + 0.05 * vcreep + vcreep ** 2 / (2 * a1)
+    assert s["max_penetration_m"] == pytest.approx(total, abs=1e-9)
+    assert 0 < s["penetration_first_stop_m"] <= s["max_penetration_m"]
+
+
+def test_bounce_impact_ends_at_the_first_stop(tmp_path):
+    # The half-sine impact stops the block while the soil still pushes it
+    # harder than its weight: the first stop comes first.
+    imp = synthetic.Impact(h=10.0, T=0.02, params={"rest_v": 0.005})
+    synthetic.make_run(tmp_path / "r", imp, sensors=False, slab_frames=False)
+    s, _ = summarize(tmp_path / "r")
+    assert s["end_of_impact_by"] == "first stop"
+    assert s["time_of_end_of_impact_s"] == s["time_of_first_stop_s"] < s["time_of_end_of_deceleration_s"]
