@@ -156,6 +156,9 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     sensor_load, why = sensors.slab_force_from_sensors(run)
     if sensor_load is None and run.sensors is not None:
         warnings.append(f"slab load from the sensors not computed: {why}")
+    if sensor_load is not None and sensor_load.left_out:
+        warnings.append(f"sensors {', '.join(sensor_load.left_out)} lie outside the slab "
+                        f"(L = {params.get('L', float('nan')):g} m): left out of the slab load from the sensors")
 
     eb = energy.energy_budget(ts, meta.get("parameters", {}), energy_tolerance)
     warnings.extend(eb.warnings)

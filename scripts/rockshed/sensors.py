@@ -94,27 +94,44 @@ class SensorLoad:
     pressures: dict             # name -> Pa
     rings: list
     edge: str                   # how the outermost ring ends
+    left_out: list              # gauges whose centre lies outside the slab
+
+
+def gauge_area_on_slab(x, y, size, half):
+    """Area of the square gauge of side size centred at (x, y) that lies on
+    the slab [-half, half]^2 (the whole square when half is None)."""
+    if half is None:
+        return size * size
+    h = size / 2
+    wx = max(0.0, min(x + h, half) - max(x - h, -half))
+    wy = max(0.0, min(y + h, half) - max(y - h, -half))
+    return wx * wy
 
 
 def slab_force_from_sensors(run):
-    """SensorLoad of a run folder, or (None, reason) when it cannot be formed."""
+    """(SensorLoad, None) of a run folder, or (None, reason) when it cannot be formed."""
     meta = run.metadata
     sens = run.sensors
     if sens is None:
         return None, "raw/sensors.txt missing"
     declared = meta.get("sensors") or []
     present = set(sens.names) - {"time"}
-    gauges = [s for s in declared if s["name"] in present]
-    if len(gauges) < 2:
-        return None, "fewer than two sensors with a position in metadata.json"
     L = (meta.get("parameters") or {}).get("L")
     half = float(L) / 2 if isinstance(L, (int, float)) and L > 0 else None
+    # A gauge beyond the slab edge (the default line of gauges on a small bed)
+    # measures nothing; one that overhangs it measures the part on the slab.
+    inside = lambda s: half is None or (abs(s["x"]) < half and abs(s["y"]) < half)  # noqa: E731
+    gauges = [s for s in declared if s["name"] in present and inside(s)]
+    left_out = [s["name"] for s in declared if s["name"] in present and not inside(s)]
+    if len(gauges) < 2:
+        return None, "fewer than two sensors with a position on the slab in metadata.json"
     try:
         rl = rings([s["name"] for s in gauges], [math.hypot(s["x"], s["y"]) for s in gauges],
-                   [s["size"] ** 2 for s in gauges], half)
+                   [gauge_area_on_slab(s["x"], s["y"], s["size"], half) for s in gauges], half)
     except ValueError as e:
         return None, str(e)
     edge = (f"edge of the slab (square of side L = {L:g} m)" if half is not None
             else "half a gauge spacing beyond the last gauge (no parameter L: slab size unknown)")
     pressures = {r.name: sens[r.name] / r.gauge_area_m2 for r in rl}
-    return SensorLoad(sens["time"], integrate({n: sens[n] for n in present}, rl), pressures, rl, edge), None
+    return SensorLoad(sens["time"], integrate({n: sens[n] for n in present}, rl), pressures, rl, edge,
+                      left_out), None

@@ -1,6 +1,7 @@
 """Slab load from the gauges: ring geometry and integrals of axisymmetric
 pressure fields whose integral is known."""
 
+import json
 import math
 
 import numpy as np
@@ -117,3 +118,26 @@ def test_run_without_sensors_has_no_gauge_load(tmp_path):
     s, _ = summarize(tmp_path / "r")
     assert s["peak_slab_force_from_sensors_N"] is None
     assert not (tmp_path / "r" / SENSOR_TABLE).exists()
+
+
+def test_gauges_beyond_a_small_slab_are_left_out_and_overhangs_count_their_part(tmp_path):
+    # On a 0.8 m bed the default line of gauges (0 ... 1.4 m) leaves P5-P7 off
+    # the slab and P4 (0.2 to 0.5 m) overhanging its edge at 0.4 m: a uniform
+    # pressure must still integrate to p L^2.
+    imp = synthetic.Impact(params={"L": 0.8})
+    synthetic.make_run(tmp_path / "r", imp, slab_frames=False)
+    meta_path = tmp_path / "r" / "metadata.json"
+    meta = json.loads(meta_path.read_text())
+    for sen in meta["sensors"]:
+        sen["size"] = 0.3
+    meta_path.write_text(json.dumps(meta))
+    p = 1000.0
+    cols = {"time": np.array([0.0, 1.0])}
+    for sen in meta["sensors"]:
+        cols[sen["name"]] = np.full(2, p * sensors.gauge_area_on_slab(sen["x"], sen["y"], 0.3, 0.4))
+    synthetic.write_table(tmp_path / "r" / "raw" / "sensors.txt", cols, {"time": "s", **{n: "N" for n in cols if n != "time"}})
+    s, a = summarize(tmp_path / "r")
+    assert [r.name for r in a.sensor_load.rings] == ["P3", "P4"]
+    assert a.sensor_load.rings[1].gauge_area_m2 == pytest.approx(0.2 * 0.3)
+    assert a.sensor_load.force == pytest.approx(np.full(2, p * 0.64))
+    assert any("P5, P6, P7 lie outside the slab" in w for w in s["warnings"])
