@@ -15,6 +15,8 @@ from .errors import InputFileError
 from .plotting import finish, new_figure, run_caption
 
 EXP_STYLE = {"color": "k", "lw": 1.2, "ls": "--"}
+# Time since contact drawn linearly in the penetration figure (the impact).
+LINEAR_MS = 100.0
 
 
 def _tau_ms(a, t):
@@ -40,11 +42,22 @@ def _overlay(ax, series, quantity, scale=1.0):
     return n
 
 
+def _time_scale(ax, a):
+    """A run to rest lasts a second or more after a contact of some 20 ms: drawn
+    linearly, the impact would be squeezed into the origin. Such records get
+    a time axis linear up to LINEAR_MS and logarithmic beyond."""
+    if a.has_contact and _tau_ms(a, a.t[-1]) > 3 * LINEAR_MS:
+        ax.set_xscale("symlog", linthresh=LINEAR_MS, linscale=2)
+        ax.set_xlabel(_time_label(a) + f", linear to {LINEAR_MS:g} ms, logarithmic beyond")
+    else:
+        ax.set_xlabel(_time_label(a))
+
+
 def _time_axes(ax, a, series, quantity, ylabel, scale=1.0):
     """What every curve against time gets: the experimental overlay of its
     quantity, the time axis, the y label, a grid and a legend (if any)."""
     _overlay(ax, series, quantity, scale)
-    ax.set_xlabel(_time_label(a))
+    _time_scale(ax, a)
     ax.set_ylabel(ylabel)
     ax.grid(alpha=0.3)
     if ax.get_legend_handles_labels()[0]:
@@ -60,9 +73,28 @@ def fig_penetration(a, out, series):
     else:
         ax.text(0.5, 0.5, "no contact: penetration undefined", transform=ax.transAxes, ha="center")
     s = a.scalars
+    if np.isfinite(s["penetration_first_stop_m"]):
+        end = ", end of impact" if s["end_of_impact_by"] == "first stop" else ""
+        ax.plot(_tau_ms(a, s["time_of_first_stop_s"]), s["penetration_first_stop_m"], "o", color="C3",
+                label=f"first stop ({(s['time_of_first_stop_s'] - a.t_contact) * 1e3:.1f} ms{end}): "
+                      f"{s['penetration_first_stop_m']:.3f} m")
+    if s["end_of_impact_by"] == "end of deceleration":
+        ax.plot(_tau_ms(a, a.t_impact_end), s["penetration_end_of_impact_m"], "D", color="C4",
+                label=f"end of impact, deceleration over ({s['impact_duration_s'] * 1e3:.1f} ms, "
+                      f"still {-s['velocity_end_of_impact_m_s']:.2f} m/s down): {s['penetration_end_of_impact_m']:.3f} m")
+    if np.isfinite(a.t_rebound_top):
+        ax.plot(_tau_ms(a, a.t_rebound_top), s["penetration_first_stop_m"] - s["rebound_m"], "^", color="C2",
+                label=f"top of the rebound: {s['rebound_m']:.3f} m above the first stop")
     if np.isfinite(s["max_penetration_m"]):
-        ax.plot(_tau_ms(a, s["time_of_max_penetration_s"]), s["max_penetration_m"], "v", color="C3",
+        ax.plot(_tau_ms(a, s["time_of_max_penetration_s"]), s["max_penetration_m"], "v", color="C1",
                 label=f"maximum {s['max_penetration_m']:.3f} m")
+    if sel.any():
+        if a.came_to_rest:
+            end_label = f"at rest (t = {a.t_end_rest:.3g} s after release): {s['final_penetration_m']:.3f} m"
+        else:
+            why = "t_max" if s.get("end_reason") == "t_max" else "rest unknown"
+            end_label = f"end of record, NOT at rest ({why}): {s['final_penetration_m']:.3f} m"
+        ax.plot(_tau_ms(a, a.t[-1]), s["final_penetration_m"], "s", color="k", mfc="none", label=end_label)
     _time_axes(ax, a, series, "penetration", "penetration below first-contact height [m]")
     ax.invert_yaxis()
     return finish(fig, out / "penetration.png", "Block penetration (seed Fig. 6)", run_caption(a.run.metadata))
@@ -71,10 +103,15 @@ def fig_penetration(a, out, series):
 def fig_slab_load(a, out, series):
     fig, axes = new_figure()
     ax = axes[0, 0]
-    ax.plot(_tau_ms(a, a.t), a.slab_fz / 1e3, label="simulation: total force on the slab")
+    ax.plot(_tau_ms(a, a.t), a.slab_fz / 1e3, label="simulation: total force on the slab (DEM sum)")
+    s = a.scalars
+    if a.sensor_load is not None:
+        ax.plot(_tau_ms(a, a.sensor_load.time), a.sensor_load.force / 1e3, color="C1", lw=1,
+                label="simulation: gauges P3-P7 integrated over rings (the experiment's way)")
+        ax.plot(_tau_ms(a, s["time_of_peak_slab_force_from_sensors_s"]), s["peak_slab_force_from_sensors_N"] / 1e3,
+                "^", color="C1", mfc="none", label=f"peak from the gauges {s['peak_slab_force_from_sensors_N'] / 1e3:.1f} kN")
     ax.axhline(a.static_slab_force / 1e3, color="C2", ls="--", lw=1,
                label=f"static slab force {a.static_slab_force / 1e3:.2f} kN (before contact)")
-    s = a.scalars
     ax.plot(_tau_ms(a, s["time_of_peak_slab_force_s"]), s["peak_slab_force_N"] / 1e3, "^", color="C3",
             label=f"peak {s['peak_slab_force_N'] / 1e3:.1f} kN")
     _time_axes(ax, a, series, "slab_force", "slab force [kN]", 1e-3)
@@ -85,9 +122,12 @@ def fig_velocity(a, out, series):
     fig, axes = new_figure()
     ax = axes[0, 0]
     ax.plot(_tau_ms(a, a.t), a.vz, label="simulation: block_vz")
-    if np.isfinite(a.t_rest):
-        ax.axvline(_tau_ms(a, a.t_rest), color="C3", ls=":", lw=1,
-                   label=f"block stops descending: impact duration {a.scalars['impact_duration_s'] * 1e3:.1f} ms")
+    if np.isfinite(a.t_impact_end):
+        ax.axvline(_tau_ms(a, a.t_impact_end), color="C3", ls=":", lw=1,
+                   label=f"end of impact ({a.scalars['end_of_impact_by']}): "
+                         f"duration {a.scalars['impact_duration_s'] * 1e3:.1f} ms")
+    if np.isfinite(a.t_stop) and a.t_stop != a.t_impact_end:
+        ax.axvline(_tau_ms(a, a.t_stop), color="C4", ls="--", lw=1, label="first stop")
     _time_axes(ax, a, series, "block_velocity", "block vertical velocity [m/s] (up positive)")
     return finish(fig, out / "block_velocity.png", "Block velocity (seed Fig. 8)", run_caption(a.run.metadata))
 
@@ -105,7 +145,7 @@ def fig_acceleration(a, out, series):
     ax.legend(fontsize=7)
     axd.plot(tau, a.acc_diff - a.acc_force, color="C3", label="(a) - (b)")
     axd.axhline(0, color="k", lw=0.5)
-    axd.set_xlabel(_time_label(a))
+    _time_scale(axd, a)
     axd.set_ylabel("difference [m/s²]")
     axd.grid(alpha=0.3)
     axd.legend(fontsize=7)
@@ -154,7 +194,7 @@ def fig_sensors(a, out, series):
     for name in sens.names:
         if name != "time":
             _overlay(ax, series, f"sensor_force_{name}", 1e-3)
-    ax.set_xlabel(_time_label(a))
+    _time_scale(ax, a)
     ax.set_ylabel("sensor force [kN]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
