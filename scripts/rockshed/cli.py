@@ -91,7 +91,7 @@ def cmd_report(args):
 
 def cmd_compare(args):
     sp, rp, checks = compare_mod.compare(args.summary, args.reference)
-    print(compare_mod.format_report(sp, rp, checks))
+    print(compare_mod.format_report(sp, rp, checks, args.all))
     return 0 if all(c.ok for c in checks) else 1
 
 
@@ -99,7 +99,7 @@ def cmd_check_experiments(args):
     d = Path(args.dir)
     files = experiments.csv_files(d)
     if not files:
-        print(f"{d}: no experimental series (*.csv); see {d / 'README.md'}")
+        print(f"{d}: nothing checked: no *.csv file there (format: results-ref/experiments/README.md)")
         return 0
     bad = 0
     for f in files:
@@ -250,11 +250,14 @@ def build_parser():
 
     p = sub.add_parser("compare", help="compare a summary.json with a reference summary")
     p.add_argument("summary", help="summary.json or a run folder")
-    p.add_argument("reference", help="reference summary.json or its folder under results-ref/")
+    p.add_argument("reference", help="reference summary.json or its folder, e.g. "
+                   "results-ref/h10-reference (found from any folder)")
+    p.add_argument("--all", action="store_true", help="list every key, not only those outside tolerance")
     p.set_defaults(func=cmd_compare)
 
-    p = sub.add_parser("check-experiments", help="validate experimental CSV files")
-    p.add_argument("dir", nargs="?", default=str(paths.EXPERIMENTS_DIR))
+    p = sub.add_parser("check-experiments", help="validate experimental CSV files (a folder or one file)")
+    p.add_argument("dir", nargs="?", default=str(paths.EXPERIMENTS_DIR),
+                   help="a folder of *.csv files or one CSV file (default: results-ref/experiments)")
     p.set_defaults(func=cmd_check_experiments)
 
     p = sub.add_parser("reference-sweep",

@@ -14,6 +14,7 @@ import math
 from dataclasses import dataclass
 from pathlib import Path
 
+from . import paths
 from .errors import InputFileError
 from .summary import flatten
 
@@ -76,8 +77,18 @@ def tolerance_for(key, extra=()):
     return 0.0, 0.05
 
 
-def _load(path):
+def resolve(path):
+    """A path as given, or, when it does not exist from here and is relative,
+    the same path inside the repository (so that 'results-ref/h10-reference'
+    works from any folder)."""
     p = Path(path)
+    if not p.exists() and not p.is_absolute() and (paths.REPO_ROOT / p).exists():
+        return paths.REPO_ROOT / p
+    return p
+
+
+def _load(path):
+    p = resolve(path)
     if p.is_dir():
         p = p / "summary.json"
     if not p.is_file():
@@ -139,13 +150,35 @@ def compare(summary_path, reference_path):
     return sp, rp, checks
 
 
-def format_report(sp, rp, checks):
+def _input_differs(c):
+    return c.key.startswith("parameters.") and c.value != c.reference
+
+
+def format_report(sp, rp, checks, everything=False):
+    """Inputs that differ first (a result that moves because an input moved is
+    no regression), then what is outside tolerance, then, with everything,
+    every key."""
     lines = [f"summary:   {sp}", f"reference: {rp}", ""]
     w = max((len(c.key) for c in checks), default=10)
-    for c in checks:
+
+    def row(c):
         flag = "ok  " if c.ok else "FAIL"
-        lines.append(f"{flag} {c.key:<{w}}  {c.value!s:>14}  ref {c.reference!s:>14}  {c.note}")
-    nfail = sum(not c.ok for c in checks)
+        return f"{flag} {c.key:<{w}}  {c.value!s:>14}  ref {c.reference!s:>14}  {c.note}"
+
+    inputs = [c for c in checks if _input_differs(c)]
+    if inputs:
+        lines.append(f"inputs that differ ({len(inputs)}): the two runs are not the same case")
+        lines += [f"  {c.key[len('parameters.'):]}: {c.value!s} (reference {c.reference!s})" for c in inputs]
+    else:
+        lines.append("inputs: the same parameters")
+    failed = [c for c in checks if not c.ok]
     lines.append("")
-    lines.append(f"{len(checks)} keys compared, {nfail} outside tolerance")
+    if failed:
+        lines.append(f"outside tolerance ({len(failed)}):")
+        lines += [row(c) for c in failed]
+    if everything:
+        lines += ["", "every key:"] + [row(c) for c in checks]
+    lines.append("")
+    lines.append(f"{len(checks)} keys compared, {len(failed)} outside tolerance"
+                 + ("" if everything else " (--all lists every key)"))
     return "\n".join(lines)

@@ -33,7 +33,11 @@ QUANTITY_UNITS = {
     "block_velocity": "m/s",
     "block_acceleration": "m/s^2",
 }
-_SENSOR = re.compile(r"^sensor_force_[A-Za-z0-9]+$")
+_SENSOR = re.compile(r"^sensor_force_([A-Za-z0-9]+)$")
+# The pressure gauges of the scene: the sensor regions rP3..rP7 of
+# inputs/drop.lmp (a test checks that the two lists agree). A series of
+# another gauge could never be overlaid on a run, so it is refused.
+SCENE_SENSORS = ("P3", "P4", "P5", "P6", "P7")
 
 
 def expected_unit(quantity):
@@ -109,6 +113,10 @@ def read_experiments(path):
         unit = expected_unit(q)
         if unit is None:
             raise InputFileError(path, f"unknown quantity '{q}' (known: {', '.join(QUANTITY_UNITS)}, sensor_force_<name>)", line)
+        m_sensor = _SENSOR.match(q)
+        if m_sensor and m_sensor.group(1) not in SCENE_SENSORS:
+            raise InputFileError(path, f"quantity '{q}': the scene has no sensor {m_sensor.group(1)} "
+                                 f"(its sensors: {', '.join(SCENE_SENSORS)})", line)
         if kind not in KINDS:
             raise InputFileError(path, f"kind must be 'series' or 'peak', got '{kind}'", line)
         if row["unit"] != unit:
@@ -163,9 +171,12 @@ def write_experiments(path, series):
 
 
 def csv_files(directory):
+    """The *.csv files of a folder, or [directory] itself when it is a file."""
     d = Path(directory)
+    if d.is_file():
+        return [d]
     if not d.is_dir():
-        raise InputFileError(d, "not a directory")
+        raise InputFileError(d, "no such file or folder")
     return sorted(p for p in d.iterdir() if p.suffix.lower() == ".csv" and p.is_file())
 
 

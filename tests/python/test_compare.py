@@ -86,6 +86,36 @@ def test_cli_exit_status(pair, capsys):
     assert "invalid JSON" in err and err.count("\n") == 1
 
 
+def test_report_puts_input_differences_first_and_lists_only_failures(pair, capsys):
+    d, ref, s = pair
+    rewrite(ref, parameters=dict(s["parameters"], h=9.0),
+            peak_block_force_N=2 * s["peak_block_force_N"])
+    assert main(["compare", str(d), str(ref)]) == 1
+    out = capsys.readouterr().out
+    lines = out.splitlines()
+    first_input = next(k for k, l in enumerate(lines) if l.startswith("inputs that differ"))
+    first_fail = next(k for k, l in enumerate(lines) if l.startswith("FAIL"))
+    assert first_input < first_fail
+    assert f"h: {s['parameters']['h']} (reference 9.0)" in out
+    # only what fails is listed without --all; everything with it
+    assert not any(l.startswith("ok  ") for l in lines)
+    assert main(["compare", str(d), str(ref), "--all"]) == 1
+    assert any(l.startswith("ok  ") for l in capsys.readouterr().out.splitlines())
+
+
+def test_reference_under_results_ref_is_found_from_any_folder(pair, monkeypatch, capsys):
+    d, _, _ = pair
+    from rockshed.paths import RESULTS_REF_DIR
+    shipped = sorted(p.parent for p in RESULTS_REF_DIR.glob("*/summary.json"))
+    assert shipped, "results-ref ships at least one reference summary"
+    monkeypatch.chdir(d)
+    rel = shipped[0].relative_to(RESULTS_REF_DIR.parent)
+    assert not rel.exists()  # not from this folder ...
+    main(["compare", str(d), str(rel)])
+    out = capsys.readouterr().out
+    assert f"reference: {shipped[0] / 'summary.json'}" in out  # ... but found in the repository
+
+
 def test_reference_command_writes_provenance(pair, tmp_path):
     d, _, _ = pair
     dest = tmp_path / "newref"

@@ -56,6 +56,8 @@ GOOD_ROW = "T10,10,500,0.5,slab_force,series,0.001,12000,N,Montani 1998,Fig. 7a,
     (HEADER + "\n" + GOOD_ROW + "\n" + GOOD_ROW.replace("0.001", "0.002").replace("Fig. 7a", "Fig. 7b"), ["line 3", "provenance differ"]),
     (HEADER + "\n" + GOOD_ROW.replace("series", "curve"), ["kind must be 'series' or 'peak'"]),
     (HEADER + "\n" + "T10,10,500", ["expected 12 fields, found 3"]),
+    (HEADER + "\n" + GOOD_ROW.replace("slab_force", "sensor_force_P9"),
+     ["line 2", "no sensor P9", "P3, P4, P5, P6, P7"]),
 ])
 def test_bad_files_name_file_and_problem(tmp_path, text, fragments):
     p = tmp_path / "bad.csv"
@@ -94,6 +96,26 @@ def test_check_experiments_cli(tmp_path, capsys):
     (tmp_path / "bad.csv").write_text(HEADER + "\n" + GOOD_ROW.replace(",N,", ",kN,"))
     assert main(["check-experiments", str(tmp_path)]) == 2
     assert "bad.csv, line 2" in capsys.readouterr().err
+
+
+def test_check_experiments_takes_one_file_and_says_when_nothing_was_checked(tmp_path, capsys):
+    ex.write_experiments(tmp_path / "good.csv", [series(quantity="sensor_force_P3")])
+    assert main(["check-experiments", str(tmp_path / "good.csv")]) == 0
+    assert "good.csv: ok, 1 series" in capsys.readouterr().out
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    assert main(["check-experiments", str(empty)]) == 0
+    out = capsys.readouterr().out
+    assert "nothing checked" in out and str(empty / "README.md") not in out
+    assert main(["check-experiments", str(tmp_path / "absent")]) == 2
+    assert "no such file or folder" in capsys.readouterr().err
+
+
+def test_scene_sensors_are_those_of_the_drop_deck():
+    import re
+    from rockshed.paths import REPO_ROOT
+    deck = (REPO_ROOT / "inputs" / "drop.lmp").read_text()
+    assert tuple(re.findall(r"^region rP(\d+) ", deck, re.M)) == tuple(n[1:] for n in ex.SCENE_SENSORS)
 
 
 def test_shipped_experiments_folder_is_valid():
