@@ -28,6 +28,7 @@ add_executable(liggghts-pfc-noclones ${PROJECT_SOURCE_DIR}/plugin/main.cpp ${_st
 target_compile_definitions(liggghts-pfc-noclones PRIVATE DAMPING_LOCAL_NO_TARGET_CLONES)
 target_include_directories(liggghts-pfc-noclones SYSTEM PRIVATE ${LIGGGHTS_INCLUDE_DIR})
 target_include_directories(liggghts-pfc-noclones PRIVATE ${PROJECT_SOURCE_DIR}/plugin)
+target_include_directories(liggghts-pfc-noclones SYSTEM AFTER PRIVATE ${ROCKSHED_STUB_DIR})
 target_link_libraries(liggghts-pfc-noclones PRIVATE ${LIGGGHTS_LIBRARY} MPI::MPI_CXX)
 
 # fix damping/local against exact results, one LIGGGHTS check per test.
