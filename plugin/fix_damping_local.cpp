@@ -321,7 +321,17 @@ void FixDampingLocal::setup(int /*vflag*/)
 
 void FixDampingLocal::pre_initial_integrate()
 {
-  if (!setup_pending_) return;
+  if (!setup_pending_) {
+    // The first step of a run without a setup (`run N pre no`): atom->f still
+    // holds the last step's damped forces, so its half step ahead, taken out
+    // at the end of that run, is part of this one again.
+    if (!pending_in_work_) {
+      shift_pending(1.0);
+      pending_in_work_ = true;
+      sums_valid_ = false;
+    }
+    return;
+  }
   setup_pending_ = false;
   build_coefficients();
   const int nlocal = atom->nlocal;
@@ -386,8 +396,12 @@ void FixDampingLocal::post_run()
 {
   if (pending_in_work_) shift_pending(-1.0);
   pending_in_work_ = false;
-  setup_pending_ = false;
   sums_valid_ = false;
+  // A run without steps (run 0) damped nothing: its setup forces, still in
+  // atom->f, wait for the first step of the next run, which with `pre no`
+  // has no setup of its own; the kept signs and the snapshot stay those of
+  // the last run that made steps.
+  if (setup_pending_) return;
   double **x = atom->x, **v = atom->v, **omega = atom->omega;
   for (int i = 0; i < atom->nlocal; i++)
     for (int k = 0; k < 3; k++) {

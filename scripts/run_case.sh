@@ -136,7 +136,8 @@ while read -r kind a b; do
 done <<< "$setup"
 
 # ---- the output folder: never delete what is not ours
-ours=(raw FAILED metadata.json summary.json figures post.log run_case.log)
+# (sweep_row.txt: written by sweep_case.sh, the row the case runs with)
+ours=(raw FAILED metadata.json summary.json figures post.log run_case.log render.err sweep_row.txt report.md report.html)
 if [ -e "$outdir" ] && [ ! -d "$outdir" ]; then
   refuse "the output folder '$outdir' exists and is not a folder"
 fi

@@ -234,10 +234,12 @@ def test_np2_in_a_slurm_allocation_takes_its_ranks(cluster, bed_cache, tmp_path)
     out = tmp_path / "sweep"
     # --display-allocation: Open MPI prints the slots it was given
     env = base_env(bed_cache, cluster, ROCKSHED_MPIRUN="mpirun --display-allocation")
-    # np=2 in an allocation of one task: Open MPI takes the allocation, not the machine
+    # np=2 in an allocation of one task: refused (the allocation, not the machine, sets the ranks)
     one = tmp_path / "one-slot"
     r1 = run(["sbatch", "--parsable", "--ntasks=1", "-o", tmp_path / "one-slot.out",
-              "--wrap", " ".join([str(RUN_CASE), str(one)] + TINY + ["h=1", "np=2"])], env, tmp_path)
+              # (the sleep keeps it queued or running while the array's dependency is read)
+              "--wrap", "sleep 10; " + " ".join([str(RUN_CASE), str(one)] + TINY + ["h=1", "np=2"])],
+             env, tmp_path)
     assert r1.returncode == 0, r1.stdout
     # the sweep after it: a --dependency of the user's holds the array
     r = run([SUBMIT, table, out, "--ntasks=2", "--dependency=afterany:%s" % r1.stdout.strip()],
@@ -254,10 +256,11 @@ def test_np2_in_a_slurm_allocation_takes_its_ranks(cluster, bed_cache, tmp_path)
     assert "2 by 1 by 1 MPI processor grid" in screen
     assert re.search(r"ALLOCATED NODES.*\n\s*%s: .*slots=2 " % re.escape(cluster.node), screen), screen[:800]
 
-    assert (one / "FAILED").exists(), (tmp_path / "one-slot.out").read_text()
-    screen1 = (one / "raw" / "screen.drop.txt").read_text()
-    assert re.search(r"%s: .*slots=1 " % re.escape(cluster.node), screen1), screen1[:800]
-    assert "not enough slots" in screen1
+    # np=2 in an allocation of one task is refused before anything runs,
+    # naming the allocation (run_case.sh checks np against SLURM_NTASKS)
+    said = (tmp_path / "one-slot.out").read_text()
+    assert "np must be a whole number from 1 to 1 (the tasks of this Slurm allocation (SLURM_NTASKS))" in said, said
+    assert not one.exists() or not any(one.iterdir()), list(one.iterdir())
 
 
 def test_hostfile_route(bed_cache, tmp_path):

@@ -573,6 +573,33 @@ def check_edits(runner):
 
 
 # ---------------------------------------------------------------------------
+# runs in chunks without a setup
+
+
+def check_chunks(runner):
+    """`run N pre no` (how the drop deck runs, in chunks) has no setup: the
+    forces of the last step stay in atom->f, already damped. A run 0 before
+    it (its setup forces, undamped) and the chunks after a run that made
+    steps must give the uninterrupted run: a sphere falling at v0 < 0 under
+    (1 - a) m g, and f_ID = a m g |dz|, exactly."""
+    a, dt, n, mg = 0.3, 1e-3, 200, MASS * G
+    deck = os.path.join(DECKS, "chunks.lmp")
+    res = {}
+    for mode, name in ((0, "one run"), (1, "run 0, then 4 chunks with pre no"),
+                       (2, "run 50, then 3 chunks with pre no")):
+        _, proc = runner.run(deck, [("a", a), ("mode", mode), ("n", n), ("m", 50)],
+                             tag="chunks_%d" % mode)
+        vz, z, e = res[mode] = result_line(proc)
+        exact = -1.0 - (1 - a) * G * n * dt
+        expect(abs(vz - exact) < ROUNDOFF, "%s: vz = v0 - (1-a) g t = %.9f (got %.9f)"
+               % (name, exact, vz))
+        expect(abs(e - a * mg * abs(z)) < ROUNDOFF * mg, "%s: f_ID = a m g |dz| = %.9f J (got %.9f)"
+               % (name, a * mg * abs(z), e))
+    expect(res[1][0] == res[0][0] and res[2][0] == res[0][0], "chunks and one run: the same vz "
+           "bit for bit (%.17g)" % res[0][0])
+
+
+# ---------------------------------------------------------------------------
 # deletion by an earlier fix
 
 
@@ -705,6 +732,7 @@ CHECKS = {
     "reference": check_reference,
     "extremes": check_extremes,
     "edits": check_edits,
+    "chunks": check_chunks,
     "deletion": check_deletion,
     "refusals": check_refusals,
     "clones": check_clones,

@@ -110,7 +110,8 @@ def test_budget_equals_the_dumps_and_the_deck_formulas(tiny_bed, tmp_path, ranks
         step = int(row[0])
         eb = row[1:14]
         ind, ncontacts = _independent(out, step)
-        assert ncontacts > 200
+        # (the tiny bed of 310 spheres holds 150-250 contacts at a row)
+        assert ncontacts > 100
         # every term equals the independent sum to round-off
         for k, (a, b) in enumerate(zip(eb, ind)):
             assert np.isclose(a, b, rtol=1e-9, atol=1e-9), (step, k + 1, a, b)

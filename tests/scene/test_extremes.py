@@ -31,8 +31,13 @@ EXTREMES = {
     "alpha0": (["h=1", "alpha_soil=0", "alpha_block=0"], 0.3),
     "alpha1": (["h=1", "alpha_soil=1", "alpha_block=1"], 0.3),
     "friction2": (["h=1", "mu_soil=2", "mu_slab=2", "mu_block=2"], 0.3),
-    "stiffness_x100": (["h=1"] + STIFF, 0.1),
+    # the impact lasts a tenth as long: out_dt a tenth too, to resolve it
+    "stiffness_x100": (["h=1", "out_dt=1e-5"] + STIFF, 0.1),
 }
+
+
+EXPECTED_WARNINGS = ("the drop reached t_max", "first stop undefined", "lie outside the slab",
+                     "lie off the slab")
 
 
 def _args(*groups):
@@ -66,7 +71,12 @@ def test_extreme_case_runs_and_its_budget_closes(name, tmp_path, cache):
     # energy: friction can only take energy out, and the budget is within the tolerance
     assert summary["energy_balance_ok"], (summary["energy_balance_error"], summary["warnings"])
     assert not summary["energy_created_by_numerics"], summary["warnings"]
-    assert not summary["warnings"] and "warning:" not in p.stderr, summary["warnings"]
+    # the short t_max of these cases (the block still sinks) and the small
+    # bed (gauges P5-P7 beyond its edge) are said, as they must be; any
+    # other warning fails
+    others = [w for w in summary["warnings"] if not any(e in w for e in EXPECTED_WARNINGS)]
+    said = [l for l in p.stderr.splitlines() if "warning:" in l and not any(e in l for e in EXPECTED_WARNINGS)]
+    assert not others and not said, (others, said)
     # the block went into the soil and was stopped by it, not by the slab
     # (with alpha = 1 the damping takes nearly all of it: 9 mm, and the slab
     # load barely changes)
@@ -99,7 +109,7 @@ def test_lost_spheres_are_diagnosed(tmp_path):
     fake.chmod(0o755)
     out = tmp_path / "lost"
     env = dict(os.environ, LIGGGHTS_PFC=str(fake), ROCKSHED_BED_CACHE=str(tmp_path / "beds"))
-    p = subprocess.run([str(REPO / "scripts" / "run_case.sh"), str(out)] + TINY_BED, env=env,
+    p = subprocess.run([str(REPO / "scripts" / "run_case.sh"), str(out)] + TINY_BED + BLOCK, env=env,
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 1
     reason = (out / "FAILED").read_text().splitlines()[0]

@@ -49,15 +49,21 @@ def test_progress_lines_arrive_while_the_case_runs(tmp_path, cache, tiny):
     p = subprocess.Popen([str(RUN_CASE), str(out)] + TINY_BED + BLOCK + ["h=1", "t_max=0.1", "vtk=0",
                                                                          "progress_dt=0.2"],
                          env=_env(cache), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, cwd="/")
+    # run_case.sh's own progress lines ("run_case.sh: ...") come first
+    before = []
     first = p.stdout.readline()
+    while first and not first.startswith("Progress "):
+        before.append(first)
+        first = p.stdout.readline()
     running = p.poll() is None
     rest = p.stdout.read()
     assert p.wait(timeout=600) == 0
-    assert first.startswith("Progress drop: t = "), first
+    assert first.startswith("Progress drop: t = "), (before, first)
     assert running, "the first progress line came only after the case had ended"
     assert " s of 0.1 s (" in first and "steps/s, about " in first and first.rstrip().endswith("left")
-    lines = [first] + rest.splitlines()
-    assert all(l.startswith("Progress ") for l in lines if l.strip())
+    lines = before + [first] + rest.splitlines()
+    # stdout holds progress only: LIGGGHTS' progress lines and run_case.sh's
+    assert all(l.startswith(("Progress ", "run_case.sh: ")) for l in lines if l.strip()), lines
     # the screen file keeps them too
     assert "Progress drop:" in (out / "raw" / "screen.drop.txt").read_text()
 

@@ -16,7 +16,8 @@ import time
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
 import synthetic  # noqa: E402
 
-KNOWN = {"h", "kn", "mu_soil", "alpha_soil", "seed", "np", "sleep", "fail"}
+# render: sweep_case.sh passes render=0 (no ParaView pictures) unless the table sets it
+KNOWN = {"h", "kn", "mu_soil", "alpha_soil", "seed", "np", "sleep", "fail", "render"}
 
 
 def parse(words):
