@@ -74,12 +74,17 @@ def cmd_vtk(args):
 
 def cmd_sweep(args):
     from .report import write_sweep_outputs
+    from .sweep import case_warnings, warnings_text
     records, _ = write_sweep_outputs(args.outdir, args.me_kpa, args.recompute)
     counts = {}
     for r in records:
         counts[r.status] = counts.get(r.status, 0) + 1
         if r.status != "done":
             print(f"rockshed-post: {r.name}: {r.status}: {r.reason}", file=sys.stderr)
+        elif case_warnings(r):
+            # A finished case's warnings were printed once, by its own run, long scrolled away.
+            print(f"rockshed-post: {r.name}: {len(case_warnings(r))} warning(s): {warnings_text(r)}",
+                  file=sys.stderr)
     print(f"{len(records)} cases ({', '.join(f'{v} {k}' for k, v in sorted(counts.items()))}); "
           f"wrote {Path(args.outdir) / 'summary.csv'}, table2.csv, table2.md, figures/")
     return 0
@@ -93,7 +98,7 @@ def cmd_report(args):
     if is_run_folder(d):
         out = run_report(d, _experiments_dir(args), args.me_kpa, args.refresh, args.html)
     else:
-        out = sweep_report(d, args.me_kpa, args.refresh, args.html)
+        out = sweep_report(d, args.me_kpa, args.refresh, args.html, _experiments_dir(args))
     for p in out:
         print(p)
     return 0

@@ -9,6 +9,7 @@ import datetime
 import html
 import json
 from pathlib import Path
+from urllib.parse import quote
 
 from . import __version__, sweep, table2
 from .figures import make_figures, run_experiments
@@ -60,6 +61,8 @@ def render_markdown(blocks):
             out.append(b[1])
         elif kind == "ul":
             out.extend(f"- {item}" for item in b[1])
+        elif kind == "links":
+            out.extend(f"- [{text}]({quote(md, safe=_SAFE)})" if md else f"- {text}" for text, md, _ in b[1])
         elif kind == "table":
             header, rows = b[1], b[2]
             out.append("| " + " | ".join(header) + " |")
@@ -85,6 +88,9 @@ def render_html(blocks, title):
             out.append(f"<p>{esc(b[1])}</p>")
         elif kind == "ul":
             out.append("<ul>" + "".join(f"<li>{esc(str(i))}</li>" for i in b[1]) + "</ul>")
+        elif kind == "links":
+            out.append("<ul>" + "".join(f"<li><a href='{esc(quote(h or md, safe=_SAFE))}'>{esc(text)}</a></li>"
+                                        if h or md else f"<li>{esc(text)}</li>" for text, md, h in b[1]) + "</ul>")
         elif kind == "table":
             out.append("<table><tr>" + "".join(f"<th>{esc(str(h))}</th>" for h in b[1]) + "</tr>")
             out.extend("<tr>" + "".join(f"<td>{esc(str(c))}</td>" for c in r) + "</tr>" for r in b[2])
@@ -93,6 +99,10 @@ def render_html(blocks, title):
             out.append(f"<figure><img src='{esc(b[1])}' alt='{esc(b[2])}'><figcaption>{esc(b[2])}</figcaption></figure>")
     out.append("</body></html>")
     return "\n".join(out)
+
+
+# Characters kept as they are in the relative links: case names are built from them (h=10_kn=1e+07).
+_SAFE = "/=+,"
 
 
 def _stamp():
@@ -160,7 +170,34 @@ def write_sweep_outputs(outdir, me_kpa=(), recompute=False):
     return records, trows
 
 
-def sweep_report(outdir, me_kpa=(), recompute=False, html_too=False):
+def _case_report(record, experiments_dir, html_too):
+    """A finished case's report, from the summary the sweep has just read and
+    the figures its run drew: drawing missing ones would cost seconds a case."""
+    n_exp = len(run_experiments(record.metadata, experiments_dir)) if record.metadata else 0
+    blocks = run_blocks(record.path, record.summary, n_exp)
+    return _write(record.path, blocks, f"Run report {record.summary.get('case')}", html_too)
+
+
+def _case_links(records, experiments_dir, html_too):
+    """(text, Markdown link, HTML link) per case. Finished cases get a fresh
+    report, so the sweep report never links one older than its own numbers."""
+    out = []
+    for r in records:
+        if r.status == "done":
+            _case_report(r, experiments_dir, html_too)
+        md, ht = r.path / "report.md", r.path / "report.html"
+        md_link = f"{r.name}/report.md" if md.is_file() else None
+        html_link = f"{r.name}/report.html" if ht.is_file() else None
+        if r.status != "done":
+            text = f"{r.name} ({r.status})" if md_link or html_link else f"{r.name}: {r.status}, no report"
+        else:
+            n = len(sweep.case_warnings(r))
+            text = f"{r.name} ({n} warning{'s' if n != 1 else ''})" if n else r.name
+        out.append((text, md_link, html_link))
+    return out
+
+
+def sweep_report(outdir, me_kpa=(), recompute=False, html_too=False, experiments_dir=None):
     outdir = Path(outdir)
     records, trows = write_sweep_outputs(outdir, me_kpa, recompute)
     blocks = [("h1", f"Sweep report: {outdir.name}"), ("p", _stamp())]
@@ -173,10 +210,11 @@ def sweep_report(outdir, me_kpa=(), recompute=False, html_too=False):
         blocks += [("p", "Cases without results:"), ("ul", bad)]
     classes = sweep.varied_parameters(records)
     varied = [k for c in classes for k in c]
-    header = ["case", "status", "seed"] + varied + list(SWEEP_COLUMNS)
+    header = ["case", "status", "warnings", "seed"] + varied + list(SWEEP_COLUMNS)
     body = []
     for r in records:
-        row = [r.name, r.status, _blank(r.seed)] + [_blank(r.parameters.get(k)) for k in varied]
+        row = [r.name, r.status, len(sweep.case_warnings(r)) if r.summary else "", _blank(r.seed)]
+        row += [_blank(r.parameters.get(k)) for k in varied]
         row += [_value((r.summary or {}).get(k)) if r.summary else "" for k in SWEEP_COLUMNS]
         body.append(row)
     blocks += [("h2", "Summary (all columns: summary.csv)"), ("table", header, body)]
@@ -186,9 +224,8 @@ def sweep_report(outdir, me_kpa=(), recompute=False, html_too=False):
     for group, h, b, note in table2.matrices(trows):
         blocks += [("h3", f"Other parameters: {group}"), ("table", h, b), ("p", note)]
     blocks += [("h2", "Figures")] + _figure_blocks(outdir, outdir / "figures")
-    links = [f"{r.name}/report.md" for r in records if (r.path / "report.md").is_file()]
-    if links:
-        blocks += [("h2", "Case reports"), ("ul", links)]
+    blocks += [("h2", "Case reports"),
+               ("links", _case_links(records, experiments_dir, html_too))]
     return _write(outdir, blocks, f"Sweep report {outdir.name}", html_too)
 
 

@@ -93,6 +93,19 @@ def summary_scalars(summary):
     return {k: v for k, v in flat.items() if v is None or isinstance(v, (int, float, bool, str))}
 
 
+WARNING_SEPARATOR = " | "
+
+
+def case_warnings(record):
+    """The warnings a finished case's summary.json recorded (empty otherwise)."""
+    return [str(w) for w in (record.summary or {}).get("warnings") or []]
+
+
+def warnings_text(record):
+    # One line per case: a CSV cell, a terminal line and a table note stay one line each.
+    return WARNING_SEPARATOR.join(" ".join(w.split()) for w in case_warnings(record))
+
+
 def table_rows(records):
     """(columns, rows) of the sweep summary table, one row per case."""
     params, scalars = [], []
@@ -102,12 +115,15 @@ def table_rows(records):
                 params.append(k)
         if r.summary:
             for k in summary_scalars(r.summary):
-                if k not in scalars and k not in ("case", "seed"):
+                if k not in scalars and k not in ("case", "seed", "n_warnings"):
                     scalars.append(k)
-    columns = ["case", "status", "reason", "seed"] + [f"param.{k}" for k in params] + scalars
+    # Next to status and reason: a warning can make a case's numbers as doubtful as a failure.
+    columns = (["case", "status", "reason", "n_warnings", "warnings", "seed"] + [f"param.{k}" for k in params]
+               + scalars)
     rows = []
     for r in records:
-        row = {"case": r.name, "status": r.status, "reason": r.reason, "seed": r.seed}
+        row = {"case": r.name, "status": r.status, "reason": r.reason, "seed": r.seed,
+               "n_warnings": len(case_warnings(r)) if r.summary else None, "warnings": warnings_text(r)}
         for k in params:
             row[f"param.{k}"] = r.parameters.get(k)
         if r.summary:

@@ -122,7 +122,8 @@ def plot_peak_force_vs_height(point_groups, me_kpa, radius_m, mass_kg, gravity, 
 
 def peak_force_groups(records):
     """Simulated points for plot_peak_force_vs_height: one group per set of
-    other parameters in which h takes several values, or all cases together."""
+    other parameters (a group with a single h too), or all cases together.
+    Every finished case is a point: the caption counts them all."""
     classes = sweep.varied_parameters(records)
     hclass = next((c for c in classes if "h" in c), None)
     def point(r):
@@ -131,11 +132,8 @@ def peak_force_groups(records):
                 "peak_slab_force_N": r.summary.get("peak_slab_force_N")}
     if hclass is None:
         return [("all finished cases", [point(r) for r in sweep.done(records)])]
-    out = []
-    for key, recs in sweep.groups(records, hclass, classes).items():
-        if len({r.parameters["h"] for r in recs}) > 1:
-            out.append((group_text(key), [point(r) for r in recs]))
-    return out or [("all finished cases", [point(r) for r in sweep.done(records)])]
+    return [(group_text(key), [point(r) for r in recs])
+            for key, recs in sweep.groups(records, hclass, classes).items()]
 
 
 def sweep_figures(records, outdir, me_kpa=()):

@@ -61,7 +61,7 @@ AT_REST = ("final_penetration_m",)
 FIELDS = ["parameter", "coupled", "group", "response", "n_values", "n_cases", "x_min", "x_max",
           "y_at_x_min", "y_at_x_max", "n_low", "n_high", "n_pairs", "pairing", "change", "change_se",
           "relative_change", "relative_change_se", "direction", "seed_direction", "comparison",
-          "elasticity"]
+          "elasticity", "cases_with_warnings"]
 
 
 def seed_direction(param, rkey):
@@ -164,6 +164,8 @@ def build(records):
                     continue
                 row = {"parameter": param, "coupled": " ".join(pclass[1:]), "group": group_text(key), "response": rkey}
                 row.update(t)
+                # A trend resting on a case that warned (no rest, no contact, ...) is to be read with care.
+                row["cases_with_warnings"] = " ".join(r.name for r in recs if sweep.case_warnings(r))
                 rows.append(row)
     return rows
 
@@ -213,7 +215,12 @@ def matrices(rows):
             body.append(cells)
         notes = sorted({f"{r['parameter']}: {r['pairing']}" for r in rs if r["response"] == RESPONSES[0][0]})
         notes += sorted({f"{r['parameter']} varies with {r['coupled']}" for r in rs if r["coupled"]})
-        out.append((group, header, body, "Packings: " + "; ".join(notes) + "."))
+        note = "Packings: " + "; ".join(notes) + "."
+        warned = sorted({c for r in rs for c in r.get("cases_with_warnings", "").split()})
+        if warned:
+            note += (f" Cases with warnings ({len(warned)}; texts in summary.csv, column warnings): "
+                     + ", ".join(warned) + ".")
+        out.append((group, header, body, note))
     return out
 
 

@@ -176,3 +176,82 @@ def test_empty_sweep_folder_is_an_error(tmp_path, capsys):
     assert main(["sweep", str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert str(tmp_path) in err and "no case folders" in err
+
+
+WARNED = "kn2e+07_s2"
+
+
+@pytest.fixture(scope="module")
+def warned_sweep(tmp_path_factory):
+    """Four cases with gauges and a slab frame, so none warns, but one whose
+    drop ended at t_max (a warning)."""
+    out = tmp_path_factory.mktemp("warned")
+    for seed in (1, 2):
+        for kn in (5e6, 2e7):
+            name = f"kn{kn:.0e}_s{seed}"
+            imp = synthetic.Impact(T=0.04 * (kn / 1e7) ** -0.5, rest=0.005, params=dict(BASE, kn=kn, ks=kn / 2))
+            synthetic.make_run(out / name, imp, seed=seed, frame_every=10 ** 6,
+                               end_reason="t_max" if name == WARNED else "rest")
+    synthetic.make_run(out / "crashed", synthetic.Impact(T=0.01, rest=0.001), failed="lost atoms",
+                       slab_frames=False, sensors=False)
+    records, trows = write_sweep_outputs(out)
+    return out, records, trows
+
+
+def test_case_warnings_reach_summary_csv(warned_sweep):
+    out, records, _ = warned_sweep
+    assert [r.name for r in records if sweep.case_warnings(r)] == [WARNED]
+    columns, rows = sweep.read_summary_csv(out / "summary.csv")
+    assert columns[:6] == ["case", "status", "reason", "n_warnings", "warnings", "seed"]
+    got = {r["case"]: r for r in rows}
+    assert got[WARNED]["n_warnings"] == 1 and "t_max" in got[WARNED]["warnings"]
+    assert got["kn5e+06_s1"]["n_warnings"] == 0 and got["kn5e+06_s1"]["warnings"] is None
+    # a case without summary has no count, not zero warnings
+    assert got["crashed"]["n_warnings"] is None
+    rec = next(r for r in records if r.name == WARNED)
+    rec.summary["warnings"].append("second\nline")
+    assert sweep.warnings_text(rec).endswith(" | second line")
+
+
+def test_case_warnings_on_the_sweep_terminal(warned_sweep, capsys):
+    from rockshed.cli import main
+    out, _, _ = warned_sweep
+    assert main(["sweep", str(out)]) == 0
+    lines = [l for l in capsys.readouterr().err.splitlines() if "warning" in l]
+    assert len(lines) == 1
+    assert lines[0].startswith(f"rockshed-post: {WARNED}: 1 warning(s): the drop reached t_max")
+
+
+def test_case_warnings_under_table2(warned_sweep):
+    out, _, trows = warned_sweep
+    assert trows and all(r["cases_with_warnings"] == WARNED for r in trows)
+    assert f"Cases with warnings (1; texts in summary.csv, column warnings): {WARNED}." in (out / "table2.md").read_text()
+    assert (out / "table2.csv").read_text().splitlines()[1].endswith("," + WARNED)
+
+
+def test_peak_force_plot_draws_every_finished_case(tmp_path, monkeypatch):
+    from rockshed import sweep_plots
+    # h = 7 is the only height at alpha_soil = 0.5: a group with a single h.
+    for name, h, alpha in (("h4", 4.0, 0.3), ("h10", 10.0, 0.3), ("h4_s2", 4.0, 0.3), ("h7", 7.0, 0.5)):
+        imp = synthetic.Impact(h=h, T=0.02, rest=0.002, params={"h": h, "alpha_soil": alpha})
+        synthetic.make_run(tmp_path / name, imp, seed=2 if name.endswith("s2") else 1,
+                           slab_frames=False, sensors=False)
+    synthetic.make_run(tmp_path / "crashed", synthetic.Impact(h=7.0, T=0.01, rest=0.001), failed="deck error",
+                       slab_frames=False, sensors=False)
+    records = sweep.collect(tmp_path)
+    expected = sum(1 for r in sweep.done(records) if r.summary.get("drop_height_m") is not None)
+    assert expected == 4
+    drawn = {}
+    real_finish = sweep_plots.finish
+
+    def finish(fig, path, title, caption):
+        drawn[path.name] = fig
+        return real_finish(fig, path, title, caption)
+
+    monkeypatch.setattr(sweep_plots, "finish", finish)
+    sweep_plots.sweep_figures(records, tmp_path / "figures")
+    ax = drawn["peak_force_vs_drop_height.png"].axes[0]
+    for what in ("block", "slab"):
+        lines = [l for l in ax.get_lines() if l.get_label().startswith(f"simulated peak {what} force")]
+        assert sum(len(l.get_xdata()) for l in lines) == expected, what
+    assert sorted(x for l in ax.get_lines() if "block" in l.get_label() for x in l.get_xdata()) == [4, 4, 7, 10]
