@@ -374,6 +374,13 @@ def cmd_finalize(a):
         "block_mass_kg": values["block_mass"],
         "block_start_z_m": drop.get("block_z0_m"),
         "drop_height_m": h,
+        # the soil's contact properties during the drop (kn_drop, ks_drop,
+        # mu_soil_drop; the bed's where not given) and the settling under them
+        "soil_during_drop": {
+            "kn_N_m": values["kn_drop"] if values.get("kn_drop", 0) > 0 else values["kn"],
+            "ks_N_m": values["ks_drop"] if values.get("ks_drop", 0) > 0 else values["ks"],
+            "mu": values["mu_soil_drop"] if values.get("mu_soil_drop", -1) >= 0 else values["mu_soil"],
+            "reequilibrated_s": drop.get("reequilibrated_s", 0)},
         "impact_velocity_m_s": math.sqrt(2.0 * g * h),
         "gravity_m_s2": g,
         "soil_mass_kg": drop.get("soil_mass_kg", st["soil_mass_kg"]),

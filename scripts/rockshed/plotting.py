@@ -16,9 +16,10 @@ from .paths import REPO_ROOT  # noqa: E402
 DPI = 120
 
 # Parameters the seed varies come first in captions so they are read first.
-PRIORITY = ("h", "kn", "ks", "mu_soil", "mu_block", "alpha_soil", "alpha_block")
-PARAM_UNITS = {"h": "m", "kn": "N/m", "ks": "N/m", "mu_soil": "-", "mu_block": "-",
-               "alpha_soil": "-", "alpha_block": "-"}
+PRIORITY = ("h", "kn", "ks", "kn_drop", "ks_drop", "mu_soil", "mu_soil_drop", "mu_block", "alpha_soil",
+            "alpha_block")
+PARAM_UNITS = {"h": "m", "kn": "N/m", "ks": "N/m", "kn_drop": "N/m", "ks_drop": "N/m", "mu_soil": "-",
+               "mu_soil_drop": "-", "mu_block": "-", "alpha_soil": "-", "alpha_block": "-"}
 
 
 def param_label(name):

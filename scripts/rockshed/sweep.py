@@ -20,7 +20,7 @@ from .summary import flatten, summarize
 # seed_psd is derived from seed by run_case.sh (the next prime): a replicate too.
 SEED_KEYS = ("seed", "seed_psd")
 # The seed's parameters come first wherever varied parameters are listed.
-ORDER = ("alpha_soil", "mu_soil", "kn", "ks", "h", "alpha_block", "mu_block")
+ORDER = ("alpha_soil", "mu_soil", "mu_soil_drop", "kn", "kn_drop", "ks", "ks_drop", "h", "alpha_block", "mu_block")
 
 
 @dataclass

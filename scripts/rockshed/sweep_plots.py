@@ -10,7 +10,8 @@ from .design import labiouse_peak_force_N
 from .plotting import finish, fmt, new_figure, non_default, param_label, parameter_text
 from .table2 import LABELS, group_text
 
-SEED_FIGURE = {"kn": "seed Fig. 10", "mu_soil": "seed Fig. 12", "alpha_soil": "seed Fig. 13"}
+SEED_FIGURE = {"kn": "seed Fig. 10", "kn_drop": "seed Fig. 10", "mu_soil": "seed Fig. 12",
+               "mu_soil_drop": "seed Fig. 12", "alpha_soil": "seed Fig. 13"}
 # One panel per response of Table 2; two definitions of one response share a panel.
 PANELS = (((("penetration_first_stop_m", "at first stop"), ("final_penetration_m", "at rest")),
            "penetration [m]", 1.0),
