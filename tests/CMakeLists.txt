@@ -1,7 +1,7 @@
 # Tests. Run them all with: ctest --test-dir build --output-on-failure
 
 # Scripts run under Debian's interpreter, which has numpy and matplotlib; the
-# first python3 on PATH may be another one (FACTS.md section 1).
+# first python3 on PATH may be another one (a pyenv build without numpy, say).
 set(ROCKSHED_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with numpy, matplotlib and pytest")
 execute_process(COMMAND ${ROCKSHED_PYTHON} -c "import numpy, matplotlib, pytest"
   RESULT_VARIABLE _py_ok OUTPUT_QUIET ERROR_QUIET)

@@ -164,6 +164,23 @@ def cmd_reference(args):
     return 0
 
 
+def cmd_docs(args):
+    """Rewrite (or check) the docs' blocks generated from results-ref/."""
+    from . import docnumbers
+    try:
+        stale = docnumbers.update(check=args.check)
+    except ValueError as e:
+        print(f"rockshed-post: error: {e}", file=sys.stderr)
+        return 2
+    for s in stale:
+        print(f"{'stale' if args.check else 'updated'}: {s}")
+    if args.check and stale:
+        print("rockshed-post: the docs are not those of results-ref/: run scripts/rockshed-post docs",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
 def cmd_speed_accuracy(args):
     from .speed_accuracy import write_outputs
     _, notes, written = write_outputs(args.outdir)
@@ -354,6 +371,11 @@ def build_parser():
     p.add_argument("--extra", nargs="*", default=[], metavar="NAME=VALUE",
                    help="words the sweep adds to every row (np=N), compared too")
     p.set_defaults(func=cmd_sweep_cases)
+
+    p = sub.add_parser("docs", help="rewrite the docs' numbers generated from results-ref/ "
+                       "(blocks marked '<!-- generated from results-ref/...')")
+    p.add_argument("--check", action="store_true", help="only compare; exit 1 if a block is stale")
+    p.set_defaults(func=cmd_docs)
 
     p = sub.add_parser("reference", help="store RUNDIR's summary as results-ref/NAME with provenance")
     p.add_argument("rundir")

@@ -1,7 +1,8 @@
 """Design formula for the peak impact force on a soil-covered slab.
 
-Labiouse et al. (1996), as commonly cited (FACTS.md section 9; the original
-was not available to check):
+Labiouse, Descoeudres and Montani (1996), "Experimental study of rock sheds
+impacted by rock blocks", Structural Engineering International 6(3), as
+commonly cited (the original was not available to check):
 
     F_max [kN] = 1.765 * M_E^0.4 * R^0.2 * (m g)^0.6 * H^0.6
 

@@ -165,7 +165,7 @@ def test_defaults_file_is_the_one_list():
     for name, p in params.items():
         assert p["group"] in ("bed", "drop", "out", "calib", "internal"), name
         assert p["description"], name
-    # Table 1 defaults (FACTS.md section 5)
+    # Table 1 of the seed paper
     d = {n: p["default"] for n, p in params.items()}
     assert (d["kn"], d["ks"], d["mu_soil"], d["mu_block"], d["alpha_soil"], d["alpha_block"]) == \
         (1e7, 5e6, 0.7, 0.5, 0.3, 0.05)

@@ -1,0 +1,140 @@
+"""Numbers of the docs generated from results-ref/, so that a page never says
+what the stored results do not (`rockshed-post docs`, docs/postprocessing.md).
+
+A generated block of a page in docs/ (or README.md) sits between
+
+    <!-- generated from results-ref/SOURCE (KIND): scripts/rockshed-post docs -->
+    ...
+    <!-- end generated -->
+
+and is rewritten from SOURCE by KIND:
+
+    table2      SOURCE/table2.md of a stored sweep, without its title line
+    reference   the key results of a stored case, SOURCE/summary.json and
+                provenance.json, in engineering units
+    file        SOURCE, a Markdown file, verbatim
+
+`rockshed-post docs --check` only compares, and fails on a stale block; the
+post-processing tests run it, so a regenerated results-ref/ that is not
+carried into the docs fails the tests.
+"""
+
+import json
+import re
+from pathlib import Path
+
+from . import paths
+from .errors import InputFileError
+from .plotting import fmt
+
+BEGIN = re.compile(r"<!-- generated from results-ref/(?P<src>\S+) \((?P<kind>\w+)\): "
+                   r"scripts/rockshed-post docs -->\n")
+END = "<!-- end generated -->"
+
+
+def _table2(src):
+    path = src / "table2.md"
+    if not path.is_file():
+        raise InputFileError(path, "file not found")
+    lines = path.read_text().splitlines()
+    if lines and lines[0].startswith("# "):
+        lines = lines[1:]
+    return "\n".join(lines).strip("\n") + "\n"
+
+
+def _file(src):
+    if not src.is_file():
+        raise InputFileError(src, "file not found")
+    return src.read_text().strip("\n") + "\n"
+
+
+def _kn(v):
+    return "-" if v is None else f"{v / 1e3:.0f} kN"
+
+
+def _ms(v):
+    return "-" if v is None else f"{v * 1e3:.1f} ms"
+
+
+def _mm(v):
+    return "-" if v is None else f"{v * 1e3:.0f} mm"
+
+
+def _reference(src):
+    sj, pj = src / "summary.json", src / "provenance.json"
+    for p in (sj, pj):
+        if not p.is_file():
+            raise InputFileError(p, "file not found")
+    s, prov = json.loads(sj.read_text()), json.loads(pj.read_text())
+    g = s.get
+    rest = (f"at rest at {g('rest_time_s'):.2f} s" if g("came_to_rest") else
+            f"not at rest at t_max (ended at {g('end_time_s'):.2f} s)")
+    rows = [
+        ("command", f"`{prov.get('run_command')}` ({prov.get('liggghts_version')}, {prov.get('np')} rank(s), "
+                    f"commit {str(prov.get('run_git_commit'))[:7]})"),
+        ("packing", f"seed {fmt(g('seed'))}, {fmt(g('particles'))} spheres"),
+        ("time step", f"{g('dt_s'):.3g} s"),
+        ("static slab load / soil weight", f"{g('static_slab_force_N') / g('soil_weight_N'):.4f}"),
+        ("peak slab load (DEM total)", f"{_kn(g('peak_slab_force_N'))} at {_ms(g('time_of_peak_slab_force_s'))}"),
+        ("peak slab load (gauges P3-P7, rings)", _kn(g("peak_slab_force_from_sensors_N"))),
+        ("peak contact force on the block", f"{_kn(g('peak_block_force_N'))} at {_ms(g('time_of_peak_block_force_s'))}"),
+        ("peak deceleration", f"{g('peak_block_acceleration_m_s2'):.0f} m/s² "
+                              f"({g('peak_block_acceleration_m_s2') / g('gravity_m_s2'):.0f} g)"),
+        ("penetration at the first stop", f"{_mm(g('penetration_first_stop_m'))} at "
+                                          f"{_ms(g('time_of_first_stop_s'))}"),
+        ("rebound after it", _mm(g("rebound_m"))),
+        ("largest penetration", _mm(g("max_penetration_m"))),
+        ("penetration at the end", f"{_mm(g('final_penetration_m'))}, {rest}"),
+        ("impact duration", f"{_ms(g('impact_duration_s'))} (ended by {g('end_of_impact_by')})"),
+        ("energy put in", f"{g('energy_input_J') / 1e3:.2f} kJ: {g('energy_dissipated_damping_J') / 1e3:.2f} kJ "
+                          f"damping, {g('energy_dissipated_friction_J') / 1e3:.2f} kJ friction and springs"),
+        ("wall time (bed and drop)", f"{g('wall_time_s'):.0f} s"),
+    ]
+    out = ["| quantity | value |", "|---|---|"]
+    out += [f"| {k} | {v} |" for k, v in rows]
+    return "\n".join(out) + "\n"
+
+
+KINDS = {"table2": _table2, "reference": _reference, "file": _file}
+
+
+def render(text, root=None):
+    """(new text, [sources of the blocks that changed]) of a page."""
+    root = Path(root) if root else paths.RESULTS_REF_DIR
+    out, changed, pos = [], [], 0
+    for m in BEGIN.finditer(text):
+        if m.start() < pos:
+            continue
+        end = text.find(END, m.end())
+        if end < 0:
+            raise ValueError(f"generated block from results-ref/{m['src']} has no '{END}'")
+        if m["kind"] not in KINDS:
+            raise ValueError(f"generated block from results-ref/{m['src']}: unknown kind '{m['kind']}' "
+                             f"(known: {', '.join(KINDS)})")
+        body = KINDS[m["kind"]](root / m["src"])
+        out.append(text[pos:m.end()])
+        out.append(body)
+        if text[m.end():end] != body:
+            changed.append(m["src"])
+        pos = end
+    out.append(text[pos:])
+    return "".join(out), changed
+
+
+def pages(repo=None):
+    repo = Path(repo) if repo else paths.REPO_ROOT
+    return sorted((repo / "docs").glob("*.md")) + [repo / "README.md"]
+
+
+def update(check=False, repo=None):
+    """Rewrite (or, with check, only compare) every page; returns the stale
+    blocks as 'page: source' strings."""
+    repo = Path(repo) if repo else paths.REPO_ROOT
+    stale = []
+    for page in pages(repo):
+        text = page.read_text()
+        new, changed = render(text, repo / "results-ref")
+        stale += [f"{page.relative_to(repo)}: results-ref/{c}" for c in changed]
+        if changed and not check:
+            page.write_text(new)
+    return stale

@@ -1,0 +1,55 @@
+"""Docs numbers generated from results-ref/ (scripts/rockshed/docnumbers.py)."""
+
+import json
+
+import pytest
+
+from rockshed import docnumbers
+
+
+def test_the_docs_are_those_of_results_ref():
+    """Every generated block of docs/ and README.md equals what results-ref/
+    gives now: a regenerated result not carried into the docs fails here
+    (fix: scripts/rockshed-post docs)."""
+    assert docnumbers.update(check=True) == []
+
+
+def test_a_block_is_rewritten_from_its_source_and_the_rest_kept(tmp_path):
+    (tmp_path / "sweeps" / "s").mkdir(parents=True)
+    (tmp_path / "sweeps" / "s" / "table2.md").write_text("# Table 2\n\n| a | b |\n|---|---|\n| 1 | 2 |\n")
+    head = "intro\n<!-- generated from results-ref/sweeps/s (table2): scripts/rockshed-post docs -->\n"
+    text = head + "old numbers\n<!-- end generated -->\nafter\n"
+    new, changed = docnumbers.render(text, tmp_path)
+    assert changed == ["sweeps/s"]
+    assert new == head + "| a | b |\n|---|---|\n| 1 | 2 |\n<!-- end generated -->\nafter\n"
+    assert docnumbers.render(new, tmp_path) == (new, [])
+
+
+def test_reference_block_in_engineering_units(tmp_path):
+    src = tmp_path / "ref"
+    src.mkdir()
+    s = {"seed": 32452843, "particles": 5856, "dt_s": 4.3e-5, "static_slab_force_N": 83000.0,
+         "soil_weight_N": 82950.0, "peak_slab_force_N": 784816.0, "time_of_peak_slab_force_s": 0.0122,
+         "peak_slab_force_from_sensors_N": 700000.0, "peak_block_force_N": 556083.0,
+         "time_of_peak_block_force_s": 0.0087, "peak_block_acceleration_m_s2": 1156.5, "gravity_m_s2": 9.81,
+         "penetration_first_stop_m": 0.147, "time_of_first_stop_s": 0.021, "rebound_m": 0.047,
+         "max_penetration_m": 0.257, "final_penetration_m": 0.257, "came_to_rest": True, "rest_time_s": 1.28,
+         "end_time_s": 1.28, "impact_duration_s": 0.0189, "end_of_impact_by": "first stop",
+         "energy_input_J": 50176.0, "energy_dissipated_damping_J": 34216.0,
+         "energy_dissipated_friction_J": 15885.0, "wall_time_s": 95.2}
+    (src / "summary.json").write_text(json.dumps(s))
+    (src / "provenance.json").write_text(json.dumps({"run_command": "scripts/run_case.sh runs/reference h=10",
+                                                     "liggghts_version": "LIGGGHTS-PUBLIC 3.8.0", "np": 1,
+                                                     "run_git_commit": "0123456789"}))
+    body = docnumbers.KINDS["reference"](src)
+    assert "| packing | seed 32452843, 5856 spheres |" in body      # an integer whole
+    assert "785 kN at 12.2 ms" in body and "147 mm at 21.0 ms" in body and "at rest at 1.28 s" in body
+    assert "118 g" in body
+
+
+def test_unknown_kind_and_unclosed_block_are_refused(tmp_path):
+    with pytest.raises(ValueError, match="unknown kind 'nope'"):
+        docnumbers.render("<!-- generated from results-ref/x (nope): scripts/rockshed-post docs -->\n"
+                          "<!-- end generated -->\n", tmp_path)
+    with pytest.raises(ValueError, match="has no"):
+        docnumbers.render("<!-- generated from results-ref/x (file): scripts/rockshed-post docs -->\n", tmp_path)
