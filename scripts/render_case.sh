@@ -6,7 +6,7 @@
 # load. Converts the VTK snapshots first when raw/vtk/particles.pvd is missing
 # or older than them (scripts/rockshed-post vtk). scripts/run_case.sh calls it
 # with render=1 (the default); anyone can rerun it on a run folder.
-# About 20-35 s for the reference case (docs/paraview.md).
+# 10-20 s a case, reference or tiny (measured: docs/paraview.md).
 #
 # Needs pvbatch (Debian paraview) and, without a display, Xvfb (Debian
 # xvfb). ParaView sometimes aborts while it opens its window under Xvfb: one
@@ -16,9 +16,36 @@ set -uo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 PVBATCH="${ROCKSHED_PVBATCH:-pvbatch}"
 
+usage() {
+  cat << 'EOF'
+Usage: scripts/render_case.sh RUNDIR
+       scripts/render_case.sh --help
+
+ParaView pictures of a finished run at its peak slab load (docs/paraview.md):
+  RUNDIR/figures/force_chains.png      the contact network: mid-plane slice
+                                       and 3D view, |force| on a log scale
+  RUNDIR/figures/particles_peak.png    the soil spheres cut at y = 0, by speed
+  RUNDIR/figures/paraview_render.json  what they show (time, block, range)
+First converts raw/vtk/ (scripts/rockshed-post vtk RUNDIR) when its .pvd
+files are missing or older than the LIGGGHTS snapshots.
+
+Examples:
+  scripts/render_case.sh runs/h10          # a case run with render=0
+  for c in sweeps/heights/*/; do [ -f "$c/DONE" ] && scripts/render_case.sh "$c"; done
+  ROCKSHED_PVBATCH=/opt/paraview/bin/pvbatch scripts/render_case.sh runs/h10
+
+Time: 10-20 s a case, the reference bed and a tiny one alike (ParaView's
+start-up dominates), measured on a busy 2-core machine (docs/paraview.md).
+Needs pvbatch (Debian paraview) and, without a display, Xvfb (Debian xvfb).
+Exit status: 0 written, 2 unusable input, 3 ParaView missing,
+1 ParaView failed twice (see RUNDIR/figures/render.log).
+EOF
+}
+case "${1:-}" in
+  -h|--help) usage; exit 0 ;;
+esac
 if [ $# -ne 1 ] || [ "${1:0:1}" = "-" ]; then
-  sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'
-  case "${1:-}" in -h|--help) exit 0 ;; esac
+  usage >&2
   exit 2
 fi
 run="$1"

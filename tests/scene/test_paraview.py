@@ -1,0 +1,236 @@
+"""ParaView pictures and files of a run (scripts/render_case.sh,
+scripts/render_paraview.py, scripts/rockshed/vtkfiles.py; docs/paraview.md).
+
+One tiny case with render=1 and periodic snapshots (vtk_dt), then checks that
+the pictures are real pictures of that snapshot, that the .pvd collections
+carry the snapshots' real times, and how run_case.sh and render_case.sh
+behave without VTK files or without a run folder.
+
+pvbatch (Debian paraview) and Xvfb (Debian xvfb) are required: scripts/
+setup.sh installs them, so their absence fails these tests instead of
+skipping them, which would hide a broken setup.
+"""
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+from matplotlib import image as mpimg
+
+from conftest import REPO, TINY_BED, Case, run_case
+
+RENDER_CASE = REPO / "scripts" / "render_case.sh"
+# t_max short (the pictures are at the peak, about 7 ms); slab_tmax 0.03 s
+# with vtk_dt 0.01 s gives four periodic snapshots (t = 0 included)
+DROP = ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=0.05", "rest_v=0.01", "alpha_block=0.5"]
+SNAPS = ["vtk_dt=0.01", "slab_tmax=0.03"]
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+def _require_paraview():
+    pvbatch = os.environ.get("ROCKSHED_PVBATCH", "pvbatch")
+    missing = []
+    if not shutil.which(pvbatch):
+        missing.append(f"{pvbatch} (Debian package paraview)")
+    if not os.environ.get("DISPLAY") and not shutil.which("Xvfb"):
+        missing.append("Xvfb, no DISPLAY either (Debian package xvfb)")
+    if missing:
+        pytest.fail(f"ParaView rendering needs {' and '.join(missing)}: scripts/setup.sh installs them "
+                    "(apt-get install paraview xvfb)", pytrace=False)
+
+
+@pytest.fixture(scope="module")
+def rendered(tmp_path_factory, cache):
+    """The tiny case run with render=1 and vtk_dt: pictures and .pvd files."""
+    _require_paraview()
+    out = tmp_path_factory.mktemp("paraview") / "tiny_render"
+    proc = run_case(out, TINY_BED + DROP + SNAPS + ["render=1"], cache)
+    figs = out / "figures"
+    if not (figs / "paraview_render.json").is_file():
+        log = figs / "render.log"
+        pytest.fail("run_case.sh render=1 wrote no ParaView figures:\n"
+                    + "\n".join(l for l in proc.stderr.splitlines() if "ParaView" in l)
+                    + (f"\n{log}:\n{log.read_text()[-3000:]}" if log.is_file() else ""), pytrace=False)
+    case = Case(out, proc)
+    case.render = json.loads((figs / "paraview_render.json").read_text())
+    case.vtk = out / "raw" / "vtk"
+    return case
+
+
+def _render_case(args, cwd):
+    return subprocess.run([str(RENDER_CASE), *args], capture_output=True, text=True, timeout=120, cwd=cwd)
+
+
+def _listing(path):
+    return sorted(str(p.relative_to(path)) for p in path.rglob("*"))
+
+
+# ---------------------------------------------------------------- the pictures
+
+@pytest.mark.parametrize("name", ["force_chains.png", "particles_peak.png"])
+def test_picture_is_a_png_with_something_drawn(rendered, name):
+    path = rendered.path / "figures" / name
+    assert path.read_bytes()[:8] == PNG_MAGIC, f"{path} is not a PNG"
+    img = mpimg.imread(path)[..., :3]                 # floats in [0, 1]; alpha dropped
+    h, w = img.shape[:2]
+    assert 600 <= w <= 4000 and 300 <= h <= 4000, f"{name}: {w} x {h} pixels"
+    assert img.std() > 0.05, f"{name}: nearly uniform (pixel standard deviation {img.std():.3g})"
+    # the background is the commonest colour; a picture mostly of background
+    # with a caption is as useless as a blank one
+    colours, counts = np.unique(img.reshape(-1, 3), axis=0, return_counts=True)
+    background = colours[counts.argmax()]
+    drawn = np.abs(img - background).max(axis=2) > 0.02
+    assert drawn.mean() > 0.1, f"{name}: only {drawn.mean():.1%} of the pixels differ from the background"
+
+
+def test_pictures_are_at_the_peak_snapshot(rendered):
+    info, meta = rendered.render, rendered.meta
+    assert info["time_s"] == pytest.approx(meta["peak_slab"]["time_s"], rel=1e-9, abs=1e-12)
+
+
+def test_block_is_drawn_where_the_time_series_has_it(rendered):
+    info, ts = rendered.render, rendered.ts
+    t = rendered.meta["peak_slab"]["time_s"]
+    k = int(np.abs(ts["time"] - t).argmin())
+    # the VTK file holds 6 significant digits; the nearest row may be off the
+    # snapshot's time by part of an output interval, during which the block moves
+    tol = 2e-5 + abs(ts["block_vz"][k]) * abs(ts["time"][k] - t)
+    assert info["block_centre_m"][2] == pytest.approx(ts["block_z"][k], abs=tol), (t, ts["time"][k])
+    assert info["block_centre_m"][0] == pytest.approx(ts["block_x"][k], abs=1e-3)
+    assert info["block_centre_m"][1] == pytest.approx(ts["block_y"][k], abs=1e-3)
+    assert info["block_radius_m"] == pytest.approx(rendered.meta["block_radius_m"], rel=1e-6)
+    assert info["half_L_m"] == pytest.approx(0.5 * rendered.meta["parameters"]["L"], rel=1e-9)
+
+
+def _liggghts_contacts(path):
+    """Cell arrays of LIGGGHTS' ASCII dump local/gran/vtk file."""
+    root = ET.parse(path).getroot()
+    cells = {a.get("Name"): np.array(a.text.split(), dtype=float) for a in root.iter("DataArray")
+             if a.get("Name") in ("id1", "id2", "force")}
+    cells["force"] = cells["force"].reshape(-1, 3)
+    return cells
+
+
+def test_colour_range_ends_at_the_largest_contact_force(rendered):
+    raw = _liggghts_contacts(rendered.vtk / "peak_contacts.vtp")
+    fmax = np.linalg.norm(raw["force"], axis=1).max()
+    info = rendered.render
+    assert info["fmax_N"] == pytest.approx(fmax, rel=1e-12)
+    assert info["contacts"] == len(raw["force"])
+    assert 0 < info["fmin_N"] < info["fmax_N"]
+
+
+# ---------------------------------------------------------------- the ParaView-ready files
+
+def _pvd(path):
+    root = ET.parse(path).getroot()
+    assert root.get("type") == "Collection", path
+    return [(float(d.get("timestep")), d.get("file")) for d in root.iter("DataSet")]
+
+
+def _vtp(path):
+    """(root of the XML header, {(section, name): array}) of a PolyData file
+    with raw appended data (UInt32 block sizes), decoded here rather than by
+    the converter under test."""
+    raw = path.read_bytes()
+    k = raw.index(b"<AppendedData")
+    data = raw[raw.index(b"_", raw.index(b">", k)) + 1:]
+    root = ET.fromstring(raw[:k] + b"</VTKFile>")
+    dtypes = {"Int32": "<i4", "Float32": "<f4", "Float64": "<f8"}
+    arrays = {}
+    for section in root.iter():
+        for a in section.findall("DataArray"):
+            off = int(a.get("offset"))
+            size = int(np.frombuffer(data, "<u4", 1, off)[0])
+            v = np.frombuffer(data[off + 4:off + 4 + size], dtypes[a.get("type")])
+            arrays[(section.tag, a.get("Name"))] = v.reshape(-1, int(a.get("NumberOfComponents", "1")))
+    return root, arrays
+
+
+@pytest.mark.parametrize("kind", ["particles", "contacts"])
+def test_pvd_lists_the_snapshots_at_their_real_times(rendered, kind):
+    meta, vtk = rendered.meta, rendered.vtk
+    entries = _pvd(vtk / f"{kind}.pvd")
+    times = [t for t, _ in entries]
+    assert times == sorted(times), "the time slider wants the data sets in time order"
+    for _, f in entries:
+        assert (vtk / f).is_file(), f"{kind}.pvd lists {f}, which does not exist"
+    by_file = {f: t for t, f in entries}
+    dt, start = meta["dt_s"], meta.get("drop_start_step", 0)
+    approx = lambda x: pytest.approx(x, rel=1e-9, abs=1e-12)   # the .pvd has 10 digits
+    assert by_file[f"xml/{kind}_before.vtp"] == 0
+    assert by_file[f"xml/{kind}_peak.vtp"] == approx(meta["peak_slab"]["time_s"])
+    if kind == "particles":                     # drop.lmp writes no contacts at the end
+        assert by_file["xml/particles_end.vtp"] == approx(meta["end"]["time_s"])
+    ext = "vtk" if kind == "particles" else "vtp"
+    steps = sorted(int(m.group(1)) for p in vtk.iterdir()
+                   if (m := re.fullmatch(rf"{kind}\.(\d+)\.{ext}", p.name)))
+    assert len(steps) >= 3, f"vtk_dt=0.01 up to slab_tmax=0.03 wrote {kind} at steps {steps}"
+    periodic = {int(m.group(1)): t for f, t in by_file.items() if (m := re.search(r"_(\d+)\.vtp$", f))}
+    assert sorted(periodic) == steps
+    for step, t in periodic.items():
+        assert t == approx((step - start) * dt)
+    p = meta["parameters"]
+    assert max(periodic.values()) <= p["slab_tmax"] + 2 * dt
+    assert np.diff(sorted(periodic.values())) == pytest.approx(p["vtk_dt"], abs=2 * dt)
+
+
+def test_converted_contacts_have_integer_ids_and_force_magnitudes(rendered):
+    root, arrays = _vtp(rendered.vtk / "xml" / "contacts_peak.vtp")
+    assert root.get("type") == "PolyData" and root.get("version") == "0.1"
+    header = {(s.tag, a.get("Name")): a.get("type") for s in root.iter() for a in s.findall("DataArray")}
+    for name in ("id1", "id2"):
+        assert header[("CellData", name)] == "Int32", name
+    for name in ("force_magnitude", "normal_force", "tangential_force", "delta"):
+        assert ("CellData", name) in header and ("PointData", name) in header, name
+    assert arrays[("CellData", "force")].shape[1] == 3
+    raw = _liggghts_contacts(rendered.vtk / "peak_contacts.vtp")
+    assert np.array_equal(arrays[("CellData", "id1")].ravel(), raw["id1"])
+    assert np.array_equal(arrays[("CellData", "id2")].ravel(), raw["id2"])
+    fm = arrays[("CellData", "force_magnitude")].ravel()
+    assert fm == pytest.approx(np.linalg.norm(raw["force"], axis=1), rel=1e-12)
+    assert fm.max() == pytest.approx(rendered.render["fmax_N"], rel=1e-12)
+
+
+def test_converted_particles_have_integer_ids(rendered):
+    root, arrays = _vtp(rendered.vtk / "xml" / "particles_peak.vtp")
+    header = {a.get("Name"): a.get("type") for a in root.iter("DataArray")}
+    assert header["id"] == "Int32" and header["type"] == "Int32"
+    ids = arrays[("PointData", "id")].ravel()
+    assert len(ids) == rendered.meta["particles"] + 1          # the soil and the block
+    assert sorted(ids) == list(range(1, len(ids) + 1))
+    for name in ("walls.vtp", "sensors.vtp"):
+        assert (rendered.vtk / name).is_file(), name
+
+
+# ---------------------------------------------------------------- without VTK files, without a run folder
+
+def test_render_without_vtk_warns_and_the_case_finishes(tmp_path, cache):
+    out = tmp_path / "novtk"
+    p = run_case(out, TINY_BED + DROP + ["vtk=0", "render=1"], cache)
+    assert "warning: no ParaView figures" in p.stderr and "vtk=0" in p.stderr, p.stderr
+    assert (out / "DONE").is_file()
+    assert not (out / "figures" / "force_chains.png").exists()
+
+
+def test_render_case_refuses_a_folder_that_is_not_a_run(tmp_path):
+    (tmp_path / "notes.txt").write_text("not a run\n")
+    p = _render_case([str(tmp_path)], cwd=tmp_path)
+    assert p.returncode == 2, p
+    assert "not a run folder" in p.stderr and str(tmp_path) in p.stderr, p.stderr
+    assert _listing(tmp_path) == ["notes.txt"]
+
+
+@pytest.mark.parametrize("flag", ["--help", "-h"])
+def test_render_case_help(tmp_path, flag):
+    p = _render_case([flag], cwd=tmp_path)
+    assert p.returncode == 0, p
+    assert "Usage" in p.stdout and "render_case.sh RUNDIR" in p.stdout, p.stdout
+    assert "Examples" in p.stdout and " s " in p.stdout, "examples and the expected time"
+    assert p.stderr == ""
+    assert _listing(tmp_path) == []
