@@ -79,7 +79,7 @@ printf '%s\n' "${args[@]}" "np=$np" > "$dir/sweep_row.txt"
 t0=$(date +%s)
 echo "start  $name" | tee -a "$log"
 rc=0
-# ParaView pictures cost about 30 s a case: only when the table has a render
+# ParaView pictures cost 10-20 s a case (docs/paraview.md): only when the table has a render
 # column or ROCKSHED_SWEEP_RENDER=1
 case " ${args[*]} " in
   *" render="*) ;;

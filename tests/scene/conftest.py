@@ -42,7 +42,7 @@ def liggghts_driver():
 def run_case(outdir, args, cache, check=True, timeout=600):
     """Run scripts/run_case.sh OUTDIR ARGS with the bed cache CACHE; returns
     the CompletedProcess (stdout and stderr as text). No ParaView pictures
-    (30 s a case) unless the arguments ask for them (test_paraview.py)."""
+    (10-20 s a case) unless the arguments ask for them (test_paraview.py)."""
     if not any(str(a).startswith("render=") for a in args):
         args = [*args, "render=0"]
     env = dict(os.environ, ROCKSHED_BED_CACHE=str(cache), LIGGGHTS_PFC=str(LMP))
