@@ -15,7 +15,7 @@ from . import compare as compare_mod
 from . import experiments, paths
 from .energy import DEFAULT_TOLERANCE
 from .errors import InputFileError
-from .summary import software_versions, summarize, write_json
+from .summary import software_versions, summarize
 
 
 def _experiments_dir(args):
@@ -159,7 +159,7 @@ def cmd_reference(args):
         "case": summary.get("case"),
         "parameters": summary.get("parameters"),
     }
-    write_json(dest / "provenance.json", prov)
+    (dest / "provenance.json").write_text(_portable(json.dumps(prov, indent=2) + "\n", rundir, "RUNDIR"))
     print(dest)
     return 0
 
@@ -222,6 +222,16 @@ def cmd_sweep_cases(args):
     return 0
 
 
+def _portable(text, folder, name):
+    """Text of a stored result without the paths of the machine it ran on:
+    the repository's own paths relative to its root, the run or sweep folder
+    as NAME (results-ref/ is read on other machines, and no doc names a
+    folder of this one)."""
+    text = text.replace(str(paths.REPO_ROOT) + "/", "")
+    text = text.replace(str(Path(folder).resolve()), name)
+    return text.replace(str(Path(folder)), name)
+
+
 def cmd_reference_sweep(args):
     """Store a finished sweep's tables as results-ref/sweeps/NAME with the
     command, commit, versions and wall times that made them."""
@@ -233,7 +243,7 @@ def cmd_reference_sweep(args):
     dest.mkdir(parents=True, exist_ok=True)
     for name in ("summary.csv", "table.txt", "table2.md", "table2.csv", "sweep.log"):
         if (outdir / name).is_file():
-            shutil.copyfile(outdir / name, dest / name)
+            (dest / name).write_text(_portable((outdir / name).read_text(), outdir, "OUTDIR"))
     cases = {}
     for meta_path in sorted(outdir.glob("*/metadata.json")):
         meta = json.loads(meta_path.read_text())
@@ -249,7 +259,7 @@ def cmd_reference_sweep(args):
         "postprocessing_versions": software_versions(),
         "cases": cases,
     }
-    write_json(dest / "provenance.json", prov)
+    (dest / "provenance.json").write_text(_portable(json.dumps(prov, indent=2) + "\n", outdir, "OUTDIR"))
     print(dest)
     return 0
 
