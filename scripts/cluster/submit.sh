@@ -18,8 +18,9 @@
 #                  --dependency=LIST holds the array (e.g. until the beds
 #                  are built), the post job waits for the array
 #
-# Submitting the same command again resumes the sweep: only the cases without
-# DONE are submitted (failed and unfinished ones run again). A sweep whose
+# Submitting the same command again resumes the sweep: only the cases not
+# done with their row's parameters and ranks are submitted (failed,
+# unfinished and edited ones run again, as in sweep.sh). A sweep whose
 # jobs are still queued or running is not submitted twice. The environment
 # (LIGGGHTS_PFC, ROCKSHED_BED_CACHE, ROCKSHED_MPIRUN, ...) reaches the jobs
 # through sbatch --export=ALL. SBATCH and SQUEUE name other commands.
@@ -29,14 +30,11 @@ post="$repo/scripts/rockshed-post"
 sbatch_cmd=${SBATCH:-sbatch}
 squeue_cmd=${SQUEUE:-squeue}
 
-usage() {
-  sed -n '8,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2
-  exit 2
-}
+usage() { sed -n '8,19p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//'; }
 die() { echo "submit.sh: $*" >&2; exit 2; }
 
-[ $# -ge 1 ] && { [ "$1" = "-h" ] || [ "$1" = "--help" ]; } && usage
-[ $# -ge 2 ] || usage
+if [ $# -ge 1 ] && { [ "$1" = "-h" ] || [ "$1" = "--help" ] || [ "$1" = "help" ]; }; then usage; exit 0; fi
+[ $# -ge 2 ] || { usage >&2; exit 2; }
 cmdline="$0 $*"
 table=$1 outdir=$2
 shift 2
@@ -64,7 +62,8 @@ n=${#names[@]}
 
 # Slurm numbers array tasks from 0 to MaxArraySize - 1, and task i runs row i.
 if command -v scontrol > /dev/null; then
-  max=$(scontrol show config 2>/dev/null | awk '$1 == "MaxArraySize" { print $3 }')
+  # (no controller to ask, e.g. a login node without one: the array is sbatch's to refuse)
+  max=$(scontrol show config 2>/dev/null | awk '$1 == "MaxArraySize" { print $3 }') || max=""
   if [ -n "$max" ] && [ "$n" -ge "$max" ]; then
     die "$table has $n cases, more than this cluster's MaxArraySize - 1 = $((max - 1)) array tasks: split the table (one OUTDIR per part)"
   fi
@@ -83,11 +82,24 @@ if command -v "$squeue_cmd" > /dev/null; then
   fi
 fi
 
-# 3. The cases to run: those without DONE, as ranges of table rows (1-based).
-todo=()
-for i in "${!names[@]}"; do
-  [ -f "$outdir/${names[$i]}/DONE" ] || todo+=("$((i + 1))")
+# 3. The cases to run, as ranges of table rows (1-based): every case that is
+# not done with its row's parameters and these ranks, by the rule of the
+# local sweep (a case whose row or --ntasks changed since it ran is run again).
+ntasks=1
+for ((k = 0; k < ${#opts[@]}; k++)); do
+  case "${opts[$k]}" in
+    --ntasks=*) ntasks=${opts[$k]#--ntasks=} ;;
+    -n|--ntasks) ntasks=${opts[$((k + 1))]:-1} ;;
+    -n*) ntasks=${opts[$k]#-n} ;;
+  esac
 done
+todo=()
+k=0
+while IFS=$'\t' read -r _ status _; do
+  k=$((k + 1))
+  [ "$status" = done ] || todo+=("$k")
+done < <("$post" sweep-cases "$table" --status "$outdir" --extra "np=$ntasks")
+[ "$k" -eq "$n" ] || die "could not read the status of the cases of $table in $outdir"
 spec=$(printf '%s\n' "${todo[@]+"${todo[@]}"}" | awk '
   NF { if (s == "") { s = p = $1 } else if ($1 == p + 1) { p = $1 }
        else { out = out sep (s == p ? s : s "-" p); sep = ","; s = p = $1 } }

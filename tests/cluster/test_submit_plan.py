@@ -1,0 +1,55 @@
+"""scripts/cluster/submit.sh's plan, with stand-ins for sbatch and squeue (no
+cluster): which rows a resubmission sends, by the local sweep's rule."""
+
+import os
+import subprocess
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[2]
+SUBMIT = REPO / "scripts" / "cluster" / "submit.sh"
+
+
+def _fake_sbatch(tmp_path):
+    """An sbatch that records its arguments and prints a job id."""
+    log = tmp_path / "sbatch.args"
+    fake = tmp_path / "sbatch"
+    fake.write_text("#!/bin/sh\necho \"$*\" >> %s\necho 42\n" % log)
+    fake.chmod(0o755)
+    return fake, log
+
+
+def _done(out, name, row, np_=1):
+    d = out / name
+    d.mkdir(parents=True)
+    (d / "sweep_row.txt").write_text("\n".join(row + ["np=%d" % np_]) + "\n")
+    (d / "DONE").write_text("x\n")
+
+
+def test_resubmission_sends_the_cases_not_done_with_their_rows(tmp_path):
+    table = tmp_path / "t.txt"
+    table.write_text("case h\na 1\nb 4\nc 7\n")
+    out = tmp_path / "out"
+    _done(out, "a", ["h=1"])
+    _done(out, "b", ["h=2"])          # its row says h = 4 now: run again
+    fake, log = _fake_sbatch(tmp_path)
+    env = dict(os.environ, SBATCH=str(fake), SQUEUE="no-such-squeue")
+    r = subprocess.run([str(SUBMIT), str(table), str(out)], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "3 cases; 1 done before (skipped)" in r.stdout and "2 tasks (rows 2-3)" in r.stdout, r.stdout
+    assert "--array=2-3" in log.read_text().splitlines()[0]
+    # with other ranks, the done case is not done any more
+    log.unlink()
+    r = subprocess.run([str(SUBMIT), str(table), str(out), "--ntasks=2"], env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "--array=1-3" in log.read_text().splitlines()[0], log.read_text()
+
+
+def test_help_exits_0_and_submits_nothing(tmp_path):
+    fake, log = _fake_sbatch(tmp_path)
+    env = dict(os.environ, SBATCH=str(fake))
+    for word in ("--help", "-h"):
+        r = subprocess.run([str(SUBMIT), word], env=env, capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0 and "submit.sh" in r.stdout and not r.stderr, (word, r.stdout, r.stderr)
+    assert not log.exists()
