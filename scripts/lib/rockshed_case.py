@@ -78,6 +78,11 @@ def print_plan(assignments, values, np_, key, cache):
         where = f" into {bed}" if bed is not None else ""
         print(f"  bed         not cached: built first{where} ({soil}); the reference bed takes "
               "about 2 minutes on one core (README.md)")
+    drop_soil = [f"{n}={P.deck_value(values[n])}" for n, off in (("kn_drop", 0), ("ks_drop", 0), ("mu_soil_drop", -1))
+                 if values.get(n, off) != off]
+    if drop_soil:
+        print(f"  soil        during the drop {', '.join(drop_soil)}: the bed is brought back to rest under "
+              "them before the release (docs/scene.md, 'Drop-only soil properties')")
     v0 = math.sqrt(2.0 * values["g"] * values["h"])
     print(f"  drop        h = {values['h']:g} m (v0 = {v0:.3g} m/s), block {values['block_mass']:g} kg, "
           f"R = {values['block_radius']:g} m; until rest or t_max = {values['t_max']:g} s")
