@@ -13,6 +13,7 @@ and is rewritten from SOURCE by KIND:
     reference   the key results of a stored case, SOURCE/summary.json and
                 provenance.json, in engineering units
     file        SOURCE, a Markdown file, verbatim
+    sweeptimes  cases and wall times of every stored sweep under SOURCE
 
 `rockshed-post docs --check` only compares, and fails on a stale block; the
 post-processing tests run it, so a regenerated results-ref/ that is not
@@ -95,7 +96,22 @@ def _reference(src):
     return "\n".join(out) + "\n"
 
 
-KINDS = {"table2": _table2, "reference": _reference, "file": _file}
+def _sweeptimes(src):
+    """Cases, finished cases and wall times of every stored sweep under SOURCE
+    (results-ref/sweeps), from their sweep.log: case times from the 'done'
+    lines, the sweep's from its '# sweep ended after' line."""
+    rows = ["| sweep | cases | done | sum of case wall times [s] | sweep wall time [s] |", "|---|---|---|---|---|"]
+    for d in sorted(p for p in src.iterdir() if (p / "sweep.log").is_file()):
+        log = (d / "sweep.log").read_text().splitlines()
+        times = [int(m.group(1)) for m in (re.match(r"done\s+\S+ \((\d+) s\)", l) for l in log) if m]
+        ended = [int(m.group(1)) for m in (re.match(r"# sweep ended after (\d+) s", l) for l in log) if m]
+        table = [l for l in (d / "table.txt").read_text().splitlines() if l.strip() and not l.startswith("#")]
+        rows.append(f"| {d.name} | {len(table) - 1} | {len(times)} | {sum(times)} | "
+                    f"{ended[-1] if ended else '-'} |")
+    return "\n".join(rows) + "\n"
+
+
+KINDS = {"table2": _table2, "reference": _reference, "file": _file, "sweeptimes": _sweeptimes}
 
 
 def render(text, root=None):

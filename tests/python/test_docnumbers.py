@@ -53,3 +53,25 @@ def test_unknown_kind_and_unclosed_block_are_refused(tmp_path):
                           "<!-- end generated -->\n", tmp_path)
     with pytest.raises(ValueError, match="has no"):
         docnumbers.render("<!-- generated from results-ref/x (file): scripts/rockshed-post docs -->\n", tmp_path)
+
+
+def test_sweep_times_from_the_logs(tmp_path):
+    d = tmp_path / "sweeps" / "heights"
+    d.mkdir(parents=True)
+    (d / "table.txt").write_text("# heights\ncase h\na 1\nb 4\nc 7\n")
+    (d / "sweep.log").write_text("# sweep started x\nstart  a\ndone   a (40 s)\nstart  b\ndone   b (55 s)\n"
+                                 "start  c\nFAILED c: drop failed\n# sweep ended after 70 s\n")
+    body = docnumbers.KINDS["sweeptimes"](tmp_path / "sweeps")
+    assert "| heights | 3 | 2 | 95 | 70 |" in body
+
+
+def test_no_number_left_to_fill_in_the_docs():
+    """Drafts mark a number still to be measured as @NAME@ (or an upper-case
+    placeholder word): none may reach a user."""
+    import re
+    left = []
+    for page in docnumbers.pages():
+        for k, line in enumerate(page.read_text().splitlines(), start=1):
+            if re.search(r"@[A-Z][A-Z0-9_]*@|\b(STUDY_READING|RESTTIMES|FRICTIONLESS_NUMBERS|BED_TABLE)\b", line):
+                left.append(f"{page.name}:{k}: {line.strip()[:60]}")
+    assert not left, left
