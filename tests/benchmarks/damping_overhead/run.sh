@@ -13,9 +13,9 @@ repo=$(cd "$here/../../.." && pwd)
 build=$(cd "${1:-$repo/build}" && pwd)
 work=${2:-/tmp/damping_overhead}
 exe="$build/liggghts-pfc"
-steps_cg=300
+steps_cg=${STEPS_CG:-1000}
 steps_time=2000
-repeats=5
+repeats=${PAIRS:-7}
 mkdir -p "$work"
 cd "$work"
 

@@ -36,7 +36,7 @@ case_wall() {  # case_wall OUTDIR ARGS...: runs the case, prints the drop's wall
   local out=$1; shift
   rm -rf "$out"
   TIME_OUT="$out.time" INNER_LMP="${INNER_LMP:-$lmp}" LIGGGHTS_PFC="$timed" \
-    "$repo/scripts/run_case.sh" "$out" h=10 "$@" > "$out.log" 2>&1 || { cat "$out.log" >&2; exit 1; }
+    "$repo/scripts/run_case.sh" "$out" h=10 render=0 "$@" > "$out.log" 2>&1 || { cat "$out.log" >&2; exit 1; }
   echo "$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['wall_time_drop_s'])" "$out/metadata.json") $(cut -d' ' -f2 "$out.time")"
 }
 
@@ -46,8 +46,8 @@ case_wall "$work/bed_only" t_max=0.001 vtk=0 > /dev/null
 echo "== wall time of the reference drop, $pairs interleaved pairs (default, $minimal)"
 ratios=(); cratios=(); cpus=()
 for r in $(seq "$pairs"); do
-  read -r td cd < <(case_wall "$work/default_$r")
-  read -r tm cm < <(case_wall "$work/minimal_$r" "$minimal")
+  read -r td cd < <(case_wall "$work/default_$r" t_max=0.5)
+  read -r tm cm < <(case_wall "$work/minimal_$r" t_max=0.5 "$minimal")
   ratios+=("$(awk -v a="$td" -v b="$tm" 'BEGIN{printf "%.3f", a/b}')")
   cratios+=("$(awk -v a="$cd" -v b="$cm" 'BEGIN{printf "%.3f", a/b}')")
   cpus+=("$cd")
