@@ -90,7 +90,7 @@ def fig_penetration(a, out, series):
                 label=f"maximum {s['max_penetration_m']:.3f} m")
     if sel.any():
         if a.came_to_rest:
-            end_label = f"at rest (t = {a.t_end_rest:.3g} s after release): {s['final_penetration_m']:.3f} m"
+            end_label = f"at rest ({float(_tau_ms(a, a.t_end_rest)):.0f} ms): {s['final_penetration_m']:.3f} m"
         else:
             why = "t_max" if s.get("end_reason") == "t_max" else "rest unknown"
             end_label = f"end of record, NOT at rest ({why}): {s['final_penetration_m']:.3f} m"
@@ -176,9 +176,10 @@ def fig_slab_map(a, out, series):
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.legend(fontsize=8, loc="upper right")
-    title = (f"Slab force map at t = {frame.time_s * 1e3:.2f} ms after release (seed Fig. 3)\n"
+    # times since first contact, as on every time axis of the figures
+    title = (f"Slab force map at {float(_tau_ms(a, frame.time_s)):.2f} ms after first contact (seed Fig. 3)\n"
              f"sum {np.sum(frame.fz) / 1e3:.1f} kN; peak slab force {a.scalars['peak_slab_force_N'] / 1e3:.1f} kN "
-             f"at {a.scalars['time_of_peak_slab_force_s'] * 1e3:.2f} ms")
+             f"at {float(_tau_ms(a, a.scalars['time_of_peak_slab_force_s'])):.2f} ms")
     return finish(fig, out / "slab_force_map.png", title, run_caption(a.run.metadata))
 
 

@@ -58,7 +58,9 @@ def deck_defaults():
 
 
 # Shown apart (packing seed) or derived from one that is shown.
-NOT_IN_CAPTION = ("seed", "seed_psd")
+# the seeds have their own place in a caption; the switches of pictures and
+# progress lines change nothing a figure shows
+NOT_IN_CAPTION = ("seed", "seed_psd", "render", "vtk", "vtk_dt", "progress_dt")
 
 
 def non_default(parameters):
