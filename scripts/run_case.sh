@@ -48,9 +48,10 @@ Examples:
   scripts/run_case.sh --check h=4 np=2           # what would run, nothing runs
 
 Expected times (one core, README.md): the reference bed is built once per
-soil in about 2 minutes, then each drop takes about half a minute; a cached
-bed is read in seconds. preset=fast is several times cheaper
-(docs/speed-accuracy.md).
+soil in about 35 s; a drop of the reference block from 10 m runs to rest in
+35 to 90 s (t_max=0.1 stops it after the impact, in a few seconds); the
+ParaView pictures take 10-20 s (render=0 skips them); a cached bed is read
+in seconds. preset=fast is several times cheaper (docs/speed-accuracy.md).
 
 OUTDIR must be new, empty, or a case folder of run_case.sh that did not
 finish (a folder with DONE is refused; anything else in it is refused, never

@@ -77,7 +77,7 @@ def print_plan(assignments, values, np_, key, cache):
     else:
         where = f" into {bed}" if bed is not None else ""
         print(f"  bed         not cached: built first{where} ({soil}); the reference bed takes "
-              "about 2 minutes on one core (README.md)")
+              "about 35 s on one core (README.md)")
     drop_soil = [f"{n}={P.deck_value(values[n])}" for n, off in (("kn_drop", 0), ("ks_drop", 0), ("mu_soil_drop", -1))
                  if values.get(n, off) != off]
     if drop_soil:
