@@ -6,6 +6,7 @@ Exit status: 0 success, 1 a comparison outside tolerance, 2 unusable input
 
 import argparse
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -227,9 +228,11 @@ def _portable(text, folder, name):
     the repository's own paths relative to its root, the run or sweep folder
     as NAME (results-ref/ is read on other machines, and no doc names a
     folder of this one)."""
-    text = text.replace(str(paths.REPO_ROOT) + "/", "")
     text = text.replace(str(Path(folder).resolve()), name)
-    return text.replace(str(Path(folder)), name)
+    text = text.replace(str(Path(folder)), name)
+    text = text.replace(str(paths.REPO_ROOT) + "/", "")
+    # a checkout elsewhere (another clone or worktree ran it): its own paths
+    return re.sub(r"(?<![\w.])/[^\s\"']*?/(?=(?:scripts|inputs|tests|build)/)", "", text)
 
 
 def cmd_reference_sweep(args):

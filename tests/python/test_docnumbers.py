@@ -75,3 +75,14 @@ def test_no_number_left_to_fill_in_the_docs():
             if re.search(r"@[A-Z][A-Z0-9_]*@|\b(STUDY_READING|RESTTIMES|FRICTIONLESS_NUMBERS|BED_TABLE|SPEED_READING|SPEED_MIN)\b", line):
                 left.append(f"{page.name}:{k}: {line.strip()[:60]}")
     assert not left, left
+
+
+def test_stored_results_carry_no_path_of_the_machine():
+    """results-ref/ is read on other machines: the sweep and run folders
+    become OUTDIR / RUNDIR, a checkout's own paths relative ones."""
+    from rockshed.cli import _portable
+    text = ("# command: /home/u/other-clone/scripts/sweep.sh /home/u/other-clone/inputs/sweeps/d.txt "
+            "/scratch/u/study/d -j 2\nscripts/run_case.sh /scratch/u/study/d/a_s1 h=1\n")
+    out = _portable(text, "/scratch/u/study/d", "OUTDIR")
+    assert out == ("# command: scripts/sweep.sh inputs/sweeps/d.txt OUTDIR -j 2\n"
+                   "scripts/run_case.sh OUTDIR/a_s1 h=1\n")
