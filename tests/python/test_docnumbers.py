@@ -72,7 +72,7 @@ def test_no_number_left_to_fill_in_the_docs():
     left = []
     for page in docnumbers.pages():
         for k, line in enumerate(page.read_text().splitlines(), start=1):
-            if re.search(r"@[A-Z][A-Z0-9_]*@|\b(STUDY_READING|RESTTIMES|FRICTIONLESS_NUMBERS|BED_TABLE|SPEED_READING|SPEED_MIN)\b", line):
+            if re.search(r"@[A-Z][A-Z0-9_]*@|\b(STUDY_READING|RESTTIMES|REST_A05|REST_KN4|FRICTIONLESS_NUMBERS|BED_TABLE|SPEED_READING|SPEED_MIN)\b", line):
                 left.append(f"{page.name}:{k}: {line.strip()[:60]}")
     assert not left, left
 
