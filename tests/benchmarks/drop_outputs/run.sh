@@ -16,7 +16,7 @@ here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../../.." && pwd)
 work=${1:-/tmp/drop_outputs}
 pairs=${2:-3}
-cg_tmax=${CG_TMAX:-0.01}
+cg_tmax=${CG_TMAX:-0.02}   # at least 10 rows of the minimal outputs (out_dt = 2e-3 s) within it
 lmp=${LIGGGHTS_PFC:-$repo/build/liggghts-pfc}
 mkdir -p "$work"
 export ROCKSHED_BED_CACHE="$work/beds" ROCKSHED_QUIET=1 LIGGGHTS_PFC="$lmp"
