@@ -30,13 +30,13 @@ done
 mkdir -p "$outdir"
 outdir=$(cd "$outdir" && pwd)
 export ROCKSHED_BED_CACHE="$outdir/beds"
-{
-  echo "started $(date -u +%Y-%m-%dT%H:%M:%SZ) on $(hostname), $(nproc) cores, jobs $jobs"
-  echo "git $(git -C "$repo" rev-parse HEAD 2>/dev/null || echo none) dirty=$(git -C "$repo" status --porcelain --untracked-files=no | grep -q . && echo yes || echo no)"
-  uptime
-} >> "$outdir/benchmark.log"
+# written into OUTDIR once the sweep has made it a sweep folder (sweep.sh
+# refuses a folder that holds anything else)
+started="started $(date -u +%Y-%m-%dT%H:%M:%SZ), $(nproc) cores, jobs $jobs
+git $(git -C "$repo" rev-parse HEAD 2>/dev/null || echo none) dirty=$(git -C "$repo" status --porcelain --untracked-files=no | grep -q . && echo yes || echo no)
+$(uptime)"
 status=0
 "$repo/scripts/sweep.sh" "$table" "$outdir" -j "$jobs" || status=$?
-echo "sweep finished $(date -u +%Y-%m-%dT%H:%M:%SZ) status $status" >> "$outdir/benchmark.log"
+{ echo "$started"; echo "sweep finished $(date -u +%Y-%m-%dT%H:%M:%SZ) status $status"; } >> "$outdir/benchmark.log"
 "$repo/scripts/rockshed-post" speed-accuracy "$outdir"
 exit "$status"
