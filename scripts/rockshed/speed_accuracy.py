@@ -72,7 +72,9 @@ def load_cases(outdir):
         if r.status == "done":
             summary, meta = r.summary, r.metadata
             for key, _ in METRICS:
-                rec[key] = float(summary[key])
+                # undefined in that case (a block still sinking at t_max has no
+                # first stop): left out of the means, not a crash
+                rec[key] = float("nan") if summary.get(key) is None else float(summary[key])
             rec["particles"] = int(summary["particles"])
             rec["dt_s"] = float(summary["dt_s"])
             rec["energy_balance_error"] = summary.get("energy_balance_error")
