@@ -146,7 +146,7 @@ def cmd_reference(args):
         summarize(rundir, args.energy_tol)
     dest = Path(args.dest) if args.dest else paths.RESULTS_REF_DIR / args.name
     dest.mkdir(parents=True, exist_ok=True)
-    shutil.copyfile(src, dest / "summary.json")
+    (dest / "summary.json").write_text(_portable(src.read_text(), rundir, "RUNDIR"))
     summary = json.loads(src.read_text())
     meta = json.loads((rundir / "metadata.json").read_text())
     prov = {

@@ -89,7 +89,7 @@ def _reference(src):
         ("impact duration", f"{_ms(g('impact_duration_s'))} (ended by {g('end_of_impact_by')})"),
         ("energy put in", f"{g('energy_input_J') / 1e3:.2f} kJ: {g('energy_dissipated_damping_J') / 1e3:.2f} kJ "
                           f"damping, {g('energy_dissipated_friction_J') / 1e3:.2f} kJ friction and springs"),
-        ("wall time (bed and drop)", f"{g('wall_time_s'):.0f} s"),
+        ("wall time of the case (with its bed, if it was built)", f"{g('wall_time_s'):.0f} s"),
     ]
     out = ["| quantity | value |", "|---|---|"]
     out += [f"| {k} | {v} |" for k, v in rows]
