@@ -27,6 +27,18 @@ import params as P  # noqa: E402
 
 # ---------------------------------------------------------------- validate
 
+# The soil's drop-only properties (inputs/drop.lmp): name -> (the bed's
+# parameter it replaces, metadata key, the value that means "not given",
+# as defaults.lmp states it).
+DROP_SOIL = {"kn_drop": ("kn", "kn_N_m", 0), "ks_drop": ("ks", "ks_N_m", 0),
+             "mu_soil_drop": ("mu_soil", "mu", -1)}
+
+
+def drop_soil_given(values):
+    """The drop-only soil properties given a value of their own."""
+    return [n for n, (_, _, off) in DROP_SOIL.items() if values.get(n, off) != off]
+
+
 def cmd_validate(a):
     prog = a.prog
     try:
@@ -78,8 +90,7 @@ def print_plan(assignments, values, np_, key, cache):
         where = f" into {bed}" if bed is not None else ""
         print(f"  bed         not cached: built first{where} ({soil}); the reference bed takes "
               "about 35 s on one core (README.md)")
-    drop_soil = [f"{n}={P.deck_value(values[n])}" for n, off in (("kn_drop", 0), ("ks_drop", 0), ("mu_soil_drop", -1))
-                 if values.get(n, off) != off]
+    drop_soil = [f"{n}={P.deck_value(values[n])}" for n in drop_soil_given(values)]
     if drop_soil:
         print(f"  soil        during the drop {', '.join(drop_soil)}: the bed is brought back to rest under "
               "them before the release (docs/scene.md, 'Drop-only soil properties')")
@@ -382,9 +393,8 @@ def cmd_finalize(a):
         # the soil's contact properties during the drop (kn_drop, ks_drop,
         # mu_soil_drop; the bed's where not given) and the settling under them
         "soil_during_drop": {
-            "kn_N_m": values["kn_drop"] if values.get("kn_drop", 0) > 0 else values["kn"],
-            "ks_N_m": values["ks_drop"] if values.get("ks_drop", 0) > 0 else values["ks"],
-            "mu": values["mu_soil_drop"] if values.get("mu_soil_drop", -1) >= 0 else values["mu_soil"],
+            **{unit: values[n if n in drop_soil_given(values) else bed]
+               for n, (bed, unit, _) in DROP_SOIL.items()},
             "reequilibrated_s": drop.get("reequilibrated_s", 0)},
         "impact_velocity_m_s": math.sqrt(2.0 * g * h),
         "gravity_m_s2": g,

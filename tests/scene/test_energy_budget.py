@@ -150,43 +150,34 @@ BAD = [
 ]
 
 
-@pytest.mark.parametrize("lines, words", BAD)
-def test_bad_arguments(tiny_bed, tmp_path, lines, words):
-    deck = tmp_path / "bad.lmp"
+def _refusal(tiny_bed, tmp_path, lines):
+    """LIGGGHTS' output of the tiny bed with the drop's contact law and
+    LINES, then a run 0 that reads c_e (the compute checks at init)."""
+    deck = tmp_path / "refused.lmp"
     deck.write_text(f"""variable inputs index {REPO / 'inputs'}
 include ${{inputs}}/defaults.lmp
 include ${{inputs}}/lib/setup.lmp
 read_restart {tiny_bed}
 include ${{inputs}}/lib/derived.lmp
 include ${{inputs}}/lib/contact.lmp
-include ${{inputs}}/lib/walls.lmp
-fix grav all gravity 9.81 vector 0 0 -1
 {lines}
 thermo_style custom step c_e
 run 0
 """)
     p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
                        capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
-    out = p.stdout + p.stderr
+    return p.stdout + p.stderr
+
+
+@pytest.mark.parametrize("lines, words", BAD)
+def test_bad_arguments(tiny_bed, tmp_path, lines, words):
+    out = _refusal(tiny_bed, tmp_path, "include ${inputs}/lib/walls.lmp\n"
+                   "fix grav all gravity 9.81 vector 0 0 -1\n" + lines)
     assert "ERROR: Compute energy/budget e" in out and words in out, out[-1500:]
 
 
 def test_refuses_another_contact_model(tiny_bed, tmp_path):
-    deck = tmp_path / "hertz.lmp"
-    deck.write_text(f"""variable inputs index {REPO / 'inputs'}
-include ${{inputs}}/defaults.lmp
-include ${{inputs}}/lib/setup.lmp
-read_restart {tiny_bed}
-include ${{inputs}}/lib/derived.lmp
-include ${{inputs}}/lib/contact.lmp
-pair_style gran model hooke/stiffness tangential no_history
-pair_coeff * *
-compute e all energy/budget
-thermo_style custom step c_e
-run 0
-""")
-    p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
-                       capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
-    out = p.stdout + p.stderr
+    out = _refusal(tiny_bed, tmp_path, "pair_style gran model hooke/stiffness tangential no_history\n"
+                   "pair_coeff * *\ncompute e all energy/budget")
     assert "ERROR: Compute energy/budget e" in out and "not gran model hooke/stiffness tangential history" in out, \
         out[-1500:]
