@@ -11,8 +11,10 @@
      5 translational kinetic energy of group-ID
      6 rotational kinetic energy of group-ID
      7 gravitational potential energy of group-ID, sum m g z
-     then 5, 6 and 7 for each group of `groups`, in that order.
-   Global scalar: the sum of 1 to 7.
+     then 5, 6 and 7 for each group of `groups`, in that order;
+     last: the rolling springs between spheres, then of the walls
+     (rolling_friction epsd2; 0 without rolling friction).
+   Global scalar: the sum of 1 to 7 and of the two rolling springs.
 ------------------------------------------------------------------------- */
 
 #include "compute_energy_budget.h"
@@ -54,6 +56,8 @@ ComputeEnergyBudget::ComputeEnergyBudget(LAMMPS *lmp, int &iarg, int narg, char 
   g_(0.0),
   pair_(NULL),
   shear_offset_(-1),
+  roll_offset_(-1),
+  roll_index_(0),
   kn_(NULL),
   kt_(NULL),
   local_(NULL)
@@ -107,7 +111,8 @@ ComputeEnergyBudget::ComputeEnergyBudget(LAMMPS *lmp, int &iarg, int narg, char 
   scalar_flag = 1;
   extscalar = 1;
   vector_flag = 1;
-  size_vector = NFIXED + 3 * static_cast<int>(groupbits_.size());
+  roll_index_ = NFIXED + 3 * static_cast<int>(groupbits_.size());
+  size_vector = roll_index_ + NROLL;
   extvector = 1;
   vector = new double[size_vector];
   local_ = new double[size_vector];
@@ -133,12 +138,19 @@ void ComputeEnergyBudget::init()
   pair_ = pg;
   // The tangential model registers its three shear values without a name
   // lookup (get_history_offset does not know them); they come first, before
-  // any value of a fix, and alone when the pair keeps exactly three values.
-  if (pg->dnum_pair() != 3)
+  // any value of a fix. Rolling friction epsd2 adds its torque, the next
+  // three (the models register in the order normal, cohesion, tangential,
+  // rolling: contact_models.h). Other layouts are refused.
+  const bool rolling = pg->contact_match("rolling_friction", "epsd2");
+  if (!rolling && !pg->contact_match("rolling_friction", "off"))
+    style_fail(lmp, "Compute energy/budget %s: the pair style's rolling friction model is not supported "
+               "(allowed: none, or rolling_friction epsd2, whose rolling spring the compute reads)", id);
+  if (pg->dnum_pair() != (rolling ? 6 : 3))
     style_fail(lmp, "Compute energy/budget %s: the pair style keeps %d contact-history values per contact; "
-               "only the 3 of tangential history alone are supported (no rolling friction, cohesion or "
-               "computeElasticPotential with history)", id, pg->dnum_pair());
+               "only the 3 of tangential history (and 3 more with rolling_friction epsd2) are supported "
+               "(no cohesion or computeElasticPotential with history)", id, pg->dnum_pair());
   shear_offset_ = 0;
+  roll_offset_ = rolling ? 3 : -1;
 
   const int nt = atom->ntypes;
   Fix *fkn = modify->find_fix_property("kn", "property/global", "peratomtypepair", nt, nt, style, false);
@@ -150,6 +162,7 @@ void ComputeEnergyBudget::init()
   kt_ = static_cast<FixPropertyGlobal *>(fkt)->get_array();
 
   walls_.clear();
+  wall_hist_.clear();
   for (size_t k = 0; k < wall_ids_.size(); k++) {
     const int ifix = modify->find_fix(wall_ids_[k]);
     if (ifix < 0)
@@ -170,7 +183,24 @@ void ComputeEnergyBudget::init()
     if (wt < 1 || wt > nt)
       style_fail(lmp, "Compute energy/budget %s: walls: fix '%s' has wall type %d, outside 1..%d", id,
                  wall_ids_[k], wt, nt);
+    // the walls roll as the spheres do, or the rolling energy is not the
+    // stored one; a primitive wall keeps its history in property/atom
+    // history_<wall ID>, same layout as the pair's
+    if (w->contact_match("rolling_friction", "epsd2") != rolling)
+      style_fail(lmp, "Compute energy/budget %s: walls: fix '%s' %s rolling_friction epsd2 and the pair style "
+                 "%s: give the walls the pair's contact model", id, wall_ids_[k], rolling ? "lacks" : "has",
+                 rolling ? "has it" : "does not");
+    FixPropertyAtom *hist = NULL;
+    if (rolling) {
+      const std::string hname = std::string("history_") + wall_ids_[k];
+      hist = static_cast<FixPropertyAtom *>(modify->find_fix_property(hname.c_str(), "property/atom", "vector",
+                                                                        0, 0, style, false));
+      if (!hist || w->dnum() != 6)
+        style_fail(lmp, "Compute energy/budget %s: walls: fix '%s' keeps no rolling history where expected "
+                   "(property/atom %s with 6 values)", id, wall_ids_[k], hname.c_str());
+    }
     walls_.push_back(w);
+    wall_hist_.push_back(hist);
   }
 }
 
@@ -186,7 +216,7 @@ void ComputeEnergyBudget::sum_contacts(double *e)
   const int *mask = atom->mask;
   const int *tag = atom->tag;
   const int nlocal = atom->nlocal;
-  double en = 0.0, et = 0.0;
+  double en = 0.0, et = 0.0, er = 0.0;
   for (int ii = 0; ii < list->inum; ii++) {
     const int i = list->ilist[ii];
     if (!(mask[i] & groupbit)) continue;
@@ -207,10 +237,16 @@ void ComputeEnergyBudget::sum_contacts(double *e)
       const int ti = type[i] - 1, tj = type[j] - 1;
       en += EnergyBudget::normal_energy(kn_[ti][tj], radsum - sqrt(rsq));
       et += EnergyBudget::tangential_energy(kt_[ti][tj], &h[dnum * jj + shear_offset_]);
+      if (roll_offset_ >= 0) {
+        const double reff = radius[i] * radius[j] / radsum;
+        er += EnergyBudget::rolling_energy(EnergyBudget::rolling_stiffness(kt_[ti][tj], reff),
+                                           &h[dnum * jj + roll_offset_]);
+      }
     }
   }
   e[E_NORMAL] += en;
   e[E_TANGENTIAL] += et;
+  e[roll_index_ + E_ROLL] += er;
 }
 
 void ComputeEnergyBudget::sum_walls(double *e)
@@ -225,7 +261,8 @@ void ComputeEnergyBudget::sum_walls(double *e)
     double **f = w->fix_wallforce()->array_atom;
     PrimitiveWall *pw = w->primitiveWall();
     const int wt = w->atom_type_wall() - 1;
-    double en = 0.0, et = 0.0;
+    double **hist = wall_hist_[k] ? wall_hist_[k]->array_atom : NULL;
+    double en = 0.0, et = 0.0, er = 0.0;
     for (int i = 0; i < nlocal; i++) {
       if (!(mask[i] & groupbit)) continue;
       const double *fi = f[i];
@@ -240,9 +277,14 @@ void ComputeEnergyBudget::sum_walls(double *e)
       EnergyBudget::wall_energy(fi, n, kn_[type[i] - 1][wt], kt_[type[i] - 1][wt], a, b);
       en += a;
       et += b;
+      if (hist) {
+        const double kr = EnergyBudget::rolling_stiffness(kt_[type[i] - 1][wt], radius[i]);
+        er += EnergyBudget::rolling_energy(kr, &hist[i][roll_offset_]);
+      }
     }
     e[E_WALL_NORMAL] += en;
     e[E_WALL_TANGENTIAL] += et;
+    e[roll_index_ + E_WALL_ROLL] += er;
   }
 }
 
@@ -296,5 +338,6 @@ double ComputeEnergyBudget::compute_scalar()
   if (invoked_vector != update->ntimestep) compute_vector();
   scalar = 0.0;
   for (int k = 0; k < NFIXED; k++) scalar += vector[k];
+  scalar += vector[roll_index_ + E_ROLL] + vector[roll_index_ + E_WALL_ROLL];
   return scalar;
 }

@@ -3,7 +3,8 @@
    over the atoms and the contacts, for LIGGGHTS 3.8 with hooke/stiffness
    and tangential history: kinetic energy (translational, rotational) and
    gravitational potential energy per group, and the elastic energy of the
-   normal and tangential springs between spheres and of the wall springs.
+   normal and tangential springs between spheres and of the wall springs,
+   and, with rolling_friction epsd2, of the rolling springs.
 
    The sphere-sphere springs are read where the pair style keeps them: the
    overlap from the positions, the tangential spring elongation from the
@@ -58,6 +59,19 @@ inline void wall_energy(const double *f, const double *n, double kn, double kt, 
   et = 0.5 * (ft2 > 0.0 ? ft2 : 0.0) / kt;
 }
 
+// Rolling friction epsd2 (LIGGGHTS 3.8): the rolling torque M is a spring
+// of stiffness kr = kt R^2 (R = r_i r_j / (r_i + r_j), or the sphere's
+// radius on a wall), held below mu_roll R |Fn| and kept in the contact
+// history. Its elastic energy:
+inline double rolling_stiffness(double kt, double reff)
+{
+  return kt * reff * reff;
+}
+inline double rolling_energy(double kr, const double *m)
+{
+  return 0.5 * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / kr;
+}
+
 // Kinetic energy of a solid sphere: translational and rotational
 // (I = 2/5 m r^2, as compute erotate/sphere).
 inline void sphere_kinetic(double m, double r, const double *v, const double *w, double &et,
@@ -87,7 +101,9 @@ class ComputeEnergyBudget : public Compute {
   void compute_vector();
 
   // layout of the vector (0-based here; c_ID[k+1] in a deck)
+  // (the groups' 3 elements each follow NFIXED, then the 2 rolling elements)
   enum { E_NORMAL, E_TANGENTIAL, E_WALL_NORMAL, E_WALL_TANGENTIAL, KE_TRANS, KE_ROT, PE, NFIXED };
+  enum { E_ROLL, E_WALL_ROLL, NROLL };
 
  private:
   double g_;                             // gravity magnitude, along -z
@@ -96,6 +112,9 @@ class ComputeEnergyBudget : public Compute {
   std::vector<int> groupbits_;           // groups of the keyword groups
   class PairGran *pair_;
   int shear_offset_;                     // first of the 3 shear history values
+  int roll_offset_;                      // first of the 3 rolling torque values, -1: no rolling
+  int roll_index_;                       // index of E_ROLL in vector
+  std::vector<class FixPropertyAtom *> wall_hist_;  // per wall: its contact history (rolling only)
   double const *const *kn_;              // kn[itype-1][jtype-1]
   double const *const *kt_;
   double *local_;                        // this rank's share of vector

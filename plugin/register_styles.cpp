@@ -31,6 +31,7 @@
 #include "compute_energy_budget.h"
 #include "fix_damping_local.h"
 #include "fix_progress.h"
+#include "fix_rolling_work.h"
 
 namespace {
 
@@ -81,6 +82,7 @@ void rockshed::register_styles(LAMMPS *lmp)
   std::map<std::string, FixCreator> &fix_map = *(lmp->modify->*member(FixMapTag()));
   fix_map["damping/local"] = &create_fix<LAMMPS_NS::FixDampingLocal>;
   fix_map["progress"] = &create_fix<LAMMPS_NS::FixProgress>;
+  fix_map["rolling/work"] = &create_fix<LAMMPS_NS::FixRollingWork>;
   std::map<std::string, ComputeCreator> &compute_map = *(lmp->modify->*member(ComputeMapTag()));
   compute_map["energy/budget"] = &create_compute<LAMMPS_NS::ComputeEnergyBudget>;
 }

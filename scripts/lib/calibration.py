@@ -2,6 +2,8 @@
 inputs/calibration.lmp (raw/calibration.txt), run with /usr/bin/python3:
 
     calibration.py RUNDIR [--fit-strain 5e-5] [--rate R --p0 P ...]
+    calibration.py --rows TABLE           (the rows of a calibration table)
+    calibration.py --table TABLE OUTDIR   (OUTDIR/calibration_table.md, .csv)
 
 Definitions (compression positive for stresses, strains eps = ln(L/L0),
 increments from the start of the axial loading, first row of the file):
@@ -13,6 +15,14 @@ over the first fit-strain of axial strain (initial tangent: the packing is
 elastic only at the smallest strains). As a check that the lateral servo
 kept sigma_3 constant enough, the same data are also fitted with isotropic
 Hooke's law on all three axes, using the actual stress increments.
+With cal_strain_shear > 0 the loading goes on to large strain, and the
+mobilised friction angle phi = asin((sigma_1 - sigma_3) / (sigma_1 + sigma_3)),
+sigma_1 = sigma_z, sigma_3 = (sigma_x + sigma_y) / 2 (actual stresses, not
+increments), gives
+  phi_peak = its largest value,
+  phi_cs   = its mean over the last quarter of the axial strain (critical
+             state: the volume no longer changes; the dilatancy rate
+             d eps_vol / d eps_axial over that quarter says how nearly).
 Writes RUNDIR/calibration.json and prints a one-line result.
 """
 
@@ -62,7 +72,8 @@ def analyse(t, fit_strain):
     (inv_E, nu_over_E), *_ = np.linalg.lstsq(np.array(rows), np.array(rhs), rcond=None)
     lateral = 0.5 * (t["sigma_x"] + t["sigma_y"])
     end = len(ez) - 1
-    return {
+    res = friction_angles(t, ez)
+    res.update({
         "E_Pa": E,
         "nu": nu,
         "fit_axial_strain": fit_strain,
@@ -74,10 +85,134 @@ def analyse(t, fit_strain):
         "lateral_stress_range_Pa": [float(lateral.min()), float(lateral.max())],
         "solid_fraction": float(t["phi"][0]),
         "kinetic_energy_max_J": float(t["ke"].max()),
-    }
+    })
+    return res
+
+
+# Shorter loadings give no friction angle: the peak may not have come yet.
+MIN_SHEAR_STRAIN = 0.05
+
+
+def friction_angles(t, ez):
+    """Peak and critical-state friction angles (degrees) of a loading to
+    large strain; None for each when the loading stopped below
+    MIN_SHEAR_STRAIN."""
+    out = {"phi_peak_deg": None, "axial_strain_at_peak": None, "phi_cs_deg": None, "phi_cs_sd_deg": None,
+           "dilatancy_rate_cs": None, "solid_fraction_end": float(t["phi"][-1])}
+    if ez[-1] < MIN_SHEAR_STRAIN:
+        return out
+    s1 = t["sigma_z"]
+    s3 = 0.5 * (t["sigma_x"] + t["sigma_y"])
+    phi = np.degrees(np.arcsin(np.clip((s1 - s3) / (s1 + s3), -1.0, 1.0)))
+    k = int(np.argmax(phi))
+    last = ez >= 0.75 * ez[-1]
+    # volumetric strain, compression positive
+    ev = -((t["eps_x"] - t["eps_x"][0]) + (t["eps_y"] - t["eps_y"][0]) + (t["eps_z"] - t["eps_z"][0]))
+    slope = np.polyfit(ez[last], ev[last], 1)[0]
+    out.update({
+        "phi_peak_deg": float(phi[k]),
+        "axial_strain_at_peak": float(ez[k]),
+        "phi_cs_deg": float(phi[last].mean()),
+        "phi_cs_sd_deg": float(phi[last].std()),
+        "dilatancy_rate_cs": float(slope),
+    })
+    return out
+
+
+def read_rows(table):
+    """[(case, [NAME=VALUE, ...])] of a calibration table (format: the head
+    of inputs/calibration/cushion.txt); the common line's assignments come
+    first, so that a row's own win."""
+    common, names, rows = [], None, []
+    for lineno, raw in enumerate(Path(table).read_text().splitlines(), 1):
+        f = raw.split("#", 1)[0].split()
+        if not f:
+            continue
+        if f[0] == "common":
+            common = f[1:]
+        elif names is None:
+            if f[0] != "case":
+                raise ValueError(f"{table}:{lineno}: expected the header 'case NAME ...', got '{raw.strip()}'")
+            names = f[1:]
+        else:
+            if len(f) != len(names) + 1:
+                raise ValueError(f"{table}:{lineno}: {len(f)} fields, the header has {len(names) + 1}")
+            rows.append((f[0], common + [f"{n}={v}" for n, v in zip(names, f[1:])]))
+    if len({c for c, _ in rows}) != len(rows):
+        raise ValueError(f"{table}: a case name appears twice")
+    return rows
+
+
+TABLE_COLUMNS = [  # (heading, key of calibration.json or of the row, format)
+    ("case", "case", "{}"), ("mu_roll", "mu_roll", "{}"), ("sigma_3 (kPa)", "p0_kPa", "{:g}"),
+    ("spheres", "particles", "{}"), ("solid fraction at sigma_3", "solid_fraction", "{:.3f}"),
+    ("E (MPa)", "E_MPa", "{:.2f}"), ("nu", "nu", "{:.2f}"),
+    ("phi_peak (deg)", "phi_peak_deg", "{:.1f}"), ("at axial strain", "axial_strain_at_peak", "{:.3f}"),
+    ("phi_cs (deg)", "phi_cs_deg", "{:.1f}"), ("dilatancy rate at the end", "dilatancy_rate_cs", "{:.3f}"),
+    ("solid fraction at the end", "solid_fraction_end", "{:.3f}"),
+    ("inertial number (shear)", "inertial_shear", "{:.1e}"),
+]
+
+
+def table(table_path, outdir):
+    """OUTDIR/calibration_table.md and .csv from the tests of a table."""
+    import csv
+    import re
+    import subprocess
+    outdir = Path(outdir)
+    out, missing = [], []
+    for case, args in read_rows(table_path):
+        d = outdir / case
+        if not (d / "DONE").exists():
+            missing.append(case)
+            continue
+        res = json.loads((d / "calibration.json").read_text())
+        kv = dict(a.split("=", 1) for a in args)
+        screen = (d / "raw" / "screen.calibration.txt").read_text(errors="replace")
+        m = re.search(r"ROCKSHED-SHEAR: .*inertial number ([-+0-9.eE]+)", screen)
+        res.update(case=case, mu_roll=kv.get("mu_roll", "0"), p0_kPa=res["confining_stress_Pa"] / 1e3,
+                   E_MPa=res["E_Pa"] / 1e6, inertial_shear=float(m.group(1)) if m else None)
+        out.append(res)
+    repo = Path(__file__).resolve().parents[2]
+    commit = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True,
+                            text=True).stdout.strip() or "unknown"
+    version = ""
+    for res in out:
+        m = re.search(r"LIGGGHTS \(([^)]*)\)", (outdir / res["case"] / "raw" / "screen.calibration.txt")
+                      .read_text(errors="replace"))
+        version = m.group(1) if m else version
+    fmt = lambda r, k, f: "n/a" if r.get(k) is None else f.format(r[k])  # noqa: E731
+    lines = ["| " + " | ".join(h for h, _, _ in TABLE_COLUMNS) + " |",
+             "|" + "---|" * len(TABLE_COLUMNS)]
+    lines += ["| " + " | ".join(fmt(r, k, f) for _, k, f in TABLE_COLUMNS) + " |" for r in out]
+    common = next((l.split()[1:] for l in Path(table_path).read_text().splitlines() if l.startswith("common")), [])
+    lines += ["", f"Tests of `{Path(table_path).name}` (common parameters: {' '.join(common) or 'none'}), "
+              f"commit {commit[:12]}, LIGGGHTS {version or 'version unknown'}."]
+    if missing:
+        lines.append(f"Not done (no DONE in their folders): {', '.join(missing)}.")
+    (outdir / "calibration_table.md").write_text("\n".join(lines) + "\n")
+    with open(outdir / "calibration_table.csv", "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow([k for _, k, _ in TABLE_COLUMNS])
+        for r in out:
+            w.writerow(["" if r.get(k) is None else r[k] for _, k, _ in TABLE_COLUMNS])
+    print(f"calibration.py: {len(out)} tests in {outdir / 'calibration_table.md'}"
+          + (f"; not done: {', '.join(missing)}" if missing else ""))
+    return 1 if missing else 0
 
 
 def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        if argv[:1] == ["--rows"] and len(argv) == 2:
+            for case, args in read_rows(argv[1]):
+                print(case + "\t" + " ".join(args))
+            return 0
+        if argv[:1] == ["--table"] and len(argv) == 3:
+            return table(argv[1], argv[2])
+    except (OSError, ValueError) as e:
+        print(f"calibration.py: {e}", file=sys.stderr)
+        return 2
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("rundir")
     ap.add_argument("--fit-strain", type=float, default=5e-5)
@@ -105,6 +240,11 @@ def main(argv=None):
           f"{res['E_over_target']:.3g}), nu = {res['nu']:.3f} (target {TARGET_NU}); Hooke check "
           f"E = {res['E_hooke_Pa'] / 1e6:.3g} MPa, nu = {res['nu_hooke']:.3f}; solid fraction "
           f"{res['solid_fraction']:.3f}; {res['fit_rows']} rows over {a.fit_strain:g} axial strain")
+    if res["phi_peak_deg"] is not None:
+        print(f"calibration: friction angle peak {res['phi_peak_deg']:.1f} deg at axial strain "
+              f"{res['axial_strain_at_peak']:.3f}, critical state {res['phi_cs_deg']:.1f} deg "
+              f"(sd {res['phi_cs_sd_deg']:.1f} deg, dilatancy rate {res['dilatancy_rate_cs']:.3f}) over the last "
+              f"quarter of {res['axial_strain_end']:.3f}")
     return 0
 
 

@@ -1,0 +1,188 @@
+/* ----------------------------------------------------------------------
+   fix rolling/work (docs/fix_rolling_work.md)
+
+   fix ID group-ID rolling/work [walls W1 W2 ...]
+
+   Global scalar, extensive, J: the energy the rolling torques have taken
+   from the spheres of group-ID since the fix was defined (the work done on
+   the rolling springs: stored in them and dissipated when they slip).
+   Global vector of 2: [1] contacts between spheres, [2] wall contacts.
+
+   Booked at end_of_step with the on-step angular velocity, dt M(t).w(t):
+   exactly the change of the rotational kinetic energy that M(t) causes
+   over the two half kicks of velocity Verlet around t (as fix
+   damping/local books its work).
+------------------------------------------------------------------------- */
+
+#include "fix_rolling_work.h"
+
+#include <cstring>
+#include <string>
+
+#include "atom.h"
+#include "comm.h"
+#include "compute_energy_budget.h"
+#include "fix_property_atom.h"
+#include "fix_wall_gran.h"
+#include "force.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "pair_gran.h"
+#include "pair_gran_proxy.h"
+#include "style_error.h"
+#include "update.h"
+
+using namespace LAMMPS_NS;
+using namespace FixConst;
+
+FixRollingWork::FixRollingWork(LAMMPS *lmp, int narg, char **arg) :
+  Fix(lmp, narg, arg),
+  pair_(NULL),
+  sum_step_(-1)
+{
+  int iarg = 3;
+  while (iarg < narg) {
+    if (strcmp(arg[iarg], "walls") != 0 || !wall_ids_.empty())
+      style_fail(lmp, "Fix rolling/work %s: unknown keyword '%s' (allowed: walls W1 W2 ..., once)", id, arg[iarg]);
+    for (iarg++; iarg < narg && strcmp(arg[iarg], "walls") != 0; iarg++) {
+      char *copy = new char[strlen(arg[iarg]) + 1];
+      strcpy(copy, arg[iarg]);
+      wall_ids_.push_back(copy);
+    }
+    if (wall_ids_.empty())
+      style_fail(lmp, "Fix rolling/work %s: walls needs at least one fix ID (fix wall/gran ... rolling_friction "
+                 "epsd2)", id);
+  }
+  scalar_flag = 1;
+  extscalar = 1;
+  vector_flag = 1;
+  size_vector = 2;
+  extvector = 1;
+  global_freq = 1;
+  restart_global = 1;
+  nevery = 1;
+  work_[0] = work_[1] = 0.0;
+  sum_[0] = sum_[1] = 0.0;
+}
+
+FixRollingWork::~FixRollingWork()
+{
+  for (size_t k = 0; k < wall_ids_.size(); k++) delete[] wall_ids_[k];
+}
+
+int FixRollingWork::setmask()
+{
+  return END_OF_STEP;
+}
+
+void FixRollingWork::init()
+{
+  PairGranProxy *pg = dynamic_cast<PairGranProxy *>(force->pair_match("gran", 0));
+  if (!pg || !pg->contact_match("rolling_friction", "epsd2") || !pg->contact_match("tangential", "history") ||
+      pg->dnum_pair() != 6)
+    style_fail(lmp, "Fix rolling/work %s: needs pair_style gran ... tangential history rolling_friction epsd2 "
+               "and nothing else with contact history (the torque is read from it)", id);
+  pair_ = pg;
+  wall_hist_.clear();
+  for (size_t k = 0; k < wall_ids_.size(); k++) {
+    const int ifix = modify->find_fix(wall_ids_[k]);
+    FixWallGran *w = ifix < 0 ? NULL : dynamic_cast<FixWallGran *>(modify->fix[ifix]);
+    if (!w)
+      style_fail(lmp, "Fix rolling/work %s: walls: '%s' is not the ID of a fix wall/gran", id, wall_ids_[k]);
+    if (w->is_mesh_wall() || !w->contact_match("rolling_friction", "epsd2") || w->dnum() != 6)
+      style_fail(lmp, "Fix rolling/work %s: walls: fix '%s' must be a primitive wall with model ... tangential "
+                 "history rolling_friction epsd2", id, wall_ids_[k]);
+    // a primitive wall keeps one contact per sphere in this property/atom
+    const std::string hname = std::string("history_") + wall_ids_[k];
+    Fix *h = modify->find_fix_property(hname.c_str(), "property/atom", "vector", 0, 0, style, false);
+    if (!h)
+      style_fail(lmp, "Fix rolling/work %s: walls: fix '%s' has no contact history %s", id, wall_ids_[k],
+                 hname.c_str());
+    wall_hist_.push_back(static_cast<FixPropertyAtom *>(h));
+  }
+}
+
+void FixRollingWork::end_of_step()
+{
+  // the rolling torque follows the 3 shear values (contact_models.h order)
+  const int roll = 3;
+  double **omega = atom->omega;
+  const int *mask = atom->mask;
+  const int *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  const double dt = update->dt;
+  const double zero[3] = {0.0, 0.0, 0.0};
+
+  double p = 0.0;
+  NeighList *list = pair_->list;
+  NeighList *hist = pair_->listgranhistory;
+  if (list && hist) {
+    double **x = atom->x;
+    const double *radius = atom->radius;
+    const int dnum = pair_->dnum();
+    for (int ii = 0; ii < list->inum; ii++) {
+      const int i = list->ilist[ii];
+      if (!(mask[i] & groupbit)) continue;
+      const int *jlist = list->firstneigh[i];
+      const double *h = hist->firstdouble[i];
+      for (int jj = 0; jj < list->numneigh[i]; jj++) {
+        const int j = jlist[jj] & NEIGHMASK;
+        if (!(mask[j] & groupbit)) continue;
+        const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
+        const double radsum = radius[i] + radius[j];
+        if (dx * dx + dy * dy + dz * dz >= radsum * radsum) continue;
+        if (!EnergyBudget::counts_here(j >= nlocal, tag[i], tag[j])) continue;
+        p += RollingWork::power(&h[dnum * jj + roll], omega[i], omega[j]);
+      }
+    }
+  }
+  work_[0] += dt * p;
+
+  p = 0.0;
+  for (size_t k = 0; k < wall_hist_.size(); k++) {
+    double **h = wall_hist_[k]->array_atom;
+    for (int i = 0; i < nlocal; i++)
+      if (mask[i] & groupbit) p += RollingWork::power(&h[i][roll], omega[i], zero);
+  }
+  work_[1] += dt * p;
+}
+
+void FixRollingWork::sum()
+{
+  if (sum_step_ == update->ntimestep) return;
+  MPI_Allreduce(work_, sum_, 2, MPI_DOUBLE, MPI_SUM, world);
+  sum_step_ = update->ntimestep;
+}
+
+double FixRollingWork::compute_scalar()
+{
+  sum();
+  return sum_[0] + sum_[1];
+}
+
+double FixRollingWork::compute_vector(int n)
+{
+  sum();
+  return sum_[n];
+}
+
+// The sums go to rank 0's share in the restart file, so that a continued
+// run keeps counting from where it stopped.
+void FixRollingWork::write_restart(FILE *fp)
+{
+  sum_step_ = -1;
+  sum();
+  if (comm->me == 0) {
+    const int size = 2 * sizeof(double);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(sum_, sizeof(double), 2, fp);
+  }
+}
+
+void FixRollingWork::restart(char *buf)
+{
+  const double *d = reinterpret_cast<const double *>(buf);
+  work_[0] = comm->me == 0 ? d[0] : 0.0;
+  work_[1] = comm->me == 0 ? d[1] : 0.0;
+  sum_step_ = -1;
+}

@@ -1,0 +1,79 @@
+#!/usr/bin/env bash
+# Runs a table of calibration tests (scripts/run_calibrations.sh --help).
+set -uo pipefail
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+PY="${ROCKSHED_PYTHON:-/usr/bin/python3}"
+
+usage() {
+  cat <<'TXT'
+usage: scripts/run_calibrations.sh TABLE OUTDIR [-j JOBS]
+       scripts/run_calibrations.sh --help
+
+Runs scripts/run_calibration.sh once per row of TABLE (format: the head of
+inputs/calibration/cushion.txt: a line "common NAME=VALUE ...", a header
+"case NAME ...", one row per test) into OUTDIR/<case>/, then writes
+OUTDIR/calibration_table.md and .csv (scripts/lib/calibration.py --table):
+E, nu, the friction angles, the solid fraction and the inertial numbers of
+every test, with the commit and the LIGGGHTS version.
+
+  -j JOBS   tests run at once (default 1; each test runs on one core)
+
+Every row is checked before anything runs (run_calibration.sh's own checks).
+A test whose folder holds DONE is skipped when it ran with the same
+parameters (OUTDIR/<case>/args.txt), else run again; a failed test is
+recorded (FAILED in its folder) and the others go on.
+Expected time: 2 to 4 minutes per row of cushion.txt on one core.
+Exit status: 0 all done, 1 a test failed, 2 refused before anything ran.
+TXT
+}
+die() { echo "run_calibrations.sh: $*" >&2; exit 2; }
+table="" outdir="" jobs=1
+while [ $# -gt 0 ]; do
+  case "$1" in
+    -h|--help|help) usage; exit 0 ;;
+    -j) [ $# -ge 2 ] || die "-j needs a number of jobs"; jobs=$2; shift 2 ;;
+    -*) die "unknown option '$1' (--help)" ;;
+    *) if [ -z "$table" ]; then table=$1; elif [ -z "$outdir" ]; then outdir=$1; else die "unexpected argument '$1' (--help)"; fi; shift ;;
+  esac
+done
+[ -n "$table" ] && [ -n "$outdir" ] || { usage >&2; exit 2; }
+[ -f "$table" ] || die "no table '$table'"
+[[ "$jobs" =~ ^[1-9][0-9]*$ ]] || die "-j must be a whole number >= 1, got '$jobs'"
+
+# rows as: case<TAB>NAME=VALUE ... (common parameters first, a row's own win)
+rows="$("$PY" "$here/lib/calibration.py" --rows "$table")" || exit 2
+[ -n "$rows" ] || die "$table has no rows"
+# every row checked before anything runs
+while IFS=$'\t' read -r case args; do
+  # shellcheck disable=SC2086
+  "$PY" "$here/lib/rockshed_case.py" validate --command calibration --prog "run_calibrations.sh: $case" -- $args >/dev/null \
+    || die "row '$case' refused (nothing was run)"
+done <<< "$rows"
+mkdir -p "$outdir" || die "cannot create '$outdir'"
+
+failed=0
+run_row() {
+  local case=$1 args=$2 dir="$outdir/$1"
+  if [ -f "$dir/DONE" ] && [ "$(cat "$dir/args.txt" 2>/dev/null)" = "$args" ]; then
+    echo "run_calibrations.sh: $case: done before with the same parameters, skipped"; return 0
+  fi
+  rm -rf "$dir/raw" "$dir/DONE" "$dir/FAILED" "$dir/calibration.json"
+  mkdir -p "$dir" && printf '%s\n' "$args" > "$dir/args.txt"
+  # shellcheck disable=SC2086
+  if "$here/run_calibration.sh" "$dir" $args > "$dir/run.log" 2>&1; then
+    echo "run_calibrations.sh: $case: $(grep -m1 'friction angle' "$dir/run.log" || tail -n 1 "$dir/run.log")"
+  else
+    echo "run_calibrations.sh: $case: FAILED ($(head -n 1 "$dir/FAILED" 2>/dev/null))" >&2; return 1
+  fi
+}
+n=0
+while IFS=$'\t' read -r case args; do
+  while [ "$(jobs -rp | wc -l)" -ge "$jobs" ]; do wait -n || failed=1; done
+  run_row "$case" "$args" &
+  n=$((n + 1))
+done <<< "$rows"
+while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || failed=1; done
+"$PY" "$here/lib/calibration.py" --table "$table" "$outdir" || failed=1
+[ "$failed" -eq 0 ] && echo "run_calibrations.sh: $n tests done: $outdir/calibration_table.md" \
+  || echo "run_calibrations.sh: some tests failed (FAILED in their folders); the table lists the others" >&2
+exit "$failed"
