@@ -20,8 +20,9 @@ every test, with the commit and the LIGGGHTS version.
 
 Every row is checked before anything runs (run_calibration.sh's own checks).
 A test whose folder holds DONE is skipped when it ran with the same
-parameters (OUTDIR/<case>/args.txt), else run again; a failed test is
-recorded (FAILED in its folder) and the others go on.
+parameters (OUTDIR/<case>.args), else run again; a failed test is recorded
+(FAILED in its folder) and the others go on. Each test's terminal output is
+in OUTDIR/<case>.log.
 Expected time: 2 to 4 minutes per row of cushion.txt on one core.
 Exit status: 0 all done, 1 a test failed, 2 refused before anything ran.
 TXT
@@ -53,15 +54,15 @@ mkdir -p "$outdir" || die "cannot create '$outdir'"
 
 failed=0
 run_row() {
-  local case=$1 args=$2 dir="$outdir/$1"
-  if [ -f "$dir/DONE" ] && [ "$(cat "$dir/args.txt" 2>/dev/null)" = "$args" ]; then
+  local case=$1 args=$2 dir="$outdir/$1" log="$outdir/$1.log"
+  if [ -f "$dir/DONE" ] && [ "$(cat "$outdir/$case.args" 2>/dev/null)" = "$args" ]; then
     echo "run_calibrations.sh: $case: done before with the same parameters, skipped"; return 0
   fi
-  rm -rf "$dir/raw" "$dir/DONE" "$dir/FAILED" "$dir/calibration.json"
-  mkdir -p "$dir" && printf '%s\n' "$args" > "$dir/args.txt"
+  rm -f "$dir/DONE"
+  printf '%s\n' "$args" > "$outdir/$case.args"
   # shellcheck disable=SC2086
-  if "$here/run_calibration.sh" "$dir" $args > "$dir/run.log" 2>&1; then
-    echo "run_calibrations.sh: $case: $(grep -m1 'friction angle' "$dir/run.log" || tail -n 1 "$dir/run.log")"
+  if "$here/run_calibration.sh" "$dir" $args > "$log" 2>&1; then
+    echo "run_calibrations.sh: $case: $(grep -m1 'friction angle' "$log" || tail -n 1 "$log")"
   else
     echo "run_calibrations.sh: $case: FAILED ($(head -n 1 "$dir/FAILED" 2>/dev/null))" >&2; return 1
   fi

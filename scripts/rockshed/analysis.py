@@ -205,7 +205,7 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     s["impact_duration_s"] = t_end_impact - tc if np.isfinite(t_end_impact) else nan
     s["contact_impulse_N_s"] = (signals.integral(t, ts["block_fz"], tc, t_end_impact)
                                 if np.isfinite(t_end_impact) else nan)
-    for key in ("energy_input_J", "energy_dissipated_damping_J", "energy_dissipated_friction_J",
+    for key in ("energy_input_J", "energy_dissipated_damping_J", "energy_dissipated_friction_J", "energy_rolling_J",
                 "energy_residual_end_J", "energy_residual_min_J", "energy_negative_residual_rel",
                 "energy_balance_error", "energy_balance_definition", "energy_residual_drawdown_rel",
                 "frictionless"):

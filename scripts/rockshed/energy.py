@@ -10,6 +10,10 @@ check. Such a residual may fall (the springs give back their energy when
 contacts unload), so its largest fall is reported, not judged. With the
 springs measured, R is friction work plus error, friction work never
 falls, and the largest fall of R is the check.
+With rolling resistance (mu_roll > 0) the work of the rolling torques is
+measured (column e_rolling, fix rolling/work: stored in the rolling springs
+and dissipated) and booked as a term of its own, so R stays the sliding
+friction.
 """
 
 from dataclasses import dataclass, field
@@ -30,7 +34,9 @@ def is_frictionless(parameters):
     starting with 'mu') is zero, and there is at least one (mu_soil, mu_block,
     any mu_wall). Without any mu parameter the run is taken as frictional,
     which uses the weaker of the two checks."""
-    mus = {k: v for k, v in parameters.items() if k.lower().startswith("mu")}
+    # mu_roll is rolling resistance, measured on its own (e_rolling), not
+    # sliding friction
+    mus = {k: v for k, v in parameters.items() if k.lower().startswith("mu") and k != "mu_roll"}
     if not mus:
         return False
     try:
@@ -53,11 +59,12 @@ class EnergyBudget:
     t: np.ndarray
     e_mech: np.ndarray
     e_damp: np.ndarray          # dissipated by damping since t[0]
-    residual: np.ndarray        # R(t) = E_mech(0) - E_mech(t) - e_damp(t)
+    residual: np.ndarray        # R(t) = E_mech(0) - E_mech(t) - e_damp(t) - e_rolling(t)
     components: dict            # each mechanical term minus its value at t[0]
     energy_input_J: float
     energy_dissipated_damping_J: float
     energy_dissipated_friction_J: float
+    energy_rolling_J: float     # work of the rolling torques (0 without rolling resistance)
     energy_residual_end_J: float
     energy_residual_min_J: float
     energy_negative_residual_rel: float
@@ -67,6 +74,7 @@ class EnergyBudget:
     frictionless: bool
     tolerance: float
     warnings: list = field(default_factory=list)
+    e_rolling: np.ndarray = None  # work of the rolling torques since t[0] (zeros without)
 
     @property
     def ok(self):
@@ -77,7 +85,9 @@ def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
     t = table["time"]
     e_mech = sum(table[k] for k in MECHANICAL)
     e_damp = table["e_damp"] - table["e_damp"][0]
-    residual = e_mech[0] - e_mech - e_damp
+    # runs before rolling resistance have no e_rolling column: no such work
+    e_roll = table["e_rolling"] - table["e_rolling"][0] if "e_rolling" in table else np.zeros_like(t)
+    residual = e_mech[0] - e_mech - e_damp - e_roll
     components = {k: table[k] - table[k][0] for k in MECHANICAL}
 
     # What the drop puts in: the block's kinetic energy at release plus the
@@ -120,6 +130,8 @@ def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
         energy_input_J=e_in,
         energy_dissipated_damping_J=float(e_damp[-1]),
         energy_dissipated_friction_J=friction,
+        energy_rolling_J=float(e_roll[-1]),
+        e_rolling=e_roll,
         energy_residual_end_J=float(residual[-1]),
         energy_residual_min_J=float(residual.min()),
         energy_negative_residual_rel=neg_rel,

@@ -217,6 +217,8 @@ def fig_energy(a, out, series):
     lost = e.e_mech[0] - e.e_mech
     axb.plot(tau, lost / 1e3, label="mechanical energy lost E_mech(0) - E_mech(t)")
     axb.plot(tau, e.e_damp / 1e3, label="dissipated by damping e_damp")
+    if e.energy_rolling_J != 0.0:
+        axb.plot(tau, e.e_rolling / 1e3, label="work of the rolling torques e_rolling")
     r_label = "residual R (numerical error: frictionless run)" if e.frictionless else "residual R = friction dissipation"
     axb.plot(tau, e.residual / 1e3, label=r_label)
     axb.axhline(-e.tolerance * e.energy_input_J / 1e3, color="C3", ls=":", lw=1,
@@ -226,7 +228,9 @@ def fig_energy(a, out, series):
     axb.grid(alpha=0.3)
     axb.legend(fontsize=7)
     title = (f"Energy budget: input {e.energy_input_J / 1e3:.2f} kJ, damping {e.energy_dissipated_damping_J / 1e3:.2f} kJ, "
-             f"friction {e.energy_dissipated_friction_J / 1e3:.2f} kJ, balance error {e.energy_balance_error:.2g}")
+             f"friction {e.energy_dissipated_friction_J / 1e3:.2f} kJ, "
+             + (f"rolling {e.energy_rolling_J / 1e3:.2f} kJ, " if e.energy_rolling_J != 0.0 else "")
+             + f"balance error {e.energy_balance_error:.2g}")
     return finish(fig, out / "energy_budget.png", title, run_caption(a.run.metadata))
 
 

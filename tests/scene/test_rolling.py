@@ -1,0 +1,219 @@
+"""Rolling resistance (mu_roll, rolling_friction epsd2; docs/scene.md
+"Rolling resistance"): mu_roll = 0 is the seed's model digit for digit; the
+work of the rolling torques (fix rolling/work) and the energy of the
+rolling springs (compute energy/budget) close the budget of spinning
+spheres whose only loss is rolling; a drop with mu_roll runs end to end
+with the rolling work booked apart from friction; bad input is refused.
+
+Regenerate the stored tiny drop (only when the seed's model itself is meant
+to change): ROCKSHED_REGEN_REFERENCE=1 with this file, from the tiny case's
+raw/timeseries.txt (every 100th row and the last).
+"""
+
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from conftest import LMP, REPO, TINY_BED, TINY_DROP, read_table, run_case
+
+REFERENCE = REPO / "tests" / "scene" / "reference" / "tiny_drop_timeseries.txt"
+SPIN = REPO / "tests" / "scene" / "decks" / "rolling_spin.lmp"
+# kt per type pair of the spin deck (1 spheres, 2 slab) and its rolling coefficient
+KT = {(1, 1): 2.5e6, (1, 2): 4.5e6}
+# its spheres: radius, initial angular velocity (density 2650 kg/m^3)
+SPHERES = [(0.05, (12.0, -4.0, 1.0)), (0.03, (-6.0, 9.0, -2.0))]
+
+
+def _rot_ke(components=(0, 1, 2)):
+    """Rotational kinetic energy of the spin deck's spheres at the start (J),
+    over the given components of the angular velocity."""
+    ke = 0.0
+    for r, w in SPHERES:
+        m = 2650.0 * 4.0 / 3.0 * np.pi * r ** 3
+        ke += 0.5 * 0.4 * m * r * r * sum(w[k] ** 2 for k in components)
+    return ke
+
+
+def _reference_rows(path):
+    lines = [l for l in Path(path).read_text().splitlines() if l.strip()]
+    header = [l for l in lines if l.startswith("# time")][0]
+    names = [f.split("[")[0] for f in header[1:].split()]
+    rows = np.array([[float(x) for x in l.split()] for l in lines if not l.startswith("#")])
+    return names, rows
+
+
+def test_mu_roll_zero_is_the_seeds_model(tiny):
+    """The tiny case (mu_roll = 0 by default) against the same case run by
+    the code before rolling resistance existed: every stored column equal to
+    the printed digits, and the rolling columns zero."""
+    if os.environ.get("ROCKSHED_REGEN_REFERENCE") == "1":
+        lines = (tiny.path / "raw" / "timeseries.txt").read_text().splitlines()
+        keep = lines[1:][::100] + ([lines[-1]] if (len(lines) - 2) % 100 else [])
+        head = [l for l in REFERENCE.read_text().splitlines() if l.startswith("#") and not l.startswith("# time")]
+        REFERENCE.write_text("\n".join(head + [lines[0]] + keep) + "\n")
+    names, ref = _reference_rows(REFERENCE)
+    n = len(tiny.ts["time"])
+    idx = list(range(0, n, 100))
+    if idx[-1] != n - 1:
+        idx.append(n - 1)
+    assert len(idx) == len(ref), f"{n} rows now; the reference has {len(ref)} sampled rows"
+    for k, name in enumerate(names):
+        np.testing.assert_allclose(tiny.ts[name][idx], ref[:, k], rtol=2e-15, atol=0, err_msg=name)
+    assert not tiny.ts["e_rolling"].any() and not tiny.ts["e_elastic_rolling"].any()
+    assert tiny.meta["parameters"]["mu_roll"] == 0
+
+
+def _spin(out, dt, mu_roll=0.2, t_end=0.4):
+    out.mkdir(parents=True, exist_ok=True)
+    n = int(round(t_end / dt))
+    deck = SPIN.read_text().replace("timestep 2e-5", f"timestep {dt!r}")
+    (out / "spin.lmp").write_text(deck)
+    p = subprocess.run([str(LMP), "-in", "spin.lmp", "-var", "out", ".", "-var", "nsteps", str(n),
+                        "-var", "every", str(n // 40), "-var", "mu_roll", str(mu_roll), "-log", "none",
+                        "-echo", "none"], cwd=out, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
+    e = np.loadtxt(out / "energy.txt")
+    return e, n // 40
+
+
+def _dumped_rolling_energy(out, step):
+    """Rolling spring energy from the dumped contact histories: sum |M|^2 / (2 kt R^2)."""
+    atoms = {}
+    lines = (out / f"atoms.{step}.txt").read_text().splitlines()
+    for l in lines[lines.index(next(x for x in lines if x.startswith("ITEM: ATOMS"))) + 1:]:
+        f = l.split()
+        atoms[int(f[0])] = (float(f[1]), np.array([float(x) for x in f[2:5]]))
+    wall = sum(m @ m / (2 * KT[(1, 2)] * r * r) for r, m in atoms.values())
+    lines = (out / f"pairs.{step}.txt").read_text().splitlines()
+    pair = 0.0
+    for l in lines[lines.index(next(x for x in lines if x.startswith("ITEM: ENTRIES"))) + 1:]:
+        f = l.split()
+        i, j = int(float(f[0])), int(float(f[1]))
+        m = np.array([float(x) for x in f[6:9]])        # history: 3 shear values, then the rolling torque
+        ri, rj = atoms[i][0], atoms[j][0]
+        pair += m @ m / (2 * KT[(1, 1)] * (ri * rj / (ri + rj)) ** 2)
+    return pair, wall
+
+
+def test_spinning_spheres_close_the_budget(tmp_path):
+    """Two spheres stacked on the slab, spinning, no sliding friction: the
+    rolling torques stop the spin about horizontal axes; kinetic + potential
+    + normal springs + (rolling work - rolling spring energy) stays what it
+    was, to first order in dt (the error halves with the step), and the
+    compute's rolling springs are the dumped histories' |M|^2 / (2 kt R^2)."""
+    e, every = _spin(tmp_path / "a", 2e-5)
+    cols = "step e_n e_wall ke_t ke_r pe e_roll e_wall_roll w_roll w_wall_roll e_cons".split()
+    c = {k: e[:, i] for i, k in enumerate(cols)}
+    exchanged = c["w_roll"][-1] + c["w_wall_roll"][-1]
+    ke_lost = _rot_ke() - c["ke_r"][-1]
+    # the spin about x and y is gone; what is left is the torsion about the
+    # contact normal z, which epsd2 leaves alone (plus the rolling springs'
+    # small elastic rocking)
+    assert c["ke_r"][-1] == pytest.approx(_rot_ke((2,)), rel=1e-3)
+    assert ke_lost == pytest.approx(exchanged, rel=3e-4)
+    drift = abs(c["e_cons"][-1] - c["e_cons"][0])
+    assert drift < 3e-4 * exchanged
+    # the compute against the dumps, at steps where both springs are loaded
+    for k in (1, 5, 10):
+        step = int(c["step"][k])
+        pair, wall = _dumped_rolling_energy(tmp_path / "a", step)
+        assert pair > 0 and wall > 0
+        assert c["e_roll"][k] == pytest.approx(pair, rel=1e-9)
+        assert c["e_wall_roll"][k] == pytest.approx(wall, rel=1e-9)
+    e2, _ = _spin(tmp_path / "b", 1e-5)
+    drift2 = abs(e2[-1, -1] - e2[0, -1])
+    assert 0.4 < drift2 / drift < 0.6                      # first order: half the step, half the error
+
+
+def test_no_rolling_without_mu_roll(tmp_path):
+    """mu_roll = 0 in the spin deck: the rolling model with a zero coefficient
+    holds no torque, so the spin stays and no work is booked."""
+    e, _ = _spin(tmp_path, 2e-5, mu_roll=0.0, t_end=0.02)
+    assert e[-1, 4] == pytest.approx(e[0, 4], rel=1e-9)
+    assert e[-1, 8] == 0.0 and e[-1, 9] == 0.0
+
+
+def test_drop_with_rolling_resistance(tmp_path, cache, tiny):
+    """run_case.sh with mu_roll = 0.2 on the tiny bed: a bed of its own, the
+    rolling work in the time series and the summary, R left to friction and
+    never falling (the budget's check for frictional runs)."""
+    out = tmp_path / "roll"
+    run_case(out, TINY_BED + TINY_DROP + ["mu_roll=0.2"], cache)
+    ts, units = read_table(out / "raw" / "timeseries.txt")
+    assert units["e_rolling"] == "J" and units["e_elastic_rolling"] == "J"
+    import json
+    meta = json.loads((out / "metadata.json").read_text())
+    summ = json.loads((out / "summary.json").read_text())
+    assert meta["parameters"]["mu_roll"] == 0.2
+    assert meta["bed"]["key"] != tiny.meta["bed"]["key"]
+    assert ts["e_rolling"][0] == 0.0 and ts["e_rolling"][-1] > 0.05 * summ["energy_input_J"]
+    assert ts["e_elastic_rolling"][0] > 0                  # the settled bed holds rolling torques
+    # most of that work was dissipated (slipping rolling springs), little is still stored
+    stored = ts["e_elastic_rolling"][-1] - ts["e_elastic_rolling"][0]
+    assert abs(stored) < 0.01 * ts["e_rolling"][-1]
+    assert summ["energy_rolling_J"] == pytest.approx(ts["e_rolling"][-1], rel=1e-12)
+    assert summ["energy_dissipated_friction_J"] > 0
+    assert summ["energy_balance_error"] < 1e-3
+    assert not summ.get("energy_created_by_numerics")
+
+
+def _deck_error(tmp_path, body):
+    deck = tmp_path / "bad.lmp"
+    deck.write_text("""atom_style sphere
+atom_modify map array
+boundary f f f
+newton off
+communicate single vel yes
+units si
+region box block -1 1 -1 1 -1 1 units box
+create_box 2 box
+fix m_kn all property/global kn peratomtypepair 2 5e6 5e6 5e6 5e6
+fix m_kt all property/global kt peratomtypepair 2 2e6 2e6 2e6 2e6
+fix m_gn all property/global gamman peratomtypepair 2 0 0 0 0
+fix m_gt all property/global gammat peratomtypepair 2 0 0 0 0
+fix m_mu all property/global coefficientFriction peratomtypepair 2 0.5 0.5 0.5 0.5
+fix m_mr all property/global coefficientRollingFriction peratomtypepair 2 0.1 0.1 0.1 0.1
+create_atoms 1 single 0 0 0 units box
+fix integ all nve/sphere
+""" + body + "\nrun 1\n")
+    p = subprocess.run([str(LMP), "-in", str(deck), "-log", "none", "-echo", "none"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode != 0
+    return [l for l in p.stdout.splitlines() if l.startswith("ERROR")][0]
+
+
+@pytest.mark.parametrize("body, words", [
+    ("pair_style gran model hooke/stiffness tangential history\npair_coeff * *\nfix rw all rolling/work",
+     ["rolling/work rw", "rolling_friction epsd2"]),
+    ("pair_style gran model hooke/stiffness tangential history rolling_friction epsd2\npair_coeff * *\n"
+     "fix rw all rolling/work walls nowall", ["rolling/work rw", "'nowall'", "wall/gran"]),
+    ("pair_style gran model hooke/stiffness tangential history rolling_friction epsd2\npair_coeff * *\n"
+     "fix rw all rolling/work wals wz", ["rolling/work rw", "unknown keyword 'wals'", "walls"]),
+    ("pair_style gran model hooke/stiffness tangential history rolling_friction epsd2\npair_coeff * *\n"
+     "fix rw all rolling/work walls", ["rolling/work rw", "at least one fix ID"]),
+    ("pair_style gran model hooke/stiffness tangential history rolling_friction epsd2\npair_coeff * *\n"
+     "fix wz all wall/gran model hooke/stiffness tangential history primitive type 2 zplane -0.5\n"
+     "fix rw all rolling/work walls wz", ["rolling/work rw", "'wz'", "rolling_friction epsd2"]),
+    ("pair_style gran model hooke/stiffness tangential history rolling_friction epsd2\npair_coeff * *\n"
+     "fix wz all wall/gran model hooke/stiffness tangential history primitive type 2 zplane -0.5 store_force yes\n"
+     "compute eb all energy/budget walls wz\nthermo_style custom step c_eb",
+     ["energy/budget eb", "'wz'", "pair's contact model"]),
+    ("pair_style gran model hooke/stiffness tangential history rolling_friction cdt\npair_coeff * *\n"
+     "compute eb all energy/budget\nthermo_style custom step c_eb", ["energy/budget eb", "epsd2"]),
+])
+def test_bad_input_is_refused(tmp_path, body, words):
+    msg = _deck_error(tmp_path, body)
+    for w in words:
+        assert w in msg, msg
+
+
+def test_mu_roll_range():
+    """run_case.sh refuses mu_roll outside [0, 1] before anything runs."""
+    for bad in ("-0.1", "1.5", "x"):
+        p = subprocess.run([str(REPO / "scripts" / "run_case.sh"), "/tmp/never-made", f"mu_roll={bad}"],
+                           capture_output=True, text=True, timeout=60)
+        assert p.returncode == 2 and "mu_roll" in p.stderr and "[0, 1]" in p.stderr, p.stderr
+        assert not Path("/tmp/never-made").exists()
