@@ -192,6 +192,16 @@ def cmd_speed_accuracy(args):
     return 0
 
 
+def cmd_rolling(args):
+    from .rolling import study
+    try:
+        print(study(args.sweepdir, args.calibration, args.out))
+    except (OSError, ValueError, KeyError) as e:
+        print(f"rockshed-post rolling: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def cmd_stability(args):
     from .stability import write_outputs
     rows, written = write_outputs(args.outdir)
@@ -384,6 +394,14 @@ def build_parser():
     p.add_argument("--extra", nargs="*", default=[], metavar="NAME=VALUE",
                    help="words the sweep adds to every row (np=N), compared too")
     p.set_defaults(func=cmd_sweep_cases)
+
+    p = sub.add_parser("rolling", help="table and penetration figure of the rolling-resistance sweep "
+                       "(inputs/sweeps/rolling.txt)")
+    p.add_argument("sweepdir")
+    p.add_argument("--calibration", default=None, help="folder of scripts/run_calibrations.sh over "
+                   "inputs/calibration/cushion.txt (friction angles, E)")
+    p.add_argument("--out", default=None, help="where rolling.md/.csv/_penetration.png go (default SWEEPDIR)")
+    p.set_defaults(func=cmd_rolling)
 
     p = sub.add_parser("docs", help="rewrite the docs' numbers generated from results-ref/ "
                        "(blocks marked '<!-- generated from results-ref/...')")

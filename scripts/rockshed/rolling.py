@@ -1,0 +1,131 @@
+"""The rolling-resistance study (inputs/sweeps/rolling.txt): one table of
+the packing, the calibration and the drop's results per value of mu_roll,
+and the penetration of every case against time since first contact.
+
+    rockshed-post rolling SWEEPDIR [--calibration CALDIR] [--out DIR]
+
+SWEEPDIR: the sweep's folder (scripts/sweep.sh); CALDIR: a folder of
+scripts/run_calibrations.sh over inputs/calibration/cushion.txt (its
+calibration_table.csv gives the friction angles and E of each mu_roll).
+Writes DIR/rolling.md, rolling.csv and rolling_penetration.png (DIR:
+SWEEPDIR by default). Means over packings with their standard deviation.
+"""
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+
+from . import analysis, readers
+from .plotting import finish, new_figure, plt
+
+# (key, heading, scale to the unit of the heading, digits), from summary.json
+RESPONSES = [
+    ("penetration_first_stop_m", "penetration at first stop (mm)", 1e3, 1),
+    ("final_penetration_m", "penetration at rest (mm)", 1e3, 1),
+    ("rebound_m", "rebound (mm)", 1e3, 1),
+    ("peak_block_acceleration_m_s2", "peak block deceleration (g)", 1 / 9.81, 1),
+    ("peak_slab_force_N", "peak slab load, DEM total (kN)", 1e-3, 0),
+    ("peak_slab_force_from_sensors_N", "peak slab load, from the gauges (kN)", 1e-3, 0),
+    ("rest_time_s", "at rest after (s)", 1.0, 2),
+]
+# the seed's packing (Table 1 and its text: 5592 spheres in the 0.5 m bed)
+SEED_SPHERES = 5592
+SEED_SOLID_FRACTION = 0.53
+
+
+def _cases(sweepdir):
+    out = []
+    for d in sorted(Path(sweepdir).iterdir()):
+        if not (d / "DONE").exists() or not (d / "summary.json").exists():
+            continue
+        meta = json.loads((d / "metadata.json").read_text())
+        summ = json.loads((d / "summary.json").read_text())
+        out.append((d, meta, summ))
+    return out
+
+
+def _calibration(caldir):
+    """{mu_roll: {p0_kPa: row}} from calibration_table.csv."""
+    res = {}
+    if caldir is None:
+        return res
+    with open(Path(caldir) / "calibration_table.csv") as fh:
+        for row in csv.DictReader(fh):
+            res.setdefault(float(row["mu_roll"]), {})[float(row["p0_kPa"])] = row
+    return res
+
+
+def _ms(values, scale, digits):
+    v = np.array([x for x in values if x is not None and np.isfinite(x)], dtype=float) * scale
+    if len(v) == 0:
+        return "n/a"
+    if len(v) == 1:
+        return f"{v[0]:.{digits}f}"
+    return f"{v.mean():.{digits}f} ± {v.std(ddof=1):.{digits}f}"
+
+
+def study(sweepdir, caldir=None, outdir=None):
+    sweepdir = Path(sweepdir)
+    outdir = Path(outdir) if outdir else sweepdir
+    outdir.mkdir(parents=True, exist_ok=True)
+    cases = _cases(sweepdir)
+    if not cases:
+        raise ValueError(f"{sweepdir}: no finished case (DONE and summary.json)")
+    cal = _calibration(caldir)
+    by = {}
+    for d, meta, summ in cases:
+        by.setdefault(float(meta["parameters"]["mu_roll"]), []).append((d, meta, summ))
+
+    head = ["mu_roll", "phi_peak / phi_cs at 10 kPa (deg)", "E at 10 kPa (MPa)", "spheres", "solid fraction",
+            "packings"] + [h for _, h, _, _ in RESPONSES]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    rows = []
+    for mu in sorted(by):
+        group = by[mu]
+        c10 = cal.get(mu, {}).get(10.0)
+        phi = (f"{float(c10['phi_peak_deg']):.1f} / {float(c10['phi_cs_deg']):.1f}"
+               if c10 and c10.get("phi_peak_deg") else "n/a")
+        e10 = f"{float(c10['E_MPa']):.2f}" if c10 else "n/a"
+        n = [m["bed"]["stats"]["particles"] for _, m, _ in group]
+        sf = [m["bed"]["stats"]["solid_fraction_overall"] for _, m, _ in group]
+        cells = [f"{mu:g}", phi, e10, _ms(n, 1, 0), _ms(sf, 1, 3), str(len(group))]
+        cells += [_ms([s.get(k) for _, _, s in group], sc, dg) for k, _, sc, dg in RESPONSES]
+        lines.append("| " + " | ".join(cells) + " |")
+        for d, m, s in group:
+            rows.append({"case": d.name, "mu_roll": mu, "seed": m["parameters"]["seed"],
+                         "spheres": m["bed"]["stats"]["particles"],
+                         "solid_fraction": m["bed"]["stats"]["solid_fraction_overall"],
+                         **{k: s.get(k) for k, _, _, _ in RESPONSES},
+                         "energy_rolling_J": s.get("energy_rolling_J"), "energy_input_J": s.get("energy_input_J")})
+    commits = sorted({m.get("git_commit", "unknown")[:12] for _, m, _ in cases})
+    lines += ["", f"Means ± standard deviation over the packings of each value (seeds of "
+              f"`inputs/sweeps/rolling.txt`); seed's packing: {SEED_SPHERES} spheres, solid fraction about "
+              f"{SEED_SOLID_FRACTION}. Friction angles and E: triaxial tests at 10 kPa "
+              f"(`inputs/calibration/cushion.txt`). Commit {', '.join(commits)}."]
+    (outdir / "rolling.md").write_text("\n".join(lines) + "\n")
+    with open(outdir / "rolling.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    _figure(by, outdir / "rolling_penetration.png")
+    return outdir / "rolling.md"
+
+
+def _figure(by, path):
+    fig, axes = new_figure()
+    ax = axes[0, 0]
+    for k, mu in enumerate(sorted(by)):
+        for j, (d, _, _) in enumerate(by[mu]):
+            a = analysis.analyze(readers.load_run(d))
+            sel = np.isfinite(a.penetration)
+            ax.plot(a.t[sel] - a.t_contact, a.penetration[sel] * 1e3, color=f"C{k}", lw=1,
+                    label=f"mu_roll = {mu:g} ({len(by[mu])} packings)" if j == 0 else None)
+    ax.set_xlabel("time since first contact [s]")
+    ax.set_ylabel("penetration of the block [mm]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    heights = sorted({m.get("drop_height_m") for g in by.values() for _, m, _ in g})
+    finish(fig, path, "Penetration against time, h = " + ", ".join(f"{x:g}" for x in heights) + " m, by rolling resistance",
+           "One line per packing; penetration = height of the block at first contact minus its height now.")
