@@ -77,6 +77,9 @@ int FixRollingWork::setmask()
 
 void FixRollingWork::init()
 {
+  // one force computation per step: the torque of the step is the one kept
+  if (strcmp(update->integrate_style, "verlet") != 0)
+    style_fail(lmp, "Fix rolling/work %s: needs run_style verlet (got %s)", id, update->integrate_style);
   PairGranProxy *pg = dynamic_cast<PairGranProxy *>(force->pair_match("gran", 0));
   if (!pg || !pg->contact_match("rolling_friction", "epsd2") || !pg->contact_match("tangential", "history") ||
       pg->dnum_pair() != 6)

@@ -83,3 +83,28 @@ def test_is_frictionless():
     assert not is_frictionless({"mu_soil": 0, "mu_block": 0.5})
     assert not is_frictionless({"mu_soil": 0, "mu_block": 0, "mu_wall": 0.3})
     assert not is_frictionless({"kn": 1e7})
+
+
+def test_rolling_work_is_booked_apart_from_friction(tmp_path):
+    """A column e_rolling (fix rolling/work) takes its share out of the
+    residual: with 30 % of the friction's share given to rolling, R is the
+    other 70 %, and energy_rolling_J the 30 %."""
+    imp = synthetic.Impact(f_damp=0.4, params={"mu_roll": 0.2})
+    cols = imp.columns()
+    e_in = imp.energy_input()
+    # the friction share of the synthetic impact is R(t); give 30 % of it to rolling
+    lost = sum(cols[k][0] - cols[k] for k in ("ke_block", "ke_soil", "pe_block", "pe_soil", "e_elastic"))
+    r = lost - (cols["e_damp"] - cols["e_damp"][0])
+    cols["e_rolling"] = 0.3 * r
+    units = dict(synthetic.UNITS, e_rolling="J")
+    p = tmp_path / "ts.txt"
+    synthetic.write_table(p, cols, units)
+    b = energy_budget(read_timeseries(p), imp.parameters())
+    assert b.energy_rolling_J == pytest.approx(0.3 * 0.6 * e_in, rel=1e-9)
+    assert b.energy_dissipated_friction_J == pytest.approx(0.7 * 0.6 * e_in, rel=1e-9)
+    assert b.ok
+
+
+def test_mu_roll_is_not_sliding_friction():
+    assert is_frictionless({"mu_soil": 0, "mu_block": 0, "mu_roll": 0.2})
+    assert not is_frictionless({"mu_soil": 0.7, "mu_roll": 0})

@@ -61,3 +61,16 @@ TEST(EnergyBudget, ContactAcrossRanksCountsOnce)
   EXPECT_TRUE(EB::counts_here(false, 3, 7));
   EXPECT_TRUE(EB::counts_here(false, 7, 3));
 }
+
+TEST(EnergyBudget, RollingSpringOfEpsd2)
+{
+  // kr = kt R^2: kt = 2.5e6 N/m, R = 0.025 m -> 1562.5 N m/rad; a torque of
+  // 0.0625 N m (= kr x 4e-5 rad) stores M^2 / (2 kr) = 1.25e-6 J
+  const double kr = EB::rolling_stiffness(2.5e6, 0.025);
+  EXPECT_DOUBLE_EQ(kr, 1562.5);
+  const double m[3] = {0.0375, -0.05, 0.0};           // |M| = 0.0625
+  EXPECT_NEAR(EB::rolling_energy(kr, m), 0.0625 * 0.0625 / 3125.0, 1e-18);
+  // which is the work of winding the spring up from 0: integral of kr theta dtheta
+  const double theta = 0.0625 / kr;
+  EXPECT_NEAR(EB::rolling_energy(kr, m), 0.5 * kr * theta * theta, 1e-18);
+}
