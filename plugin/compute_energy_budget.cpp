@@ -51,12 +51,43 @@ bool is_keyword(const char *s)
 
 }  // namespace
 
+int LAMMPS_NS::check_rolling_model(LAMMPS *lmp, const char *who, double const *const **mu_r)
+{
+  PairGranProxy *pg = dynamic_cast<PairGranProxy *>(lmp->force->pair_match("gran", 0));
+  if (!pg) style_fail(lmp, "%s: needs pair_style gran", who);
+  const int model = EnergyBudget::rolling_model_of(pg);
+  if (model < 0)
+    style_fail(lmp, "%s: the pair style's rolling friction model is not supported (allowed: none, "
+               "rolling_friction epsd2 or epsd, whose torque is the one they keep in the contact history)", who);
+  *mu_r = NULL;
+  if (model != EnergyBudget::ROLLING_EPSD) return model;
+  const int nt = lmp->atom->ntypes;
+  Fix *fm = lmp->modify->find_fix_property("coefficientRollingFriction", "property/global", "peratomtypepair",
+                                           nt, nt, who, false);
+  Fix *fv = lmp->modify->find_fix_property("coefficientRollingViscousDamping", "property/global",
+                                           "peratomtypepair", nt, nt, who, false);
+  if (!fm || !fv)
+    style_fail(lmp, "%s: rolling_friction epsd needs fix property/global coefficientRollingFriction and "
+               "coefficientRollingViscousDamping peratomtypepair %d", who, nt);
+  double const *const *visc = static_cast<FixPropertyGlobal *>(fv)->get_array();
+  for (int a = 0; a < nt; a++)
+    for (int b = 0; b < nt; b++)
+      if (visc[a][b] != 0.0)
+        style_fail(lmp, "%s: rolling_friction epsd with coefficientRollingViscousDamping %g for types %d-%d; "
+                   "only 0 is supported (the dashpot's torque is applied but not kept in the contact history)",
+                   who, visc[a][b], a + 1, b + 1);
+  *mu_r = static_cast<FixPropertyGlobal *>(fm)->get_array();
+  return model;
+}
+
 ComputeEnergyBudget::ComputeEnergyBudget(LAMMPS *lmp, int &iarg, int narg, char **arg) :
   Compute(lmp, iarg, narg, arg),
   g_(0.0),
   pair_(NULL),
   shear_offset_(-1),
   roll_offset_(-1),
+  roll_model_(0),
+  mu_r_(NULL),
   roll_index_(0),
   kn_(NULL),
   kt_(NULL),
@@ -138,17 +169,16 @@ void ComputeEnergyBudget::init()
   pair_ = pg;
   // The tangential model registers its three shear values without a name
   // lookup (get_history_offset does not know them); they come first, before
-  // any value of a fix. Rolling friction epsd2 adds its torque, the next
-  // three (the models register in the order normal, cohesion, tangential,
-  // rolling: contact_models.h). Other layouts are refused.
-  const bool rolling = pg->contact_match("rolling_friction", "epsd2");
-  if (!rolling && !pg->contact_match("rolling_friction", "off"))
-    style_fail(lmp, "Compute energy/budget %s: the pair style's rolling friction model is not supported "
-               "(allowed: none, or rolling_friction epsd2, whose rolling spring the compute reads)", id);
+  // any value of a fix. A rolling model adds its torque, the next three (the
+  // models register in the order normal, cohesion, tangential, rolling:
+  // contact_models.h). Other layouts are refused.
+  std::string who = std::string("Compute energy/budget ") + id;
+  roll_model_ = check_rolling_model(lmp, who.c_str(), &mu_r_);
+  const bool rolling = roll_model_ != EnergyBudget::ROLLING_NONE;
   if (pg->dnum_pair() != (rolling ? 6 : 3))
     style_fail(lmp, "Compute energy/budget %s: the pair style keeps %d contact-history values per contact; "
-               "only the 3 of tangential history (and 3 more with rolling_friction epsd2) are supported "
-               "(no cohesion or computeElasticPotential with history)", id, pg->dnum_pair());
+               "only the 3 of tangential history (and 3 more with rolling_friction epsd2 or epsd) are "
+               "supported (no cohesion or computeElasticPotential with history)", id, pg->dnum_pair());
   shear_offset_ = 0;
   roll_offset_ = rolling ? 3 : -1;
 
@@ -186,10 +216,9 @@ void ComputeEnergyBudget::init()
     // the walls roll as the spheres do, or the rolling energy is not the
     // stored one; a primitive wall keeps its history in property/atom
     // history_<wall ID>, same layout as the pair's
-    if (w->contact_match("rolling_friction", "epsd2") != rolling)
-      style_fail(lmp, "Compute energy/budget %s: walls: fix '%s' %s rolling_friction epsd2 and the pair style "
-                 "%s: give the walls the pair's contact model", id, wall_ids_[k], rolling ? "lacks" : "has",
-                 rolling ? "has it" : "does not");
+    if (EnergyBudget::rolling_model_of(w) != roll_model_)
+      style_fail(lmp, "Compute energy/budget %s: walls: the rolling friction of fix '%s' is not the pair "
+                 "style's: give the walls the pair's contact model", id, wall_ids_[k]);
     FixPropertyAtom *hist = NULL;
     if (rolling) {
       const std::string hname = std::string("history_") + wall_ids_[k];
@@ -239,8 +268,10 @@ void ComputeEnergyBudget::sum_contacts(double *e)
       et += EnergyBudget::tangential_energy(kt_[ti][tj], &h[dnum * jj + shear_offset_]);
       if (roll_offset_ >= 0) {
         const double reff = radius[i] * radius[j] / radsum;
-        er += EnergyBudget::rolling_energy(EnergyBudget::rolling_stiffness(kt_[ti][tj], reff),
-                                           &h[dnum * jj + roll_offset_]);
+        const double mur = mu_r_ ? mu_r_[ti][tj] : 0.0;
+        er += EnergyBudget::rolling_energy(
+            EnergyBudget::rolling_stiffness(roll_model_, kn_[ti][tj], kt_[ti][tj], mur, reff),
+            &h[dnum * jj + roll_offset_]);
       }
     }
   }
@@ -278,7 +309,9 @@ void ComputeEnergyBudget::sum_walls(double *e)
       en += a;
       et += b;
       if (hist) {
-        const double kr = EnergyBudget::rolling_stiffness(kt_[type[i] - 1][wt], radius[i]);
+        const int ti = type[i] - 1;
+        const double kr = EnergyBudget::rolling_stiffness(roll_model_, kn_[ti][wt], kt_[ti][wt],
+                                                          mu_r_ ? mu_r_[ti][wt] : 0.0, radius[i]);
         er += EnergyBudget::rolling_energy(kr, &hist[i][roll_offset_]);
       }
     }

@@ -59,17 +59,32 @@ inline void wall_energy(const double *f, const double *n, double kn, double kt, 
   et = 0.5 * (ft2 > 0.0 ? ft2 : 0.0) / kt;
 }
 
-// Rolling friction epsd2 (LIGGGHTS 3.8): the rolling torque M is a spring
-// of stiffness kr = kt R^2 (R = r_i r_j / (r_i + r_j), or the sphere's
-// radius on a wall), held below mu_roll R |Fn| and kept in the contact
-// history. Its elastic energy:
-inline double rolling_stiffness(double kt, double reff)
+// Rolling friction (LIGGGHTS 3.8, epsd2 and epsd): the rolling torque M is a
+// spring, kept in the contact history, of stiffness
+//   epsd2: kr = kt R^2,   epsd: kr = 2.25 kn mu_r^2 R^2
+// (R = r_i r_j / (r_i + r_j), or the sphere's radius on a wall), held below
+// mu_r R |Fn|. Its elastic energy is |M|^2 / (2 kr). (epsd also has a
+// rolling dashpot; with its coefficient 0 the torque applied is M.)
+enum Rolling { ROLLING_NONE, ROLLING_EPSD2, ROLLING_EPSD };
+inline double rolling_stiffness(int model, double kn, double kt, double mu_r, double reff)
 {
-  return kt * reff * reff;
+  return (model == ROLLING_EPSD ? 2.25 * kn * mu_r * mu_r : kt) * reff * reff;
 }
 inline double rolling_energy(double kr, const double *m)
 {
-  return 0.5 * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / kr;
+  return kr > 0.0 ? 0.5 * (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / kr : 0.0;
+}
+
+// Which of these a pair style or wall uses (contact_match), -1 for another
+// rolling model. "off" first: a name the library does not know matches
+// the id of "off".
+template <class T>
+int rolling_model_of(T *c)
+{
+  if (c->contact_match("rolling_friction", "off")) return ROLLING_NONE;
+  if (c->contact_match("rolling_friction", "epsd2")) return ROLLING_EPSD2;
+  if (c->contact_match("rolling_friction", "epsd")) return ROLLING_EPSD;
+  return -1;
 }
 
 // Kinetic energy of a solid sphere: translational and rotational
@@ -92,6 +107,12 @@ inline bool counts_here(bool j_is_ghost, int tag_i, int tag_j)
 
 }  // namespace EnergyBudget
 
+// The rolling model of the pair style for a style that reads its torques
+// (compute energy/budget, fix rolling/work): refuses other models, and epsd
+// with a nonzero rolling dashpot (its torque is not the one kept). Sets
+// mu_r for epsd. `who` names the style and ID in the messages.
+int check_rolling_model(class LAMMPS *lmp, const char *who, double const *const **mu_r);
+
 class ComputeEnergyBudget : public Compute {
  public:
   ComputeEnergyBudget(class LAMMPS *, int &iarg, int, char **);
@@ -113,6 +134,8 @@ class ComputeEnergyBudget : public Compute {
   class PairGran *pair_;
   int shear_offset_;                     // first of the 3 shear history values
   int roll_offset_;                      // first of the 3 rolling torque values, -1: no rolling
+  int roll_model_;                       // EnergyBudget::Rolling
+  double const *const *mu_r_;            // coefficientRollingFriction[itype-1][jtype-1] (epsd)
   int roll_index_;                       // index of E_ROLL in vector
   std::vector<class FixPropertyAtom *> wall_hist_;  // per wall: its contact history (rolling only)
   double const *const *kn_;              // kn[itype-1][jtype-1]

@@ -80,11 +80,13 @@ void FixRollingWork::init()
   // one force computation per step: the torque of the step is the one kept
   if (strcmp(update->integrate_style, "verlet") != 0)
     style_fail(lmp, "Fix rolling/work %s: needs run_style verlet (got %s)", id, update->integrate_style);
+  const std::string who = std::string("Fix rolling/work ") + id;
+  double const *const *mu_r = NULL;
+  const int model = check_rolling_model(lmp, who.c_str(), &mu_r);
   PairGranProxy *pg = dynamic_cast<PairGranProxy *>(force->pair_match("gran", 0));
-  if (!pg || !pg->contact_match("rolling_friction", "epsd2") || !pg->contact_match("tangential", "history") ||
-      pg->dnum_pair() != 6)
+  if (model == EnergyBudget::ROLLING_NONE || !pg->contact_match("tangential", "history") || pg->dnum_pair() != 6)
     style_fail(lmp, "Fix rolling/work %s: needs pair_style gran ... tangential history rolling_friction epsd2 "
-               "and nothing else with contact history (the torque is read from it)", id);
+               "(or epsd) and nothing else with contact history (the torque is read from it)", id);
   pair_ = pg;
   wall_hist_.clear();
   for (size_t k = 0; k < wall_ids_.size(); k++) {
@@ -92,9 +94,9 @@ void FixRollingWork::init()
     FixWallGran *w = ifix < 0 ? NULL : dynamic_cast<FixWallGran *>(modify->fix[ifix]);
     if (!w)
       style_fail(lmp, "Fix rolling/work %s: walls: '%s' is not the ID of a fix wall/gran", id, wall_ids_[k]);
-    if (w->is_mesh_wall() || !w->contact_match("rolling_friction", "epsd2") || w->dnum() != 6)
-      style_fail(lmp, "Fix rolling/work %s: walls: fix '%s' must be a primitive wall with model ... tangential "
-                 "history rolling_friction epsd2", id, wall_ids_[k]);
+    if (w->is_mesh_wall() || EnergyBudget::rolling_model_of(w) != model || w->dnum() != 6)
+      style_fail(lmp, "Fix rolling/work %s: walls: fix '%s' must be a primitive wall with the pair style's "
+                 "model (... tangential history rolling_friction epsd2 or epsd)", id, wall_ids_[k]);
     // a primitive wall keeps one contact per sphere in this property/atom
     const std::string hname = std::string("history_") + wall_ids_[k];
     Fix *h = modify->find_fix_property(hname.c_str(), "property/atom", "vector", 0, 0, style, false);

@@ -51,6 +51,18 @@ class ParameterError(ValueError):
     pass
 
 
+# A range whose alternatives are all words ({epsd2|epsd}) makes a parameter
+# a choice of names: its value is the word itself, not a number.
+_WORD = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
+
+
+def choices(spec):
+    """The names a choice parameter allows, or None for a numeric range."""
+    alts = spec.split("|") if spec else []
+    words = alts and all(_WORD.match(a) and a not in ("prime", "int") for a in alts)
+    return alts if words else None
+
+
 def read_defaults(path=DEFAULTS):
     """{name: {default, group, range, unit, description}} in file order."""
     params = {}
@@ -70,8 +82,9 @@ def read_defaults(path=DEFAULTS):
         name = m.group("name")
         if name in params:
             raise ParameterError(f"{path}:{lineno}: parameter '{name}' defined twice")
+        spec = r.group(1) if r else ""
         params[name] = {
-            "default": float(m.group("value")),
+            "default": m.group("value") if choices(spec) else float(m.group("value")),
             "default_text": m.group("value"),
             "group": g.group(1) if g else "",
             "range": r.group(1) if r else "",
@@ -149,6 +162,8 @@ def range_text(spec):
                 f"that fit a C int, and the size classes use the next prime above it)")
     if spec == "0|1":
         return "0 (off) or 1 (on)"
+    if choices(spec):
+        return "one of " + ", ".join(choices(spec))
     alts = []
     for alt in spec.split("|"):
         terms = alt.split()
@@ -171,6 +186,10 @@ def _check_range(name, value, spec):
     The legacy forms '0..1', '0|1' and 'int>=1' are spelled the same way."""
     if not spec:
         return None
+    if choices(spec):
+        return None if value in choices(spec) else range_text(spec)
+    if isinstance(value, str):
+        return range_text(spec)
     spec = spec.replace("int>=1", "int >=1")
     if spec == "prime":
         ok = SEED_MIN <= value <= SEED_MAX and is_prime(value)
@@ -250,6 +269,15 @@ def parse_assignments(args, params=None, presets=None):
                 errors.append(f"argument '{arg}': unknown name '{name}'{hint}; allowed names: "
                               + " ".join(sorted(allowed)))
             continue
+        if choices(allowed[name]["range"]):
+            problem = _check_range(name, text.strip(), allowed[name]["range"])
+            if problem:
+                errors.append(f"argument '{arg}': {name} must be {problem}")
+            elif name in out:
+                errors.append(f"argument '{arg}': {name} given twice")
+            else:
+                out[name] = (text.strip(), text.strip())
+            continue
         try:
             value = float(text)
         except ValueError:
@@ -287,7 +315,7 @@ def case_parameters(assignments, params=None):
     for name, p in params.items():
         problem = _check_range(name, values[name], p["range"])
         if problem:
-            raise ParameterError(f"default of {name} ({values[name]:g}) must be {problem}")
+            raise ParameterError(f"default of {name} ({values[name]}) must be {problem}")
     if values["r_min"] >= values["r_max"]:
         raise ParameterError(f"r_min ({values['r_min']:g}) must be below r_max ({values['r_max']:g})")
     return values
@@ -391,7 +419,9 @@ def check_together(values, assignments, command="drop", environ=None):
 
 
 def deck_value(v):
-    """A float as text LIGGGHTS reads back exactly."""
+    """A float as text LIGGGHTS reads back exactly (a choice's name as it is)."""
+    if isinstance(v, str):
+        return v
     if v == int(v) and abs(v) < 1e15:
         return str(int(v))
     return repr(v)

@@ -73,6 +73,8 @@ def non_default(parameters):
             continue
         if k in d and isinstance(v, (int, float)) and not isinstance(v, bool) and float(v) == d[k]["default"]:
             continue
+        if k in d and isinstance(v, str) and v == d[k]["default"]:
+            continue
         out[k] = v
     return out
 

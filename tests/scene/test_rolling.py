@@ -22,7 +22,14 @@ from conftest import LMP, REPO, TINY_BED, TINY_DROP, read_table, run_case
 REFERENCE = REPO / "tests" / "scene" / "reference" / "tiny_drop_timeseries.txt"
 SPIN = REPO / "tests" / "scene" / "decks" / "rolling_spin.lmp"
 # kt per type pair of the spin deck (1 spheres, 2 slab) and its rolling coefficient
+KN = {(1, 1): 5e6, (1, 2): 8e6}
 KT = {(1, 1): 2.5e6, (1, 2): 4.5e6}
+MU_ROLL = 0.2
+
+
+def _kr(model, pair, reff):
+    """Rolling stiffness of LIGGGHTS' epsd2 (kt R^2) and epsd (2.25 kn mu_r^2 R^2)."""
+    return (KT[pair] if model == "epsd2" else 2.25 * KN[pair] * MU_ROLL ** 2) * reff * reff
 # its spheres: radius, initial angular velocity (density 2650 kg/m^3)
 SPHERES = [(0.05, (12.0, -4.0, 1.0)), (0.03, (-6.0, 9.0, -2.0))]
 
@@ -66,27 +73,27 @@ def test_mu_roll_zero_is_the_seeds_model(tiny):
     assert tiny.meta["parameters"]["mu_roll"] == 0
 
 
-def _spin(out, dt, mu_roll=0.2, t_end=0.4):
+def _spin(out, dt, mu_roll=MU_ROLL, t_end=0.4, model="epsd2"):
     out.mkdir(parents=True, exist_ok=True)
     n = int(round(t_end / dt))
     deck = SPIN.read_text().replace("timestep 2e-5", f"timestep {dt!r}")
     (out / "spin.lmp").write_text(deck)
     p = subprocess.run([str(LMP), "-in", "spin.lmp", "-var", "out", ".", "-var", "nsteps", str(n),
-                        "-var", "every", str(n // 40), "-var", "mu_roll", str(mu_roll), "-log", "none",
+                        "-var", "every", str(n // 40), "-var", "mu_roll", str(mu_roll), "-var", "model", model, "-log", "none",
                         "-echo", "none"], cwd=out, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     e = np.loadtxt(out / "energy.txt")
     return e, n // 40
 
 
-def _dumped_rolling_energy(out, step):
-    """Rolling spring energy from the dumped contact histories: sum |M|^2 / (2 kt R^2)."""
+def _dumped_rolling_energy(out, step, model):
+    """Rolling spring energy from the dumped contact histories: sum |M|^2 / (2 kr)."""
     atoms = {}
     lines = (out / f"atoms.{step}.txt").read_text().splitlines()
     for l in lines[lines.index(next(x for x in lines if x.startswith("ITEM: ATOMS"))) + 1:]:
         f = l.split()
         atoms[int(f[0])] = (float(f[1]), np.array([float(x) for x in f[2:5]]))
-    wall = sum(m @ m / (2 * KT[(1, 2)] * r * r) for r, m in atoms.values())
+    wall = sum(m @ m / (2 * _kr(model, (1, 2), r)) for r, m in atoms.values())
     lines = (out / f"pairs.{step}.txt").read_text().splitlines()
     pair = 0.0
     for l in lines[lines.index(next(x for x in lines if x.startswith("ITEM: ENTRIES"))) + 1:]:
@@ -94,17 +101,18 @@ def _dumped_rolling_energy(out, step):
         i, j = int(float(f[0])), int(float(f[1]))
         m = np.array([float(x) for x in f[6:9]])        # history: 3 shear values, then the rolling torque
         ri, rj = atoms[i][0], atoms[j][0]
-        pair += m @ m / (2 * KT[(1, 1)] * (ri * rj / (ri + rj)) ** 2)
+        pair += m @ m / (2 * _kr(model, (1, 1), ri * rj / (ri + rj)))
     return pair, wall
 
 
-def test_spinning_spheres_close_the_budget(tmp_path):
+@pytest.mark.parametrize("model", ["epsd2", "epsd"])
+def test_spinning_spheres_close_the_budget(tmp_path, model):
     """Two spheres stacked on the slab, spinning, no sliding friction: the
     rolling torques stop the spin about horizontal axes; kinetic + potential
     + normal springs + (rolling work - rolling spring energy) stays what it
     was, to first order in dt (the error halves with the step), and the
-    compute's rolling springs are the dumped histories' |M|^2 / (2 kt R^2)."""
-    e, every = _spin(tmp_path / "a", 2e-5)
+    compute's rolling springs are the dumped histories' |M|^2 / (2 kr)."""
+    e, every = _spin(tmp_path / "a", 2e-5, model=model)
     cols = "step e_n e_wall ke_t ke_r pe e_roll e_wall_roll w_roll w_wall_roll e_cons".split()
     c = {k: e[:, i] for i, k in enumerate(cols)}
     exchanged = c["w_roll"][-1] + c["w_wall_roll"][-1]
@@ -119,11 +127,11 @@ def test_spinning_spheres_close_the_budget(tmp_path):
     # the compute against the dumps, at steps where both springs are loaded
     for k in (1, 5, 10):
         step = int(c["step"][k])
-        pair, wall = _dumped_rolling_energy(tmp_path / "a", step)
+        pair, wall = _dumped_rolling_energy(tmp_path / "a", step, model)
         assert pair > 0 and wall > 0
         assert c["e_roll"][k] == pytest.approx(pair, rel=1e-9)
         assert c["e_wall_roll"][k] == pytest.approx(wall, rel=1e-9)
-    e2, _ = _spin(tmp_path / "b", 1e-5)
+    e2, _ = _spin(tmp_path / "b", 1e-5, model=model)
     drift2 = abs(e2[-1, -1] - e2[0, -1])
     assert 0.4 < drift2 / drift < 0.6                      # first order: half the step, half the error
 
@@ -202,7 +210,11 @@ fix integ all nve/sphere
      "compute eb all energy/budget walls wz\nthermo_style custom step c_eb",
      ["energy/budget eb", "'wz'", "pair's contact model"]),
     ("pair_style gran model hooke/stiffness tangential history rolling_friction cdt\npair_coeff * *\n"
-     "compute eb all energy/budget\nthermo_style custom step c_eb", ["energy/budget eb", "epsd2"]),
+     "compute eb all energy/budget\nthermo_style custom step c_eb", ["energy/budget eb", "epsd2 or epsd"]),
+    ("fix m_rv all property/global coefficientRollingViscousDamping peratomtypepair 2 0 0.3 0.3 0\n"
+     "pair_style gran model hooke/stiffness tangential history rolling_friction epsd\npair_coeff * *\n"
+     "fix rw all rolling/work", ["rolling/work rw", "coefficientRollingViscousDamping 0.3", "types 1-2",
+                                 "only 0"]),
 ])
 def test_bad_input_is_refused(tmp_path, body, words):
     msg = _deck_error(tmp_path, body)

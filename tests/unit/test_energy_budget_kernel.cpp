@@ -66,8 +66,10 @@ TEST(EnergyBudget, RollingSpringOfEpsd2)
 {
   // kr = kt R^2: kt = 2.5e6 N/m, R = 0.025 m -> 1562.5 N m/rad; a torque of
   // 0.0625 N m (= kr x 4e-5 rad) stores M^2 / (2 kr) = 1.25e-6 J
-  const double kr = EB::rolling_stiffness(2.5e6, 0.025);
+  const double kr = EB::rolling_stiffness(EB::ROLLING_EPSD2, 5e6, 2.5e6, 0.2, 0.025);
   EXPECT_DOUBLE_EQ(kr, 1562.5);
+  // epsd: 2.25 kn mu_r^2 R^2 = 2.25 x 5e6 x 0.04 x 6.25e-4 = 281.25
+  EXPECT_DOUBLE_EQ(EB::rolling_stiffness(EB::ROLLING_EPSD, 5e6, 2.5e6, 0.2, 0.025), 281.25);
   const double m[3] = {0.0375, -0.05, 0.0};           // |M| = 0.0625
   EXPECT_NEAR(EB::rolling_energy(kr, m), 0.0625 * 0.0625 / 3125.0, 1e-18);
   // which is the work of winding the spring up from 0: integral of kr theta dtheta
