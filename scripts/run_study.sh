@@ -9,7 +9,8 @@ usage: scripts/run_study.sh OUTDIR [-j JOBS] [--np RANKS] [--quiet] [SWEEP ...]
        scripts/run_study.sh --help
 
 Runs every shipped sweep of inputs/sweeps/ (validation, stiffness,
-friction, damping, repeatability), each with scripts/sweep.sh into
+friction, friction_rebuilt, damping, repeatability, rolling), each with
+scripts/sweep.sh into
 OUTDIR/<sweep>/, then writes a report of each (scripts/rockshed-post report).
 
   SWEEP        names of inputs/sweeps/*.txt to run (default: all of them)

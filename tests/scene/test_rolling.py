@@ -222,10 +222,17 @@ def test_bad_input_is_refused(tmp_path, body, words):
         assert w in msg, msg
 
 
-def test_mu_roll_range():
-    """run_case.sh refuses mu_roll outside [0, 1] before anything runs."""
-    for bad in ("-0.1", "1.5", "x"):
-        p = subprocess.run([str(REPO / "scripts" / "run_case.sh"), "/tmp/never-made", f"mu_roll={bad}"],
+def test_mu_roll_and_rolling_model_ranges(tmp_path):
+    """run_case.sh refuses mu_roll outside [0, 1] and a rolling model it does
+    not offer before anything runs, naming the argument and what is allowed."""
+    out = tmp_path / "never-made"
+    for arg, words in (("mu_roll=-0.1", ["mu_roll", "[0, 1]"]), ("mu_roll=1.5", ["mu_roll", "[0, 1]"]),
+                       ("mu_roll=x", ["'x' is not a number"]),
+                       ("rolling_model=cdt", ["'rolling_model=cdt'", "one of epsd2, epsd"]),
+                       ("rolling_model=0", ["one of epsd2, epsd"])):
+        p = subprocess.run([str(REPO / "scripts" / "run_case.sh"), str(out), arg],
                            capture_output=True, text=True, timeout=60)
-        assert p.returncode == 2 and "mu_roll" in p.stderr and "[0, 1]" in p.stderr, p.stderr
-        assert not Path("/tmp/never-made").exists()
+        assert p.returncode == 2, p.stderr
+        for w in words:
+            assert w in p.stderr, p.stderr
+        assert not out.exists()
