@@ -13,7 +13,7 @@
      7 gravitational potential energy of group-ID, sum m g z
      then 5, 6 and 7 for each group of `groups`, in that order;
      last: the rolling springs between spheres, then of the walls
-     (rolling_friction epsd2; 0 without rolling friction).
+     (rolling_friction epsd2 or epsd; 0 without rolling friction).
    Global scalar: the sum of 1 to 7 and of the two rolling springs.
 ------------------------------------------------------------------------- */
 

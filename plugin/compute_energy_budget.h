@@ -4,7 +4,7 @@
    and tangential history: kinetic energy (translational, rotational) and
    gravitational potential energy per group, and the elastic energy of the
    normal and tangential springs between spheres and of the wall springs,
-   and, with rolling_friction epsd2, of the rolling springs.
+   and, with rolling_friction epsd2 or epsd, of the rolling springs.
 
    The sphere-sphere springs are read where the pair style keeps them: the
    overlap from the positions, the tangential spring elongation from the

@@ -2,11 +2,11 @@
    fix rolling/work: the work of the rolling-friction torques, summed every
    step, so that an energy budget books rolling resistance as a term of its
    own instead of leaving it in the friction residual. For LIGGGHTS 3.8
-   with rolling_friction epsd2 (the torque is read from the contact history,
-   where the model keeps the torque it applied).
+   with rolling_friction epsd2 or epsd (the torque is read from the contact
+   history, where the model keeps the torque it applied).
 
    Drop-in compatible with an upstream source build (copy both files,
-   compute_energy_budget.h and style_error.h into LIGGGHTS' src/). Manual
+   compute_energy_budget.{h,cpp} and style_error.h into LIGGGHTS' src/). Manual
    page: docs/fix_rolling_work.md.
 ------------------------------------------------------------------------- */
 
@@ -70,9 +70,10 @@ E: Fix rolling/work: unknown keyword / walls needs at least one fix ID
 
 Syntax: fix ID group rolling/work [walls W1 W2 ...].
 
-E: Fix rolling/work: needs pair_style gran with rolling_friction epsd2
+E: Fix rolling/work: needs pair_style gran with rolling_friction epsd2 or epsd
 
-Only epsd2 keeps the applied torque in the contact history.
+Only these keep the applied torque in the contact history (epsd with its
+rolling dashpot coefficient 0).
 
-E: Fix rolling/work: walls: no fix / not wall/gran / mesh wall / no rolling_friction epsd2
+E: Fix rolling/work: walls: no fix / not wall/gran / mesh wall / another rolling model
 */
