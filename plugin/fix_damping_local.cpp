@@ -3,27 +3,31 @@
    Manual page: docs/fix_damping_local.md
 
    Where it acts in a time step (see Verlet::run):
-     initial_integrate  v(t) -> v(t+dt/2), x(t) -> x(t+dt)
+     initial_integrate    v(t) -> v(t+dt/2), x(t) -> x(t+dt)
      force_clear, pair forces, post_force (gravity, walls, ... in input order)
      pre_final_integrate  <- damps: F is complete whatever the order of the
                              fixes, and v is the half-step velocity v(t+dt/2)
-     final_integrate    v(t+dt/2) -> v(t+dt)
-     end_of_step        <- books the work, with the on-step velocity v(t+dt)
+     final_integrate      v(t+dt/2) -> v(t+dt)
+     end_of_step          <- books the work, with the on-step velocity v(t+dt)
    The damped force stays in atom->f and so also drives the first half of the
    next step, exactly as in PFC's central-difference scheme. After a setup
    (every `run`) the forces are computed anew, so they are damped once more in
    pre_initial_integrate, after every fix has finished its setup.
 
-   Invariants:
-   - state_[FD], state_[MD] hold the damping force and moment of the last
-     point; -sign() of them is the sign of the half-step velocity they were
-     made with (0 included), which a continued run must use again.
-   - state_[WF], state_[WM] hold the work of the damping on the atom: during
-     a run including the half step after the last point (pending_in_work_),
-     between runs and in restart files without it.
-   - state_[SNAP] holds x, v, omega at the end of the last run (NaN: none) and
-     the type; a run continues an atom's kept signs only if its state and the
-     step counter are unchanged since then.
+   Invariants of the per-atom state. It is owned here, through the grow/
+   exchange/restart callbacks, so that it follows the atoms and so that
+   copy_arrays sees a deleted atom (whatever fix deletes it, and when):
+   - FD, MD: the damping force and moment of the last point; -sign() of them
+     is the sign of the half-step velocity they were made with (0 included),
+     which a continued run must use again.
+   - WF, WM: the work of the damping on the atom, per component (so that one
+     flat loop books it): during a run including the half step after the last
+     point (pending_in_work_), between runs and in restart files without it.
+   - SNAP: x, v, omega at the end of the last run that made steps (NaN: none),
+     and the type: copy_arrays books a deleted atom's work under it, since
+     LIGGGHTS has already overwritten the atom's own type there. A run keeps
+     an atom's signs only if x, v, omega and the step counter are unchanged
+     since the snapshot: the only way to see an edit between runs.
 ------------------------------------------------------------------------- */
 
 #include "fix_damping_local.h"
@@ -37,7 +41,6 @@
 #include "atom.h"
 #include "comm.h"
 #include "domain.h"
-#include "error.h"
 #include "force.h"
 #include "group.h"
 #include "memory.h"
@@ -50,24 +53,16 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 namespace {
-
-// Moment of inertia prefactors, as in fix nve/sphere.
-const double INERTIA_SPHERE = 0.4;
-const double INERTIA_DISC = 0.5;
-
-// The per-atom arrays, their widths and where each starts in a packed row.
-enum { FD, MD, WF, WM, SNAP };
-const int WIDTH[] = {3, 3, 3, 3, 10};
-const int OFFSET[] = {0, 3, 6, 9, 12};
-const int NPER = 22;
-const int SNAP_TYPE = 9;   // SNAP: x 0-2, v 3-5, omega 6-8, type 9
-
+const int WIDTH[] = {3, 3, 3, 3, 10};  // per atom, FD MD WF WM SNAP
+const int NPER = 22;                    // their sum: one row of exchange and restart
+const int ROW_WF = 6, ROW_WM = 9, ROW_SNAP = 12, SNAP_TYPE = 9;  // SNAP: x v omega type
 }  // namespace
 
 /* ----------------------------------------------------------------------
-   Kernels. restrict is what lets GCC vectorise them without run-time alias
-   checks; on x86-64 GCC also builds AVX2 variants of the two that run every
-   step, picked at load time where the processor has them (docs/benchmarks.md).
+   Kernels. restrict lets GCC vectorise them without run-time alias checks;
+   on x86-64 GCC also builds AVX2 variants of the two that run every step,
+   picked at load time where the processor has them (docs/benchmarks.md).
+   Both variants do the same operations per component: the same results.
 ------------------------------------------------------------------------- */
 
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && __GNUC__ >= 6 && \
@@ -92,8 +87,7 @@ void DampingLocal::damp_setup(int n, const double *coef, const double *keep, con
                               double *f, double *fd_last)
 {
   for (int j = 0; j < n; j++) {
-    const double s = keep[j] != 0.0 ? -sign(fd_last[j]) : sign(v[j]);
-    const double fd = force(coef[j], f[j], s);
+    const double fd = force(coef[j], f[j], keep[j] != 0.0 ? -sign(fd_last[j]) : sign(v[j]));
     f[j] += fd;
     fd_last[j] = fd;
   }
@@ -109,63 +103,41 @@ void DampingLocal::add_work(int n, double dt, const double *__restrict fd,
 /* ---------------------------------------------------------------------- */
 
 FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg) :
-  Fix(lmp, narg, arg),
-  ntypes_(atom->ntypes),
-  coef_valid_(false),
-  setup_pending_(false),
-  pending_in_work_(false),
-  snap_step_(-1),
-  exported_(-1),
-  sums_valid_(false)
+  Fix(lmp, narg, arg), ntypes_(atom->ntypes), setup_pending_(false), pending_in_work_(false),
+  snap_step_(-1), exported_(-1), sums_valid_(false)
 {
   for (int k = 0; k < NARRAY; k++) state_[k] = NULL;
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     style_fail(lmp, "Fix damping/local requires atom attributes radius, rmass, omega and torque: "
                "use atom_style sphere (or granular); the current atom_style has no angular "
                "velocity or torque to damp");
-
+  // syntax: a_1 ... a_N [rotation b_1 ... b_N], N = number of atom types
   alpha_.assign(ntypes_ + 1, 0.0);
   beta_.assign(ntypes_ + 1, 0.0);
+  const int iarg = parse_list(narg, arg, 3, "force", alpha_);
+  if (iarg == narg)
+    beta_ = alpha_;  // default: moments are damped like forces
+  else
+    parse_list(narg, arg, iarg + 1, "rotation", beta_);
   gone_.assign(2 * (ntypes_ + 1), 0.0);
-  sums_.assign(ntypes_ + 3, 0.0);
-  parse_coefficients(narg - 3, &arg[3]);
 
-  scalar_flag = 1;
-  vector_flag = 1;
+  scalar_flag = vector_flag = 1;
   size_vector = ntypes_ + 2;
   global_freq = 1;
-  extscalar = 1;
-  extvector = 1;
-  restart_global = 1;
-  restart_peratom = 1;
+  extscalar = extvector = 1;
+  restart_global = restart_peratom = 1;
   create_attribute = 1;
-
   grow_arrays(atom->nmax);
   atom->add_callback(0);
   atom->add_callback(1);
   for (int i = 0; i < atom->nlocal; i++) set_arrays(i);
 }
 
-/* ---------------------------------------------------------------------- */
-
 FixDampingLocal::~FixDampingLocal()
 {
   atom->delete_callback(id, 0);
   atom->delete_callback(id, 1);
   for (int k = 0; k < NARRAY; k++) memory->destroy(state_[k]);
-}
-
-/* ----------------------------------------------------------------------
-   syntax: a_1 ... a_N [rotation b_1 ... b_N], N = number of atom types
-------------------------------------------------------------------------- */
-
-void FixDampingLocal::parse_coefficients(int narg, char **arg)
-{
-  const int iarg = parse_list(narg, arg, 0, "force", alpha_);
-  if (iarg == narg)
-    beta_ = alpha_;   // default: moments are damped like forces
-  else
-    parse_list(narg, arg, iarg + 1, "rotation", beta_);
 }
 
 /* ----------------------------------------------------------------------
@@ -179,20 +151,18 @@ int FixDampingLocal::parse_list(int narg, char **arg, int iarg, const char *what
   const bool forces = strcmp(what, "force") == 0;
   int n = 0;
   for (; iarg < narg && strcmp(arg[iarg], "rotation") != 0; iarg++) {
-    if (n == ntypes_)
+    if (n++ == ntypes_)
       style_fail(lmp, "Fix damping/local %s: unexpected argument '%s' after the %d %s "
                  "coefficients (one per atom type)%s", id, arg[iarg], ntypes_, what,
                  forces ? "; the only keyword is 'rotation'" : "");
-    n++;
     char *end = NULL;
-    const double value = strtod(arg[iarg], &end);
+    coef[n] = strtod(arg[iarg], &end);
     if (end == arg[iarg] || *end != '\0')
       style_fail(lmp, "Fix damping/local %s: %s coefficient for atom type %d is '%s', which is "
                  "not a number (allowed range [0, 1])", id, what, n, arg[iarg]);
-    if (!(value >= 0.0 && value <= 1.0))
+    if (!(coef[n] >= 0.0 && coef[n] <= 1.0))
       style_fail(lmp, "Fix damping/local %s: %s coefficient for atom type %d is %s, outside the "
                  "allowed range [0, 1]", id, what, n, arg[iarg]);
-    coef[n] = value;
   }
   if (!forces && iarg < narg)
     style_fail(lmp, "Fix damping/local %s: keyword 'rotation' given twice", id);
@@ -203,99 +173,65 @@ int FixDampingLocal::parse_list(int narg, char **arg, int iarg, const char *what
   return iarg;
 }
 
-/* ---------------------------------------------------------------------- */
-
 int FixDampingLocal::setmask()
 {
   return PRE_INITIAL_INTEGRATE | PRE_FINAL_INTEGRATE | END_OF_STEP | POST_RUN;
 }
 
-/* ---------------------------------------------------------------------- */
+// Atoms of this fix's group, over all ranks, in (in) or outside (!in) groupbits.
+int FixDampingLocal::count(int groupbits, bool in)
+{
+  int mine = 0, all = 0;
+  for (int i = 0; i < atom->nlocal; i++)
+    if ((atom->mask[i] & groupbit) && ((atom->mask[i] & groupbits) != 0) == in) mine++;
+  MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_SUM, world);
+  return all;
+}
+
+/* ----------------------------------------------------------------------
+   The damping and its energy are those of velocity Verlet (fix nve/sphere)
+   moving the atoms sphere by sphere: a rigid body or a multisphere clump
+   would be damped sphere by sphere, unlike PFC's clumps, which are damped
+   as bodies. Two damping/local fixes on one atom would damp it twice, each
+   the force the other has already damped.
+------------------------------------------------------------------------- */
 
 void FixDampingLocal::init()
 {
   if (strstr(update->integrate_style, "respa"))
     style_fail(lmp, "Fix damping/local does not support run_style respa");
-  check_integrators();
-  check_overlaps();
-
-  const int me = modify->find_fix(id);
-  if (comm->me != 0) return;
-  for (int i = me + 1; i < modify->nfix; i++) {
-    // Other damping/local fixes act on other atoms (check_overlaps).
-    if (!(modify->fmask[i] & PRE_FINAL_INTEGRATE) ||
-        strcmp(modify->fix[i]->style, style) == 0) continue;
-    char msg[512];
-    snprintf(msg, sizeof(msg),
-             "Fix damping/local %s: fix %s (%s) acts at pre_final_integrate after it; forces "
-             "it adds there are not damped. Define fix damping/local after it.",
-             id, modify->fix[i]->id, modify->fix[i]->style);
-    error->warning(FLERR, msg);
-  }
-}
-
-/* ----------------------------------------------------------------------
-   The damping assumes that velocity Verlet (fix nve/sphere) moves the atoms
-   sphere by sphere: the energy it books is that scheme's, and a rigid body
-   or a multisphere clump would be damped sphere by sphere, unlike PFC's
-   clumps, which are damped as bodies.
-------------------------------------------------------------------------- */
-
-void FixDampingLocal::check_integrators()
-{
-  const int *mask = atom->mask;
-  const int nlocal = atom->nlocal;
-  int nve = 0;
+  int nve = 0, n;
   for (int k = 0; k < modify->nfix; k++) {
     Fix *fix = modify->fix[k];
-    const bool rigid = strstr(fix->style, "rigid") || strstr(fix->style, "multisphere");
-    if (!fix->time_integrate && !rigid) continue;
-    if (strcmp(fix->style, "nve/sphere") == 0) {
+    if (strcmp(fix->style, "nve/sphere") == 0)
       nve |= fix->groupbit;
-      continue;
-    }
-    int mine = 0, all = 0;
-    for (int i = 0; i < nlocal; i++)
-      if ((mask[i] & groupbit) && (mask[i] & fix->groupbit)) mine++;
-    MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_SUM, world);
-    if (all > 0)
+    else if ((fix->time_integrate || strstr(fix->style, "rigid") ||
+              strstr(fix->style, "multisphere")) && (n = count(fix->groupbit, true)) > 0)
       style_fail(lmp, "Fix damping/local %s: %d atoms of group %s are also integrated by fix %s "
                  "(%s); only atoms moved by fix nve/sphere can be damped (rigid bodies and "
                  "multisphere clumps would be damped sphere by sphere): leave them out of the "
-                 "group", id, all, group->names[igroup], fix->id, fix->style);
+                 "group", id, n, group->names[igroup], fix->id, fix->style);
   }
-  int mine = 0, all = 0;
-  for (int i = 0; i < nlocal; i++)
-    if ((mask[i] & groupbit) && !(mask[i] & nve)) mine++;
-  MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_SUM, world);
-  if (all > 0)
+  if ((n = count(nve, false)) > 0)
     style_fail(lmp, "Fix damping/local %s: %d atoms of group %s are not integrated by fix "
                "nve/sphere; the damping needs the atoms it acts on to be moved by fix "
-               "nve/sphere: define one for them, or leave them out of the group", id, all,
+               "nve/sphere: define one for them, or leave them out of the group", id, n,
                group->names[igroup]);
-}
 
-/* ----------------------------------------------------------------------
-   Two damping/local fixes on one atom would damp it twice, each with the
-   force the other has already damped.
-------------------------------------------------------------------------- */
-
-void FixDampingLocal::check_overlaps()
-{
-  const int *mask = atom->mask;
   const int me = modify->find_fix(id);
-  for (int k = 0; k < me; k++) {
-    Fix *other = modify->fix[k];
-    if (strcmp(other->style, style) != 0) continue;
-    int mine = 0, all = 0;
-    for (int i = 0; i < atom->nlocal; i++)
-      if ((mask[i] & groupbit) && (mask[i] & other->groupbit)) mine++;
-    MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_SUM, world);
-    if (all > 0)
-      style_fail(lmp, "Fix damping/local %s: %d atoms of its group %s are also in group %s of fix "
-                 "damping/local %s; only one fix damping/local per atom is allowed (it would be "
-                 "damped twice): use one fix, with one coefficient per atom type", id, all,
-                 group->names[igroup], group->names[other->igroup], other->id);
+  for (int k = 0; k < modify->nfix; k++) {
+    Fix *fix = modify->fix[k];
+    if (strcmp(fix->style, style) == 0) {
+      if (k < me && (n = count(fix->groupbit, true)) > 0)
+        style_fail(lmp, "Fix damping/local %s: %d atoms of its group %s are also in group %s of "
+                   "fix damping/local %s; only one fix damping/local per atom is allowed (it "
+                   "would be damped twice): use one fix, with one coefficient per atom type",
+                   id, n, group->names[igroup], group->names[fix->igroup], fix->id);
+    } else if (k > me && (modify->fmask[k] & PRE_FINAL_INTEGRATE)) {
+      style_warn(lmp, "Fix damping/local %s: fix %s (%s) acts at pre_final_integrate after it; "
+                 "forces it adds there are not damped. Define fix damping/local after it.", id,
+                 fix->id, fix->style);
+    }
   }
 }
 
@@ -305,91 +241,82 @@ void FixDampingLocal::setup(int /*vflag*/)
 {
   // Other fixes may still add setup forces after this one; wait for all.
   setup_pending_ = true;
-  coef_valid_ = false;
   sums_valid_ = false;
   for (int i = 0; i < atom->nlocal; i++) state_[SNAP][i][SNAP_TYPE] = atom->type[i];
 }
 
 /* ----------------------------------------------------------------------
-   The forces of the setup, complete now. Verlet::run has already advanced
+   After a setup: its forces, complete now. Verlet::run has already advanced
    ntimestep, so they belong to the step before. An atom whose x, v and omega
-   are those of the end of the last run, with the step counter unchanged,
-   keeps its signs: it is damped as an uninterrupted run would damp it. Any
-   other atom (first run, created since, or edited between the runs by
-   velocity, set, displace_atoms, ...) takes the signs of its velocity now.
+   are those of the snapshot, with the step counter unchanged, keeps its
+   signs: it is damped as an uninterrupted run would damp it. Any other atom
+   (first run, created since, or edited between the runs by velocity, set,
+   displace_atoms, ...) takes the signs of its velocity now.
+   Then the half step ahead, driven by the forces in atom->f, becomes part of
+   the run: the damped setup forces, or, after `run N pre no` (no setup),
+   the last step's, whose half step the end of that run took out.
 ------------------------------------------------------------------------- */
 
 void FixDampingLocal::pre_initial_integrate()
 {
-  if (!setup_pending_) {
-    // The first step of a run without a setup (`run N pre no`): atom->f still
-    // holds the last step's damped forces, so its half step ahead, taken out
-    // at the end of that run, is part of this one again.
-    if (!pending_in_work_) {
-      shift_pending(1.0);
-      pending_in_work_ = true;
-      sums_valid_ = false;
+  if (setup_pending_) {
+    setup_pending_ = false;
+    build_coefficients();
+    const int nlocal = atom->nlocal;
+    double **x = atom->x, **v = atom->v, **omega = atom->omega;
+    std::vector<double> keep(3 * nlocal, 0.0);
+    for (int i = 0; i < nlocal && snap_step_ == update->ntimestep - 1; i++) {
+      const double *s = state_[SNAP][i];
+      bool same = true;
+      for (int k = 0; k < 3; k++) {
+        // A periodic image shift at the setup is not an edit.
+        const double prd = domain->prd[k], dx = x[i][k] - s[k];
+        same = same && v[i][k] == s[3 + k] && omega[i][k] == s[6 + k] &&
+               (domain->periodicity[k]
+                    ? std::fabs(dx - prd * std::floor(dx / prd + 0.5)) <= 1e-12 * prd
+                    : dx == 0.0);
+      }
+      keep[3 * i] = keep[3 * i + 1] = keep[3 * i + 2] = same ? 1.0 : 0.0;
     }
-    return;
-  }
-  setup_pending_ = false;
-  build_coefficients();
-  const int nlocal = atom->nlocal;
-  const bool same_step = snap_step_ == update->ntimestep - 1;
-  double **x = atom->x, **v = atom->v, **omega = atom->omega;
-  std::vector<double> keep(3 * nlocal, 0.0);
-  for (int i = 0; i < nlocal && same_step; i++) {
-    const double *s = state_[SNAP][i];
-    bool same = true;
-    for (int k = 0; k < 3; k++) {
-      // A periodic image shift at the setup is not an edit.
-      const double prd = domain->prd[k], dx = x[i][k] - s[k];
-      const bool at = domain->periodicity[k]
-                          ? std::fabs(dx - prd * std::floor(dx / prd + 0.5)) <= 1e-12 * prd
-                          : dx == 0.0;
-      same = same && at && v[i][k] == s[3 + k] && omega[i][k] == s[6 + k];
+    if (nlocal > 0) {
+      DampingLocal::damp_setup(3 * nlocal, &ca_[0], &keep[0], v[0], atom->f[0], state_[FD][0]);
+      DampingLocal::damp_setup(3 * nlocal, &cb_[0], &keep[0], omega[0], atom->torque[0],
+                               state_[MD][0]);
     }
-    keep[3 * i] = keep[3 * i + 1] = keep[3 * i + 2] = same ? 1.0 : 0.0;
   }
-  if (nlocal > 0) {
-    DampingLocal::damp_setup(3 * nlocal, &ca_[0], &keep[0], v[0], atom->f[0], state_[FD][0]);
-    DampingLocal::damp_setup(3 * nlocal, &cb_[0], &keep[0], omega[0], atom->torque[0],
-                             state_[MD][0]);
+  if (!pending_in_work_) {
+    shift_pending(1.0);
+    pending_in_work_ = true;
+    sums_valid_ = false;
   }
-  // The half step ahead, with these forces, is part of the run.
-  shift_pending(1.0);
-  pending_in_work_ = true;
-  sums_valid_ = false;
 }
-
-/* ---------------------------------------------------------------------- */
 
 void FixDampingLocal::pre_final_integrate()
 {
-  // Atoms are reordered (exchange, sort, deletions) only where lists are built.
-  if (neighbor->ago == 0) coef_valid_ = false;
-  build_coefficients();
+  // LIGGGHTS reorders the atoms (exchange, sort, deletions) only where it
+  // builds the neighbour lists.
   const int n = 3 * atom->nlocal;
+  if (neighbor->ago == 0 || ca_.size() != static_cast<size_t>(n)) build_coefficients();
   if (n == 0) return;
   DampingLocal::damp(n, &ca_[0], atom->v[0], atom->f[0], state_[FD][0]);
   DampingLocal::damp(n, &cb_[0], atom->omega[0], atom->torque[0], state_[MD][0]);
 }
-
-/* ---------------------------------------------------------------------- */
 
 void FixDampingLocal::end_of_step()
 {
   const int n = 3 * atom->nlocal;
   sums_valid_ = false;
   if (n == 0) return;
-  const double dt = update->dt;
-  DampingLocal::add_work(n, dt, state_[FD][0], atom->v[0], state_[WF][0]);
-  DampingLocal::add_work(n, dt, state_[MD][0], atom->omega[0], state_[WM][0]);
+  DampingLocal::add_work(n, update->dt, state_[FD][0], atom->v[0], state_[WF][0]);
+  DampingLocal::add_work(n, update->dt, state_[MD][0], atom->omega[0], state_[WM][0]);
 }
 
 /* ----------------------------------------------------------------------
    End of a run: the half step ahead is not done (the next run recomputes its
-   forces); keep the state the next run compares with.
+   forces). A run without steps (run 0) damped nothing: its setup forces,
+   still in atom->f, wait for the first step of the next run (which with
+   `pre no` has no setup of its own), and the kept signs and the snapshot
+   stay those of the last run that made steps.
 ------------------------------------------------------------------------- */
 
 void FixDampingLocal::post_run()
@@ -397,53 +324,47 @@ void FixDampingLocal::post_run()
   if (pending_in_work_) shift_pending(-1.0);
   pending_in_work_ = false;
   sums_valid_ = false;
-  // A run without steps (run 0) damped nothing: its setup forces, still in
-  // atom->f, wait for the first step of the next run, which with `pre no`
-  // has no setup of its own; the kept signs and the snapshot stay those of
-  // the last run that made steps.
   if (setup_pending_) return;
-  double **x = atom->x, **v = atom->v, **omega = atom->omega;
-  for (int i = 0; i < atom->nlocal; i++)
-    for (int k = 0; k < 3; k++) {
-      state_[SNAP][i][k] = x[i][k];
-      state_[SNAP][i][3 + k] = v[i][k];
-      state_[SNAP][i][6 + k] = omega[i][k];
-    }
+  for (int i = 0; i < atom->nlocal; i++) snapshot(i, state_[SNAP][i]);
   snap_step_ = update->ntimestep;
 }
 
-/* ----------------------------------------------------------------------
-   Coefficient of each force and moment component (0 outside the group), so
-   that the loops of a step run over flat arrays.
-------------------------------------------------------------------------- */
+void FixDampingLocal::snapshot(int i, double *s) const
+{
+  for (int k = 0; k < 3; k++) {
+    s[k] = atom->x[i][k];
+    s[3 + k] = atom->v[i][k];
+    s[6 + k] = atom->omega[i][k];
+  }
+}
 
+// The coefficient of each force and moment component (0 outside the group):
+// three copies per atom, so that the loops of a step run over flat arrays and
+// vectorise (the per-atom loop they replaced: docs/benchmarks.md, history).
 void FixDampingLocal::build_coefficients()
 {
   const int nlocal = atom->nlocal;
-  if (coef_valid_ && ca_.size() == static_cast<size_t>(3 * nlocal)) return;
   ca_.resize(3 * nlocal);
   cb_.resize(3 * nlocal);
   for (int i = 0; i < nlocal; i++) {
     const bool in = (atom->mask[i] & groupbit) != 0;
-    const int t = atom->type[i];
     for (int k = 0; k < 3; k++) {
-      ca_[3 * i + k] = in ? alpha_[t] : 0.0;
-      cb_[3 * i + k] = in ? beta_[t] : 0.0;
+      ca_[3 * i + k] = in ? alpha_[atom->type[i]] : 0.0;
+      cb_[3 * i + k] = in ? beta_[atom->type[i]] : 0.0;
     }
   }
-  coef_valid_ = true;
 }
 
 /* ----------------------------------------------------------------------
    Work of the half step after the last point, atom i, forces and moments.
    Needs the damped force of that point, still in atom->f at the end of a step.
+   Moments of inertia as in fix nve/sphere: solid sphere, disc in 2d.
 ------------------------------------------------------------------------- */
 
 void FixDampingLocal::atom_pending(int i, double *pf, double *pm) const
 {
-  const double dt = update->dt;
-  const double dtf = 0.5 * dt * force->ftm2v;
-  const double inertia = domain->dimension == 2 ? INERTIA_DISC : INERTIA_SPHERE;
+  const double dt = update->dt, dtf = 0.5 * dt * force->ftm2v;
+  const double inertia = domain->dimension == 2 ? 0.5 : 0.4;
   const double m = atom->rmass[i], r = atom->radius[i];
   const double kick = dtf / m, kick_rot = dtf / (inertia * m * r * r);
   *pf = *pm = 0.0;
@@ -465,24 +386,23 @@ void FixDampingLocal::shift_pending(double sign)
 }
 
 /* ----------------------------------------------------------------------
-   sums_ = MPI sums of the energy dissipated up to now: [t-1] on type t,
-   [N] by forces, [N+1] by moments, [N+2] all. Once per step.
+   scalar: energy dissipated since the fix was defined (minus the work of
+   the damping, without the half step ahead); vector: 1..N on atoms of type
+   1..N, N+1 by forces, N+2 by moments. One MPI sum serves them all.
 ------------------------------------------------------------------------- */
 
 void FixDampingLocal::sum_energies()
 {
   if (sums_valid_) return;
   const int n = ntypes_ + 1;
-  std::vector<double> local(gone_);
+  std::vector<double> local(gone_), all(2 * n);
   for (int i = 0; i < atom->nlocal; i++) {
     double pf = 0.0, pm = 0.0;
     if (pending_in_work_) atom_pending(i, &pf, &pm);
     const double *wf = state_[WF][i], *wm = state_[WM][i];
-    // dissipated = minus the work of the damping
     local[atom->type[i]] -= wf[0] + wf[1] + wf[2] - pf;
     local[n + atom->type[i]] -= wm[0] + wm[1] + wm[2] - pm;
   }
-  std::vector<double> all(2 * n);
   MPI_Allreduce(&local[0], &all[0], 2 * n, MPI_DOUBLE, MPI_SUM, world);
   sums_.assign(ntypes_ + 3, 0.0);
   for (int t = 1; t <= ntypes_; t++) {
@@ -493,11 +413,6 @@ void FixDampingLocal::sum_energies()
   sums_[ntypes_ + 2] = sums_[ntypes_] + sums_[ntypes_ + 1];
   sums_valid_ = true;
 }
-
-/* ----------------------------------------------------------------------
-   scalar: energy dissipated since the fix was defined [energy units];
-   vector: 1..N on atoms of type 1..N, N+1 by forces, N+2 by moments
-------------------------------------------------------------------------- */
 
 double FixDampingLocal::compute_scalar()
 {
@@ -512,8 +427,8 @@ double FixDampingLocal::compute_vector(int n)
 }
 
 /* ----------------------------------------------------------------------
-   global restart: ntypes, step of the per-atom snapshot, energy of the
-   deleted atoms per type (the rest is per atom)
+   global restart: ntypes, step of the snapshot, work of the deleted atoms
+   per type (the rest is per atom)
 ------------------------------------------------------------------------- */
 
 void FixDampingLocal::write_restart(FILE *fp)
@@ -534,15 +449,10 @@ void FixDampingLocal::write_restart(FILE *fp)
 void FixDampingLocal::restart(char *buf)
 {
   const double *list = reinterpret_cast<const double *>(buf);
-  const int n = static_cast<int>(list[0]);
-  if (n != ntypes_) {
-    char msg[512];
-    snprintf(msg, sizeof(msg),
-             "Fix damping/local %s: the restart file holds energies for %d atom types but the "
-             "box has %d; the energy of deleted atoms starts again from 0", id, n, ntypes_);
-    if (comm->me == 0) error->warning(FLERR, msg);
-    return;
-  }
+  if (static_cast<int>(list[0]) != ntypes_)
+    return style_warn(lmp, "Fix damping/local %s: the restart file holds energies for %d atom "
+                      "types but the box has %d; the energy of deleted atoms starts again from 0",
+                      id, static_cast<int>(list[0]), ntypes_);
   snap_step_ = static_cast<bigint>(list[1]);
   // Rank 0 carries the whole restored sum so that the MPI sum stays right.
   for (int k = 0; k < 2 * (ntypes_ + 1); k++) gone_[k] = comm->me == 0 ? list[2 + k] : 0.0;
@@ -559,14 +469,14 @@ void FixDampingLocal::grow_arrays(int nmax)
 }
 
 // Atom j is overwritten by atom i. With delflag, j leaves this rank: packed
-// for another one just before (exchange), or deleted, and then its energy
+// for another one just before (exchange), or deleted, and then its work
 // stays here, under the type it had.
 void FixDampingLocal::copy_arrays(int i, int j, int delflag)
 {
   if (delflag && j != exported_) {
     const int t = static_cast<int>(state_[SNAP][j][SNAP_TYPE]);
+    const double *wf = state_[WF][j], *wm = state_[WM][j];
     if (t >= 1 && t <= ntypes_) {
-      const double *wf = state_[WF][j], *wm = state_[WM][j];
       gone_[t] -= wf[0] + wf[1] + wf[2];
       gone_[ntypes_ + 1 + t] -= wm[0] + wm[1] + wm[2];
     }
@@ -579,27 +489,37 @@ void FixDampingLocal::copy_arrays(int i, int j, int delflag)
 
 void FixDampingLocal::set_arrays(int i)
 {
-  const double none = std::numeric_limits<double>::quiet_NaN();
   for (int k = 0; k < NARRAY; k++)
-    for (int c = 0; c < WIDTH[k]; c++) state_[k][i][c] = k == SNAP ? none : 0.0;
+    for (int c = 0; c < WIDTH[k]; c++)
+      state_[k][i][c] = k == SNAP ? std::numeric_limits<double>::quiet_NaN() : 0.0;
   state_[SNAP][i][SNAP_TYPE] = atom->type[i];
 }
 
-int FixDampingLocal::pack_exchange(int i, double *buf)
+int FixDampingLocal::pack_atom(int i, double *buf) const
 {
-  exported_ = i;
   int m = 0;
   for (int k = 0; k < NARRAY; k++)
     for (int c = 0; c < WIDTH[k]; c++) buf[m++] = state_[k][i][c];
   return m;
 }
 
-int FixDampingLocal::unpack_exchange(int nlocal, double *buf)
+int FixDampingLocal::unpack_atom(int i, const double *buf)
 {
   int m = 0;
   for (int k = 0; k < NARRAY; k++)
-    for (int c = 0; c < WIDTH[k]; c++) state_[k][nlocal][c] = buf[m++];
+    for (int c = 0; c < WIDTH[k]; c++) state_[k][i][c] = buf[m++];
   return m;
+}
+
+int FixDampingLocal::pack_exchange(int i, double *buf)
+{
+  exported_ = i;
+  return pack_atom(i, buf);
+}
+
+int FixDampingLocal::unpack_exchange(int nlocal, double *buf)
+{
+  return unpack_atom(nlocal, buf);
 }
 
 // Written during a run (restart keyword), the file holds the state of now:
@@ -607,31 +527,22 @@ int FixDampingLocal::unpack_exchange(int nlocal, double *buf)
 int FixDampingLocal::pack_restart(int i, double *buf)
 {
   buf[0] = NPER + 1;
-  int m = 1;
-  for (int k = 0; k < NARRAY; k++)
-    for (int c = 0; c < WIDTH[k]; c++) buf[m++] = state_[k][i][c];
+  pack_atom(i, buf + 1);
   if (pending_in_work_) {
     double pf, pm;
     atom_pending(i, &pf, &pm);
-    buf[1 + OFFSET[WF]] -= pf;
-    buf[1 + OFFSET[WM]] -= pm;
-    for (int k = 0; k < 3; k++) {
-      buf[1 + OFFSET[SNAP] + k] = atom->x[i][k];
-      buf[1 + OFFSET[SNAP] + 3 + k] = atom->v[i][k];
-      buf[1 + OFFSET[SNAP] + 6 + k] = atom->omega[i][k];
-    }
+    buf[1 + ROW_WF] -= pf;
+    buf[1 + ROW_WM] -= pm;
+    snapshot(i, buf + 1 + ROW_SNAP);
   }
-  return m;
+  return NPER + 1;
 }
 
 void FixDampingLocal::unpack_restart(int nlocal, int nth)
 {
-  double **extra = atom->extra;
-  int m = 0;
-  for (int k = 0; k < nth; k++) m += static_cast<int>(extra[nlocal][m]);
-  m++;
-  for (int k = 0; k < NARRAY; k++)
-    for (int c = 0; c < WIDTH[k]; c++) state_[k][nlocal][c] = extra[nlocal][m++];
+  const double *row = atom->extra[nlocal];
+  for (int k = 0; k < nth; k++) row += static_cast<int>(row[0]);
+  unpack_atom(nlocal, row + 1);
 }
 
 int FixDampingLocal::size_restart(int /*i*/)

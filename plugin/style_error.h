@@ -6,6 +6,7 @@
    one error in five ends in a line of garbage. style_fail prints the
    formatted message itself on rank 0 (screen and log, as Error::all does),
    then stops through Error::done. Like Error::all, every rank must call it.
+   style_warn formats a warning and prints it on rank 0 (Error::warning).
 
    Header-only, so that each style stays a drop-in pair of files plus this
    one for an upstream source build.
@@ -38,6 +39,21 @@ inline void style_fail(LAMMPS *lmp, const char *fmt, ...)
     if (lmp->logfile) fprintf(lmp->logfile, "ERROR: %s\n", msg);
   }
   lmp->error->done();
+}
+
+// Error::warning prints the buffer it is given and has no such problem.
+#if defined(__GNUC__)
+__attribute__((format(printf, 2, 3)))
+#endif
+inline void style_warn(LAMMPS *lmp, const char *fmt, ...)
+{
+  if (lmp->comm->me != 0) return;
+  char msg[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof(msg), fmt, ap);
+  va_end(ap);
+  lmp->error->warning(FLERR, msg);
 }
 
 }  // namespace LAMMPS_NS
