@@ -53,18 +53,15 @@ using namespace LAMMPS_NS;
 using namespace FixConst;
 
 namespace {
-const int WIDTH[] = {3, 3, 3, 3, 10};  // per atom, FD MD WF WM SNAP
-const int NPER = 22;                    // their sum: one row of exchange and restart
-const int ROW_WF = 6, ROW_WM = 9, ROW_SNAP = 12, SNAP_TYPE = 9;  // SNAP: x v omega type
+const int WIDTH[] = {3, 3, 3, 3, 10};  // per atom: FD MD WF WM SNAP (x v omega type)
+const int NPER = 22;                    // their sum, one row of exchange and restart
+const int ROW_WF = 6, ROW_WM = 9, ROW_SNAP = 12, SNAP_TYPE = 9;
 }  // namespace
 
-/* ----------------------------------------------------------------------
-   Kernels. restrict lets GCC vectorise them without run-time alias checks;
-   on x86-64 GCC also builds AVX2 variants of the two that run every step,
-   picked at load time where the processor has them (docs/benchmarks.md).
-   Both variants do the same operations per component: the same results.
-------------------------------------------------------------------------- */
-
+// Kernels. restrict lets GCC vectorise them without run-time alias checks; on
+// x86-64 GCC also builds AVX2 variants of the two that run every step, picked
+// at load time where the processor has them (docs/benchmarks.md). Both do the
+// same operations per component, so they give the same results.
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && __GNUC__ >= 6 && \
     !defined(DAMPING_LOCAL_NO_TARGET_CLONES)
 #define DAMPING_LOCAL_CLONES __attribute__((target_clones("avx2", "default")))
@@ -100,11 +97,9 @@ void DampingLocal::add_work(int n, double dt, const double *__restrict fd,
   for (int j = 0; j < n; j++) work[j] += dt * fd[j] * v[j];
 }
 
-/* ---------------------------------------------------------------------- */
-
 FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg) :
   Fix(lmp, narg, arg), ntypes_(atom->ntypes), setup_pending_(false), pending_in_work_(false),
-  snap_step_(-1), exported_(-1), sums_valid_(false)
+  snap_step_(-1), sums_valid_(false)
 {
   for (int k = 0; k < NARRAY; k++) state_[k] = NULL;
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
@@ -140,11 +135,8 @@ FixDampingLocal::~FixDampingLocal()
   for (int k = 0; k < NARRAY; k++) memory->destroy(state_[k]);
 }
 
-/* ----------------------------------------------------------------------
-   One coefficient per atom type from arg[iarg...] into coef[1..ntypes];
-   stops at the keyword 'rotation' and returns its index (or narg).
-------------------------------------------------------------------------- */
-
+// One coefficient per atom type from arg[iarg...] into coef[1..ntypes]; stops
+// at the keyword 'rotation' and returns its index (or narg).
 int FixDampingLocal::parse_list(int narg, char **arg, int iarg, const char *what,
                                 std::vector<double> &coef)
 {
@@ -188,14 +180,10 @@ int FixDampingLocal::count(int groupbits, bool in)
   return all;
 }
 
-/* ----------------------------------------------------------------------
-   The damping and its energy are those of velocity Verlet (fix nve/sphere)
-   moving the atoms sphere by sphere: a rigid body or a multisphere clump
-   would be damped sphere by sphere, unlike PFC's clumps, which are damped
-   as bodies. Two damping/local fixes on one atom would damp it twice, each
-   the force the other has already damped.
-------------------------------------------------------------------------- */
-
+// The damping and its energy are those of velocity Verlet (fix nve/sphere)
+// moving the atoms sphere by sphere: a rigid body or a multisphere clump would
+// be damped sphere by sphere, unlike PFC's clumps, which are damped as bodies.
+// Two damping/local fixes on one atom would damp it twice.
 void FixDampingLocal::init()
 {
   if (strstr(update->integrate_style, "respa"))
@@ -217,7 +205,6 @@ void FixDampingLocal::init()
                "nve/sphere; the damping needs the atoms it acts on to be moved by fix "
                "nve/sphere: define one for them, or leave them out of the group", id, n,
                group->names[igroup]);
-
   const int me = modify->find_fix(id);
   for (int k = 0; k < modify->nfix; k++) {
     Fix *fix = modify->fix[k];
@@ -235,8 +222,6 @@ void FixDampingLocal::init()
   }
 }
 
-/* ---------------------------------------------------------------------- */
-
 void FixDampingLocal::setup(int /*vflag*/)
 {
   // Other fixes may still add setup forces after this one; wait for all.
@@ -245,29 +230,25 @@ void FixDampingLocal::setup(int /*vflag*/)
   for (int i = 0; i < atom->nlocal; i++) state_[SNAP][i][SNAP_TYPE] = atom->type[i];
 }
 
-/* ----------------------------------------------------------------------
-   After a setup: its forces, complete now. Verlet::run has already advanced
-   ntimestep, so they belong to the step before. An atom whose x, v and omega
-   are those of the snapshot, with the step counter unchanged, keeps its
-   signs: it is damped as an uninterrupted run would damp it. Any other atom
-   (first run, created since, or edited between the runs by velocity, set,
-   displace_atoms, ...) takes the signs of its velocity now.
-   Then the half step ahead, driven by the forces in atom->f, becomes part of
-   the run: the damped setup forces, or, after `run N pre no` (no setup),
-   the last step's, whose half step the end of that run took out.
-------------------------------------------------------------------------- */
-
+// After a setup: its forces, complete now. Verlet::run has already advanced
+// ntimestep, so they belong to the step before. An atom whose x, v and omega
+// are those of the snapshot, with the step counter unchanged, keeps its
+// signs: it is damped as an uninterrupted run would damp it. Any other atom
+// (first run, created since, or edited between the runs by velocity, set,
+// displace_atoms, ...) takes the signs of its velocity now.
+// Then the half step ahead, driven by the forces in atom->f, is part of the
+// run: the damped setup forces, or after `run N pre no` (no setup) the last
+// step's, whose half step the end of that run took out.
 void FixDampingLocal::pre_initial_integrate()
 {
   if (setup_pending_) {
     setup_pending_ = false;
     build_coefficients();
-    const int nlocal = atom->nlocal;
+    const bool same_step = snap_step_ == update->ntimestep - 1;
     double **x = atom->x, **v = atom->v, **omega = atom->omega;
-    std::vector<double> keep(3 * nlocal, 0.0);
-    for (int i = 0; i < nlocal && snap_step_ == update->ntimestep - 1; i++) {
+    for (int i = 0; i < atom->nlocal; i++) {
       const double *s = state_[SNAP][i];
-      bool same = true;
+      bool same = same_step;
       for (int k = 0; k < 3; k++) {
         // A periodic image shift at the setup is not an edit.
         const double prd = domain->prd[k], dx = x[i][k] - s[k];
@@ -276,19 +257,12 @@ void FixDampingLocal::pre_initial_integrate()
                     ? std::fabs(dx - prd * std::floor(dx / prd + 0.5)) <= 1e-12 * prd
                     : dx == 0.0);
       }
-      keep[3 * i] = keep[3 * i + 1] = keep[3 * i + 2] = same ? 1.0 : 0.0;
-    }
-    if (nlocal > 0) {
-      DampingLocal::damp_setup(3 * nlocal, &ca_[0], &keep[0], v[0], atom->f[0], state_[FD][0]);
-      DampingLocal::damp_setup(3 * nlocal, &cb_[0], &keep[0], omega[0], atom->torque[0],
-                               state_[MD][0]);
+      const double keep[3] = {same ? 1.0 : 0.0, same ? 1.0 : 0.0, same ? 1.0 : 0.0};
+      DampingLocal::damp_setup(3, &ca_[3 * i], keep, v[i], atom->f[i], state_[FD][i]);
+      DampingLocal::damp_setup(3, &cb_[3 * i], keep, omega[i], atom->torque[i], state_[MD][i]);
     }
   }
-  if (!pending_in_work_) {
-    shift_pending(1.0);
-    pending_in_work_ = true;
-    sums_valid_ = false;
-  }
+  if (!pending_in_work_) shift_pending(1.0);
 }
 
 void FixDampingLocal::pre_final_integrate()
@@ -311,19 +285,14 @@ void FixDampingLocal::end_of_step()
   DampingLocal::add_work(n, update->dt, state_[MD][0], atom->omega[0], state_[WM][0]);
 }
 
-/* ----------------------------------------------------------------------
-   End of a run: the half step ahead is not done (the next run recomputes its
-   forces). A run without steps (run 0) damped nothing: its setup forces,
-   still in atom->f, wait for the first step of the next run (which with
-   `pre no` has no setup of its own), and the kept signs and the snapshot
-   stay those of the last run that made steps.
-------------------------------------------------------------------------- */
-
+// End of a run: the half step ahead is not done (the next run recomputes its
+// forces). A run without steps (run 0) damped nothing: its setup forces, still
+// in atom->f, wait for the first step of the next run (which with `pre no` has
+// no setup of its own), and the signs and the snapshot stay those of the last
+// run that made steps.
 void FixDampingLocal::post_run()
 {
   if (pending_in_work_) shift_pending(-1.0);
-  pending_in_work_ = false;
-  sums_valid_ = false;
   if (setup_pending_) return;
   for (int i = 0; i < atom->nlocal; i++) snapshot(i, state_[SNAP][i]);
   snap_step_ = update->ntimestep;
@@ -355,12 +324,9 @@ void FixDampingLocal::build_coefficients()
   }
 }
 
-/* ----------------------------------------------------------------------
-   Work of the half step after the last point, atom i, forces and moments.
-   Needs the damped force of that point, still in atom->f at the end of a step.
-   Moments of inertia as in fix nve/sphere: solid sphere, disc in 2d.
-------------------------------------------------------------------------- */
-
+// Work of the half step after the last point, atom i, forces and moments. Needs
+// the damped force of that point, still in atom->f at the end of a step.
+// Moments of inertia as in fix nve/sphere: solid sphere, disc in 2d.
 void FixDampingLocal::atom_pending(int i, double *pf, double *pm) const
 {
   const double dt = update->dt, dtf = 0.5 * dt * force->ftm2v;
@@ -375,6 +341,8 @@ void FixDampingLocal::atom_pending(int i, double *pf, double *pm) const
   }
 }
 
+// Puts the half step ahead into the work (sign 1, the start of a run) or takes
+// it out (sign -1, its end).
 void FixDampingLocal::shift_pending(double sign)
 {
   double pf, pm;
@@ -383,14 +351,13 @@ void FixDampingLocal::shift_pending(double sign)
     state_[WF][i][0] += sign * pf;
     state_[WM][i][0] += sign * pm;
   }
+  pending_in_work_ = sign > 0.0;
+  sums_valid_ = false;
 }
 
-/* ----------------------------------------------------------------------
-   scalar: energy dissipated since the fix was defined (minus the work of
-   the damping, without the half step ahead); vector: 1..N on atoms of type
-   1..N, N+1 by forces, N+2 by moments. One MPI sum serves them all.
-------------------------------------------------------------------------- */
-
+// sums_: the energy dissipated (minus the work of the damping, without the half
+// step ahead) on atoms of type 1..N, by forces, by moments, in all; one MPI sum
+// per step serves the scalar and every element of the vector.
 void FixDampingLocal::sum_energies()
 {
   if (sums_valid_) return;
@@ -426,11 +393,8 @@ double FixDampingLocal::compute_vector(int n)
   return sums_[n];
 }
 
-/* ----------------------------------------------------------------------
-   global restart: ntypes, step of the snapshot, work of the deleted atoms
-   per type (the rest is per atom)
-------------------------------------------------------------------------- */
-
+// Global restart: ntypes, step of the snapshot, work of the deleted atoms per
+// type (the rest is per atom).
 void FixDampingLocal::write_restart(FILE *fp)
 {
   const int n = 2 * (ntypes_ + 1);
@@ -459,30 +423,23 @@ void FixDampingLocal::restart(char *buf)
   sums_valid_ = false;
 }
 
-/* ----------------------------------------------------------------------
-   Per-atom state: the grow/exchange/restart callbacks of LAMMPS.
-------------------------------------------------------------------------- */
-
 void FixDampingLocal::grow_arrays(int nmax)
 {
   for (int k = 0; k < NARRAY; k++) memory->grow(state_[k], nmax, WIDTH[k], "damping/local:state");
 }
 
-// Atom j is overwritten by atom i. With delflag, j leaves this rank: packed
-// for another one just before (exchange), or deleted, and then its work
-// stays here, under the type it had.
+// Atom j is overwritten by atom i. With delflag, j leaves this rank: sent to
+// another one (its work, packed, left 0 behind: pack_exchange) or deleted, and
+// then its work stays here, under the type it had.
 void FixDampingLocal::copy_arrays(int i, int j, int delflag)
 {
-  if (delflag && j != exported_) {
-    const int t = static_cast<int>(state_[SNAP][j][SNAP_TYPE]);
+  const int t = static_cast<int>(state_[SNAP][j][SNAP_TYPE]);
+  if (delflag && t >= 1 && t <= ntypes_) {
     const double *wf = state_[WF][j], *wm = state_[WM][j];
-    if (t >= 1 && t <= ntypes_) {
-      gone_[t] -= wf[0] + wf[1] + wf[2];
-      gone_[ntypes_ + 1 + t] -= wm[0] + wm[1] + wm[2];
-    }
+    gone_[t] -= wf[0] + wf[1] + wf[2];
+    gone_[ntypes_ + 1 + t] -= wm[0] + wm[1] + wm[2];
     sums_valid_ = false;
   }
-  exported_ = -1;
   for (int k = 0; k < NARRAY; k++)
     for (int c = 0; c < WIDTH[k]; c++) state_[k][j][c] = state_[k][i][c];
 }
@@ -503,23 +460,21 @@ int FixDampingLocal::pack_atom(int i, double *buf) const
   return m;
 }
 
-int FixDampingLocal::unpack_atom(int i, const double *buf)
-{
-  int m = 0;
-  for (int k = 0; k < NARRAY; k++)
-    for (int c = 0; c < WIDTH[k]; c++) state_[k][i][c] = buf[m++];
-  return m;
-}
-
+// The atom leaves this rank with its state; the work it takes along must not
+// be booked again here as that of a deleted atom (copy_arrays, next).
 int FixDampingLocal::pack_exchange(int i, double *buf)
 {
-  exported_ = i;
-  return pack_atom(i, buf);
+  const int m = pack_atom(i, buf);
+  for (int c = 0; c < 3; c++) state_[WF][i][c] = state_[WM][i][c] = 0.0;
+  return m;
 }
 
 int FixDampingLocal::unpack_exchange(int nlocal, double *buf)
 {
-  return unpack_atom(nlocal, buf);
+  int m = 0;
+  for (int k = 0; k < NARRAY; k++)
+    for (int c = 0; c < WIDTH[k]; c++) state_[k][nlocal][c] = buf[m++];
+  return m;
 }
 
 // Written during a run (restart keyword), the file holds the state of now:
@@ -540,9 +495,9 @@ int FixDampingLocal::pack_restart(int i, double *buf)
 
 void FixDampingLocal::unpack_restart(int nlocal, int nth)
 {
-  const double *row = atom->extra[nlocal];
+  double *row = atom->extra[nlocal];
   for (int k = 0; k < nth; k++) row += static_cast<int>(row[0]);
-  unpack_atom(nlocal, row + 1);
+  unpack_exchange(nlocal, row + 1);
 }
 
 int FixDampingLocal::size_restart(int /*i*/)

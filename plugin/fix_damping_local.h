@@ -96,7 +96,6 @@ class FixDampingLocal : public Fix {
   bool setup_pending_;    // the forces of a new setup are not damped yet
   bool pending_in_work_;  // the work holds the half step after the last point
   bigint snap_step_;      // step of the snapshot
-  int exported_;          // atom just packed for exchange (copy_arrays: not deleted)
   std::vector<double> sums_;  // MPI sums: the output vector, then the scalar
   bool sums_valid_;
 
@@ -107,7 +106,6 @@ class FixDampingLocal : public Fix {
   void shift_pending(double sign);
   void snapshot(int i, double *s) const;
   int pack_atom(int i, double *buf) const;
-  int unpack_atom(int i, const double *buf);
   void sum_energies();
 };
 
