@@ -2,17 +2,14 @@
    fix damping/local: PFC-style local non-viscous damping.
    Manual page: docs/fix_damping_local.md
 
-   Where it acts in a time step (see Verlet::run):
-     initial_integrate    v(t) -> v(t+dt/2), x(t) -> x(t+dt)
-     force_clear, pair forces, post_force (gravity, walls, ... in input order)
-     pre_final_integrate  <- damps: F is complete whatever the order of the
-                             fixes, and v is the half-step velocity v(t+dt/2)
-     final_integrate      v(t+dt/2) -> v(t+dt)
-     end_of_step          <- books the work, with the on-step velocity v(t+dt)
-   The damped force stays in atom->f and so also drives the first half of the
-   next step, exactly as in PFC's central-difference scheme. After a setup
-   (every `run`) the forces are computed anew, so they are damped once more in
-   pre_initial_integrate, after every fix has finished its setup.
+   In a step (Verlet::run): initial_integrate (v to t+dt/2, x to t+dt),
+   forces (pair, then post_force of every fix), pre_final_integrate: the fix
+   damps the complete F with the half-step velocity; final_integrate (v to
+   t+dt); end_of_step: the fix books the work with the on-step velocity. The
+   damped force stays in atom->f and also drives the first half of the next
+   step, as in PFC's central-difference scheme. A setup (every `run`) computes
+   the forces anew: they are damped at pre_initial_integrate of its first step,
+   after every fix has finished its setup.
 
    Invariants of the per-atom state. It is owned here, through the grow/
    exchange/restart callbacks, so that it follows the atoms and so that
@@ -355,42 +352,34 @@ void FixDampingLocal::shift_pending(double sign)
   sums_valid_ = false;
 }
 
-// sums_: the energy dissipated (minus the work of the damping, without the half
-// step ahead) on atoms of type 1..N, by forces, by moments, in all; one MPI sum
-// per step serves the scalar and every element of the vector.
-void FixDampingLocal::sum_energies()
+// The energy dissipated: minus the work of the damping, without the half step
+// ahead. sums_ (laid out as gone_) holds it by type, forces and moments apart,
+// summed over the ranks once per step for the scalar and all the vector.
+double FixDampingLocal::compute_vector(int n)
 {
-  if (sums_valid_) return;
-  const int n = ntypes_ + 1;
-  std::vector<double> local(gone_), all(2 * n);
-  for (int i = 0; i < atom->nlocal; i++) {
-    double pf = 0.0, pm = 0.0;
-    if (pending_in_work_) atom_pending(i, &pf, &pm);
-    const double *wf = state_[WF][i], *wm = state_[WM][i];
-    local[atom->type[i]] -= wf[0] + wf[1] + wf[2] - pf;
-    local[n + atom->type[i]] -= wm[0] + wm[1] + wm[2] - pm;
+  const int n1 = ntypes_ + 1;
+  if (!sums_valid_) {
+    std::vector<double> local(gone_);
+    for (int i = 0; i < atom->nlocal; i++) {
+      double pf = 0.0, pm = 0.0;
+      if (pending_in_work_) atom_pending(i, &pf, &pm);
+      const double *wf = state_[WF][i], *wm = state_[WM][i];
+      local[atom->type[i]] -= wf[0] + wf[1] + wf[2] - pf;
+      local[n1 + atom->type[i]] -= wm[0] + wm[1] + wm[2] - pm;
+    }
+    sums_.resize(2 * n1);
+    MPI_Allreduce(&local[0], &sums_[0], 2 * n1, MPI_DOUBLE, MPI_SUM, world);
+    sums_valid_ = true;
   }
-  MPI_Allreduce(&local[0], &all[0], 2 * n, MPI_DOUBLE, MPI_SUM, world);
-  sums_.assign(ntypes_ + 3, 0.0);
-  for (int t = 1; t <= ntypes_; t++) {
-    sums_[t - 1] = all[t] + all[n + t];
-    sums_[ntypes_] += all[t];
-    sums_[ntypes_ + 1] += all[n + t];
-  }
-  sums_[ntypes_ + 2] = sums_[ntypes_] + sums_[ntypes_ + 1];
-  sums_valid_ = true;
+  if (n < ntypes_) return sums_[n + 1] + sums_[n1 + n + 1];  // type n+1
+  double sum = 0.0;  // n = N: by forces, N+1: by moments
+  for (int t = 1; t <= ntypes_; t++) sum += sums_[(n - ntypes_) * n1 + t];
+  return sum;
 }
 
 double FixDampingLocal::compute_scalar()
 {
-  sum_energies();
-  return sums_[ntypes_ + 2];
-}
-
-double FixDampingLocal::compute_vector(int n)
-{
-  sum_energies();
-  return sums_[n];
+  return compute_vector(ntypes_) + compute_vector(ntypes_ + 1);  // forces + moments
 }
 
 // Global restart: ntypes, step of the snapshot, work of the deleted atoms per
@@ -500,15 +489,8 @@ void FixDampingLocal::unpack_restart(int nlocal, int nth)
   unpack_exchange(nlocal, row + 1);
 }
 
-int FixDampingLocal::size_restart(int /*i*/)
-{
-  return NPER + 1;
-}
-
-int FixDampingLocal::maxsize_restart()
-{
-  return NPER + 1;
-}
+int FixDampingLocal::size_restart(int /*i*/) { return NPER + 1; }
+int FixDampingLocal::maxsize_restart() { return NPER + 1; }
 
 double FixDampingLocal::memory_usage()
 {

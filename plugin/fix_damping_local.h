@@ -96,7 +96,7 @@ class FixDampingLocal : public Fix {
   bool setup_pending_;    // the forces of a new setup are not damped yet
   bool pending_in_work_;  // the work holds the half step after the last point
   bigint snap_step_;      // step of the snapshot
-  std::vector<double> sums_;  // MPI sums: the output vector, then the scalar
+  std::vector<double> sums_;  // gone_ plus the atoms' work, summed over the ranks
   bool sums_valid_;
 
   int parse_list(int narg, char **arg, int iarg, const char *what, std::vector<double> &coef);
@@ -106,7 +106,6 @@ class FixDampingLocal : public Fix {
   void shift_pending(double sign);
   void snapshot(int i, double *s) const;
   int pack_atom(int i, double *buf) const;
-  void sum_energies();
 };
 
 }  // namespace LAMMPS_NS
