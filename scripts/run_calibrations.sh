@@ -28,6 +28,7 @@ Exit status: 0 all done, 1 a test failed, 2 refused before anything ran.
 TXT
 }
 die() { echo "run_calibrations.sh: $*" >&2; exit 2; }
+command_line="scripts/run_calibrations.sh $*"
 table="" outdir="" jobs=1
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -75,6 +76,25 @@ while IFS=$'\t' read -r case args; do
 done <<< "$rows"
 while [ "$(jobs -rp | wc -l)" -gt 0 ]; do wait -n || failed=1; done
 "$PY" "$here/lib/calibration.py" --table "$table" "$outdir" || failed=1
+# what ran, for the record next to the results
+"$PY" - "$outdir/provenance.json" "$table" "$here/.." "$command_line" "$outdir" <<'PYEOF' || failed=1
+import datetime, json, subprocess, sys
+from pathlib import Path
+out, table, repo, command, outdir = sys.argv[1:6]
+# no path of this machine: the folder becomes OUTDIR, the checkout's own paths relative ones
+# (a table outside the checkout by its name: its text is stored below)
+root = str(Path(repo).resolve()) + "/"
+tpath = str(Path(table).resolve())
+command = command.replace(outdir, "OUTDIR").replace(table, tpath[len(root):] if tpath.startswith(root)
+                                                    else Path(table).name).replace(root, "")
+def git(*a):
+    return subprocess.run(["git", "-C", repo, *a], capture_output=True, text=True).stdout.strip()
+json.dump({"command": command, "table": Path(table).read_text(),
+           "git_commit": git("rev-parse", "HEAD") or "unknown",
+           "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+           "finished": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")},
+          open(out, "w"), indent=1)
+PYEOF
 [ "$failed" -eq 0 ] && echo "run_calibrations.sh: $n tests done: $outdir/calibration_table.md" \
   || echo "run_calibrations.sh: some tests failed (FAILED in their folders); the table lists the others" >&2
 exit "$failed"
