@@ -22,7 +22,9 @@ increments), gives
   phi_peak = its largest value,
   phi_cs   = its mean over the last quarter of the axial strain (critical
              state: the volume no longer changes; the dilatancy rate
-             d eps_vol / d eps_axial over that quarter says how nearly).
+             d eps_vol / d eps_axial over that quarter says how nearly; a
+             specimen still dilating there mobilises more than its
+             critical-state angle, so phi_cs is then an estimate from above).
 Writes RUNDIR/calibration.json and prints a one-line result.
 """
 
@@ -119,6 +121,13 @@ def friction_angles(t, ez):
     return out
 
 
+def _git_commit():
+    import subprocess
+    repo = Path(__file__).resolve().parents[2]
+    p = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True)
+    return p.stdout.strip() or None
+
+
 def read_rows(table):
     """[(case, [NAME=VALUE, ...])] of a calibration table (format: the head
     of inputs/calibration/cushion.txt); the common line's assignments come
@@ -148,7 +157,8 @@ TABLE_COLUMNS = [  # (heading, key of calibration.json or of the row, format)
     ("spheres", "particles", "{}"), ("solid fraction at sigma_3", "solid_fraction", "{:.3f}"),
     ("E (MPa)", "E_MPa", "{:.2f}"), ("nu", "nu", "{:.2f}"),
     ("phi_peak (deg)", "phi_peak_deg", "{:.1f}"), ("at axial strain", "axial_strain_at_peak", "{:.3f}"),
-    ("phi_cs (deg)", "phi_cs_deg", "{:.1f}"), ("dilatancy rate at the end", "dilatancy_rate_cs", "{:.3f}"),
+    ("phi_cs: phi over the last quarter (deg)", "phi_cs_deg", "{:.1f}"),
+    ("dilatancy rate there", "dilatancy_rate_cs", "{:.3f}"),
     ("solid fraction at the end", "solid_fraction_end", "{:.3f}"),
     ("inertial number (shear)", "inertial_shear", "{:.1e}"),
 ]
@@ -158,7 +168,6 @@ def table(table_path, outdir):
     """OUTDIR/calibration_table.md and .csv from the tests of a table."""
     import csv
     import re
-    import subprocess
     outdir = Path(outdir)
     out, missing = [], []
     for case, args in read_rows(table_path):
@@ -173,9 +182,8 @@ def table(table_path, outdir):
         res.update(case=case, mu_roll=kv.get("mu_roll", "0"), p0_kPa=res["confining_stress_Pa"] / 1e3,
                    E_MPa=res["E_Pa"] / 1e6, inertial_shear=float(m.group(1)) if m else None)
         out.append(res)
-    repo = Path(__file__).resolve().parents[2]
-    commit = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True,
-                            text=True).stdout.strip() or "unknown"
+    commits = sorted({r["git_commit"][:12] for r in out if r.get("git_commit")})
+    commit = ("commit " + ", ".join(commits)) if commits else "commit not recorded in the tests (provenance.json)"
     version = ""
     for res in out:
         m = re.search(r"LIGGGHTS \(([^)]*)\)", (outdir / res["case"] / "raw" / "screen.calibration.txt")
@@ -187,7 +195,7 @@ def table(table_path, outdir):
     lines += ["| " + " | ".join(fmt(r, k, f) for _, k, f in TABLE_COLUMNS) + " |" for r in out]
     common = next((l.split()[1:] for l in Path(table_path).read_text().splitlines() if l.startswith("common")), [])
     lines += ["", f"Tests of `{Path(table_path).name}` (common parameters: {' '.join(common) or 'none'}), "
-              f"commit {commit[:12]}, LIGGGHTS {version or 'version unknown'}."]
+              f"{commit}, LIGGGHTS {version or 'version unknown'}."]
     if missing:
         lines.append(f"Not done (no DONE in their folders): {', '.join(missing)}.")
     (outdir / "calibration_table.md").write_text("\n".join(lines) + "\n")
@@ -234,6 +242,7 @@ def main(argv=None):
         "target_nu": TARGET_NU,
         "E_over_target": res["E_Pa"] / TARGET_E_PA,
         "test": "drained triaxial compression, constant lateral stress, periodic cube",
+        "git_commit": _git_commit(),
     })
     (run / "calibration.json").write_text(json.dumps(res, indent=2) + "\n")
     print(f"calibration: E = {res['E_Pa'] / 1e6:.3g} MPa (target {TARGET_E_PA / 1e9:g} GPa, ratio "
