@@ -21,6 +21,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 add_library(rockshed_styles STATIC
+  plugin/compute_drop_probe.cpp
   plugin/compute_energy_budget.cpp
   plugin/fix_damping_local.cpp
   plugin/fix_progress.cpp

@@ -28,6 +28,7 @@
 #include "lammps.h"
 #include "modify.h"
 
+#include "compute_drop_probe.h"
 #include "compute_energy_budget.h"
 #include "fix_damping_local.h"
 #include "fix_progress.h"
@@ -82,5 +83,6 @@ void rockshed::register_styles(LAMMPS *lmp)
   fix_map["damping/local"] = &create_fix<LAMMPS_NS::FixDampingLocal>;
   fix_map["progress"] = &create_fix<LAMMPS_NS::FixProgress>;
   std::map<std::string, ComputeCreator> &compute_map = *(lmp->modify->*member(ComputeMapTag()));
+  compute_map["drop/probe"] = &create_compute<LAMMPS_NS::ComputeDropProbe>;
   compute_map["energy/budget"] = &create_compute<LAMMPS_NS::ComputeEnergyBudget>;
 }
