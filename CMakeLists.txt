@@ -25,6 +25,7 @@ add_library(rockshed_styles STATIC
   plugin/compute_energy_budget.cpp
   plugin/fix_damping_local.cpp
   plugin/fix_progress.cpp
+  plugin/fix_sample_hold.cpp
   plugin/register_styles.cpp)
 # LIGGGHTS' headers are not warning-clean; SYSTEM keeps -Wall -Wextra for our code.
 target_include_directories(rockshed_styles SYSTEM PUBLIC ${LIGGGHTS_INCLUDE_DIR})

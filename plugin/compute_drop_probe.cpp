@@ -14,6 +14,7 @@
 
 #include "compute_drop_probe.h"
 
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 
@@ -205,11 +206,29 @@ void ComputeDropProbe::compute_vector()
 
   const int nreg = static_cast<int>(regions_.size());
   for (int k = 0; k < nreg; k++) regions_[k]->prematch();
+  // The bounding boxes of the static regions and the box around all of them
+  // (sensors are small: most atoms are outside that box and skip them all).
+  std::vector<double> box(6 * nreg);
+  double all_lo[3] = {1e300, 1e300, 1e300}, all_hi[3] = {-1e300, -1e300, -1e300};
+  bool any_dynamic = false;
+  for (int k = 0; k < nreg; k++) {
+    const Region *r = regions_[k];
+    const double lo[3] = {r->extent_xlo, r->extent_ylo, r->extent_zlo};
+    const double hi[3] = {r->extent_xhi, r->extent_yhi, r->extent_zhi};
+    for (int d = 0; d < 3; d++) {
+      box[6 * k + d] = bbox_[k] ? lo[d] : -1e300;
+      box[6 * k + 3 + d] = bbox_[k] ? hi[d] : 1e300;
+      all_lo[d] = std::min(all_lo[d], box[6 * k + d]);
+      all_hi[d] = std::max(all_hi[d], box[6 * k + 3 + d]);
+    }
+    any_dynamic = any_dynamic || !bbox_[k];
+  }
+  const bool test_all = nreg > 0 && !any_dynamic;
 
   // Each sum runs over the atoms in the order of i, as compute reduce and
   // reduce/region add them: the same numbers to the last bit.
   double slab = 0.0;
-  double *sens = local_ + SLAB + 1;
+  std::vector<double> sens(nreg, 0.0);
   for (int i = 0; i < nlocal; i++) {
     if (mask[i] & block_bit_) {
       local_[n] += 1.0;
@@ -226,16 +245,18 @@ void ComputeDropProbe::compute_vector()
     if (!(mask[i] & groupbit)) continue;
     const double s = svec ? svec[i] : sarr[i][sc];
     slab += s;
+    if (nreg == 0) continue;
+    const double *xi = x[i];
+    if (test_all && (xi[0] < all_lo[0] || xi[0] > all_hi[0] || xi[1] < all_lo[1] || xi[1] > all_hi[1] ||
+                     xi[2] < all_lo[2] || xi[2] > all_hi[2]))
+      continue;
     for (int k = 0; k < nreg; k++) {
-      if (bbox_[k]) {
-        const Region *r = regions_[k];
-        if (x[i][0] < r->extent_xlo || x[i][0] > r->extent_xhi || x[i][1] < r->extent_ylo ||
-            x[i][1] > r->extent_yhi || x[i][2] < r->extent_zlo || x[i][2] > r->extent_zhi)
-          continue;
-      }
-      if (regions_[k]->match(x[i][0], x[i][1], x[i][2])) sens[k] += s;
+      const double *b = &box[6 * k];
+      if (xi[0] < b[0] || xi[0] > b[3] || xi[1] < b[1] || xi[1] > b[4] || xi[2] < b[2] || xi[2] > b[5]) continue;
+      if (regions_[k]->match(xi[0], xi[1], xi[2])) sens[k] += s;
     }
   }
+  for (int k = 0; k < nreg; k++) local_[SLAB + 1 + k] = sens[k];
   local_[SLAB] = slab;
 
   std::vector<double> all(n + 1);

@@ -32,6 +32,7 @@
 #include "compute_energy_budget.h"
 #include "fix_damping_local.h"
 #include "fix_progress.h"
+#include "fix_sample_hold.h"
 
 namespace {
 
@@ -82,6 +83,7 @@ void rockshed::register_styles(LAMMPS *lmp)
   std::map<std::string, FixCreator> &fix_map = *(lmp->modify->*member(FixMapTag()));
   fix_map["damping/local"] = &create_fix<LAMMPS_NS::FixDampingLocal>;
   fix_map["progress"] = &create_fix<LAMMPS_NS::FixProgress>;
+  fix_map["sample/hold"] = &create_fix<LAMMPS_NS::FixSampleHold>;
   std::map<std::string, ComputeCreator> &compute_map = *(lmp->modify->*member(ComputeMapTag()));
   compute_map["drop/probe"] = &create_compute<LAMMPS_NS::ComputeDropProbe>;
   compute_map["energy/budget"] = &create_compute<LAMMPS_NS::ComputeEnergyBudget>;
