@@ -1,0 +1,228 @@
+"""compute drop/probe (docs/compute_drop_probe.md) and fix sample/hold
+(docs/fix_sample_hold.md) on the tiny bed (tests/scene/decks/drop_probe.lmp):
+each element of drop/probe against the group functions and reduce computes
+it replaces, in the same run, on 1 and 2 MPI ranks; the values held by
+sample/hold against the same quantities evaluated every step; the drop's
+held energy columns against a drop that evaluates them every row; each bad
+argument's own message."""
+
+import os
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+from conftest import LMP, REPO, TINY_BED, TINY_DROP, read_table, run_case
+
+DECK = REPO / "tests" / "scene" / "decks" / "drop_probe.lmp"
+CHUNK_ENDS = (100, 200, 301)   # the deck's runs end at these steps
+HOLD_EVERY = 3
+
+
+@pytest.fixture(scope="module")
+def tiny_bed(tiny):
+    return tiny.meta["bed"]["path"] + "/bed.restart"
+
+
+def _lmp(np_ranks):
+    if np_ranks == 1:
+        return [str(LMP)]
+    root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
+    return [shutil.which("mpirun")] + root + ["--oversubscribe", "-np", str(np_ranks), str(LMP)]
+
+
+def _rows(bed, out, np_ranks):
+    """{step: the row's fields as printed (%.20g, exact doubles)}."""
+    out.mkdir(parents=True, exist_ok=True)
+    cmd = _lmp(np_ranks) + ["-in", str(DECK), "-var", "inputs", str(REPO / "inputs"), "-var", "bed", bed,
+                            "-var", "out", str(out), "-var", "L", "0.8", "-log", "none", "-echo", "none"]
+    p = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=300, cwd=out)
+    assert p.returncode == 0, (p.stdout + p.stderr)[-3000:]
+    rows = {}
+    for line in (out / "rows.txt").read_text().splitlines():
+        if line.startswith("#") or not line.strip():
+            continue
+        f = line.split()
+        rows[int(f[0])] = f[1:]
+    return rows
+
+
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_probe_equals_what_it_replaces(tiny_bed, tmp_path, ranks):
+    rows = _rows(tiny_bed, tmp_path / f"np{ranks}", ranks)
+    assert sorted(rows) == list(range(1, CHUNK_ENDS[-1] + 1))
+    touching = sensed = 0
+    for step, f in rows.items():
+        probe = [float(v) for v in f[0:16]]
+        xcm, vcm, acc = f[16:19], f[19:22], f[22:25]
+        bf, sums = f[25:28], f[28:32]
+        # position and velocity: the group functions compute (m x) / m, so
+        # they may differ in the last bit
+        for k in range(3):
+            assert np.isclose(probe[k], float(xcm[k]), rtol=1e-15, atol=0), (step, k, probe[k], xcm[k])
+            assert np.isclose(probe[3 + k], float(vcm[k]), rtol=1e-15, atol=1e-300), (step, k, probe[3 + k], vcm[k])
+        # acceleration, stored force and the sums: the same operations, bit for bit
+        assert f[6:9] == acc, (step, f[6:9], acc)
+        assert f[9:12] == bf, (step, f[9:12], bf)
+        assert f[12:16] == sums, (step, f[12:16], sums)
+        touching += float(bf[2]) != 0.0
+        sensed += float(sums[1]) > 0 and float(sums[2]) > 0 and float(sums[3]) > 0
+    # the block is in contact, and every sensor (the square under it, the one
+    # beside it, the outside of the cylinder) carries load on some rows
+    assert touching > 50 and sensed > 50, (touching, sensed)
+
+
+def _sample_step(step):
+    """The step whose values sample/hold holds at the end of STEP."""
+    cands = [s for s in CHUNK_ENDS if s <= step] + [step - step % HOLD_EVERY]
+    return max(cands)
+
+
+def test_sample_hold_holds_the_last_sample(tiny_bed, tmp_path):
+    rows = _rows(tiny_bed, tmp_path, 1)
+    # fresh: c_probe[3], vcm(block,z), c_slab at every step
+    fresh = {s: (f[2], f[21], f[28]) for s, f in rows.items()}
+    held_rows = 0
+    for step, f in rows.items():
+        src = _sample_step(step)
+        if src == 0:          # the sample of the first setup has no row
+            continue
+        assert tuple(f[32:35]) == fresh[src], (step, src, f[32:35], fresh[src])
+        held_rows += src != step
+    assert held_rows > 150   # most rows repeat an earlier sample
+
+
+def test_drop_energy_columns_are_held_samples(tmp_path, cache):
+    """The drop with energies every 5 rows against the same drop with them
+    on every row: the same rows, the energy columns equal on the sample rows
+    (and the last one) and repeating the last sample in between; every other
+    column equal everywhere."""
+    drop = [a for a in TINY_DROP if not a.startswith("t_max=")]
+    common = TINY_BED + drop + ["t_max=0.05", "vtk=0", "out_dt=2e-4", "check_dt=2e-3"]
+    every = run_case(tmp_path / "every", common + ["energy_dt=0"], cache)
+    held = run_case(tmp_path / "held", common + ["energy_dt=8e-4"], cache)
+    del every, held
+    a, _ = read_table(tmp_path / "every" / "raw" / "timeseries.txt")
+    b, _ = read_table(tmp_path / "held" / "raw" / "timeseries.txt")
+    dt = float(next(l.split()[1] for l in (tmp_path / "held" / "raw" / "drop_summary.txt").read_text().splitlines()
+                    if l.startswith("dt_s ")))
+    sched = next(l for l in (tmp_path / "held" / "raw" / "screen.drop.txt").read_text().splitlines()
+                 if l.startswith("ROCKSHED-SCHEDULE"))
+    n_out = int(sched.split("output every ")[1].split()[0])
+    n_energy = int(sched.split("energies every ")[1].split()[0])
+    n_chk = int(sched.split("checks every ")[1].split()[0])
+    assert n_energy % n_out == 0 and n_energy >= 4 * n_out, sched
+    energy = [k for k in a if k.startswith(("ke_", "pe_", "e_"))]
+    assert {"ke_block", "ke_soil", "pe_block", "pe_soil", "e_damp", "e_elastic"} <= set(energy)
+    assert len(a["time"]) == len(b["time"]) > 50
+    for k in a:
+        if k not in energy:
+            assert np.array_equal(a[k], b[k]), k
+    steps = np.rint(a["time"] / dt).astype(int)
+    last_sample = 0
+    repeated = 0
+    for i, s in enumerate(steps):
+        fresh = s % n_energy == 0 or s % n_chk == 0 or i == len(steps) - 1
+        if fresh:
+            last_sample = i
+        repeated += not fresh
+        for k in energy:
+            assert b[k][i] == a[k][last_sample], (k, s, b[k][i], a[k][last_sample])
+    assert repeated > len(steps) // 2
+
+
+# ---- bad arguments
+
+PROBE = "compute p all drop/probe"
+BAD_PROBE = [
+    (f"{PROBE} slab f_force_wz[3]", "keyword block G is required"),
+    (f"{PROBE} block block", "keyword slab f_ID[k] is required"),
+    (f"{PROBE} block", "block needs a group ID"),
+    (f"{PROBE} block nope slab f_force_wz[3]", "block: no group 'nope'"),
+    (f"{PROBE} block block block block slab f_force_wz[3]", "keyword block given twice"),
+    (f"{PROBE} block block slab", "slab needs a per-atom fix value"),
+    (f"{PROBE} block block slab c_x[3]", "slab must be f_ID or f_ID[k]"),
+    (f"{PROBE} block block slab f_force_wz[0]", "the column in 'f_force_wz[0]' must be a whole number >= 1"),
+    (f"{PROBE} block block slab f_nope[3]", "slab: no fix with ID 'nope'"),
+    (f"{PROBE} block block slab f_force_wz", "has a per-atom array of 3 columns"),
+    (f"{PROBE} block block slab f_force_wz[4]", "column 4 asked for"),
+    (f"{PROBE} block block slab f_grav[1]", "slab: fix 'grav' (style gravity) has no per-atom values"),
+    (f"{PROBE} block block slab f_force_wz[3] slab f_force_wz[3]", "keyword slab given twice"),
+    (f"{PROBE} block block slab f_force_wz[3] stored", "stored needs a fix ID"),
+    (f"{PROBE} block block slab f_force_wz[3] stored nope", "stored: no fix with ID 'nope'"),
+    (f"{PROBE} block block slab f_force_wz[3] stored grav", "stored: fix 'grav' (style gravity) has no per-atom"),
+    (f"{PROBE} block block slab f_force_wz[3] sensors", "sensors needs at least one region ID"),
+    (f"{PROBE} block block slab f_force_wz[3] sensors r1 sensors r1", "keyword sensors given twice"),
+    (f"{PROBE} block block slab f_force_wz[3] sensors nope", "sensors: no region 'nope'"),
+    (f"{PROBE} block block slab f_force_wz[3] colour red", "unknown keyword 'colour'"),
+    (f"{PROBE} block block slab f_force_wz[3]", "block: group 'block' holds 0 atoms; it must hold exactly one"),
+    (f"{PROBE} block all slab f_force_wz[3]", "block: group 'all' holds 310 atoms"),
+]
+
+HOLD = "fix h all sample/hold"
+BAD_HOLD = [
+    (f"{HOLD}", "needs the steps between samples and at least one value"),
+    (f"{HOLD} 5", "needs the steps between samples and at least one value"),
+    (f"{HOLD} 0 c_slab", "N (steps between samples) must be a whole number >= 1; got '0'"),
+    (f"{HOLD} 2.5 c_slab", "must be a whole number >= 1; got '2.5'"),
+    (f"{HOLD} 5 slab", "value 'slab' must be c_ID, c_ID[k], f_ID, f_ID[k] or v_name"),
+    (f"{HOLD} 5 c_", "value 'c_' has no ID after the prefix"),
+    (f"{HOLD} 5 c_slab[x]", "the index must be a whole number >= 1"),
+    (f"{HOLD} 5 c_nope", "no compute with ID 'nope'"),
+    (f"{HOLD} 5 c_rad", "compute 'rad' has no global scalar"),
+    (f"{HOLD} 5 c_slab[2]", "compute 'slab' has no element 2 of a global vector (it has 0)"),
+    (f"{HOLD} 5 f_nope", "no fix with ID 'nope'"),
+    (f"{HOLD} 5 f_fstore", "fix 'fstore' has no global scalar"),
+    (f"{HOLD} 5 f_dmp[9]", "fix 'dmp' has no element 9 of a global vector"),
+    (f"{HOLD} 5 v_x[1]", "a variable takes no index"),
+    (f"{HOLD} 5 v_nope", "no variable 'nope'"),
+    (f"variable peratom atom x\n{HOLD} 5 v_peratom", "variable 'peratom' is not equal-style"),
+]
+
+
+def _refusal(tiny_bed, tmp_path, lines, thermo):
+    deck = tmp_path / "refused.lmp"
+    deck.write_text(f"""variable inputs index {REPO / 'inputs'}
+include ${{inputs}}/defaults.lmp
+include ${{inputs}}/lib/setup.lmp
+read_restart {tiny_bed}
+include ${{inputs}}/lib/derived.lmp
+include ${{inputs}}/lib/contact.lmp
+include ${{inputs}}/lib/walls.lmp
+group block type 2
+fix fstore block store/force
+fix grav all gravity 9.81 vector 0 0 -1
+fix integ all nve/sphere
+fix dmp all damping/local 0.3 0.05 0 0
+timestep 1e-5
+compute slab all reduce sum f_force_wz[3]
+compute rad all property/atom radius
+region r1 block -0.1 0.1 -0.1 0.1 INF INF units box
+{lines}
+thermo_style custom step {thermo}
+run 0
+""")
+    p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
+                       capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
+    return p.returncode, p.stdout + p.stderr
+
+
+@pytest.mark.parametrize("lines, words", BAD_PROBE)
+def test_probe_bad_arguments(tiny_bed, tmp_path, lines, words):
+    rc, out = _refusal(tiny_bed, tmp_path, lines, "c_p[1]")
+    assert rc != 0 and "ERROR: Compute drop/probe p" in out and words in out, out[-1500:]
+
+
+@pytest.mark.parametrize("lines, words", BAD_HOLD)
+def test_sample_hold_bad_arguments(tiny_bed, tmp_path, lines, words):
+    rc, out = _refusal(tiny_bed, tmp_path, lines, "c_slab")
+    assert rc != 0 and "ERROR: Fix sample/hold h" in out and words in out, out[-1500:]
+
+
+def test_probe_accepts_the_drop_deck_line(tiny_bed, tmp_path):
+    """The compute line of inputs/drop.lmp, without sensors and stored."""
+    rc, out = _refusal(tiny_bed, tmp_path, "reset_timestep 0\nrun 0 post no\n"
+                       "create_atoms 2 single 0 0 0.7 units box\ngroup block type 2\n"
+                       f"{PROBE} block block slab f_force_wz[3]", "c_p[13] c_slab")
+    assert rc == 0, out[-1500:]
