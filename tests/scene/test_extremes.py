@@ -164,7 +164,10 @@ def _fall(y):
     return float(np.max(np.maximum.accumulate(y) - y))
 
 
-MU2 = ["h=1", "t_max=0.06", "mu_soil=2", "mu_slab=2", "mu_block=2", "debug_pairs=20"]
+# energy_dt=0: the energy columns of every row are that row's (by default
+# they are held between samples, docs/fix_sample_hold.md), so that each
+# contact dump has its row to compare with
+MU2 = ["h=1", "t_max=0.06", "mu_soil=2", "mu_slab=2", "mu_block=2", "debug_pairs=20", "energy_dt=0"]
 
 
 def test_falling_residual_is_the_tangential_spring_energy(tmp_path, cache):
@@ -224,7 +227,7 @@ def test_tangential_springs_on_two_ranks(tiny, cache, tmp_path):
     it reads a bed built on 1 rank; on this bed 1 contact of 605, see
     docs/compute_energy_budget.md.)"""
     out = tmp_path / "r2"
-    run_case(out, _args(TINY_BED, BLOCK, ["h=1", "t_max=0.01", "debug_pairs=12", "np=2"]), cache)
+    run_case(out, _args(TINY_BED, BLOCK, ["h=1", "t_max=0.01", "debug_pairs=12", "energy_dt=0", "np=2"]), cache)
     meta = json.loads((out / "metadata.json").read_text())
     ts, _ = read_table(out / "raw" / "timeseries.txt")
     rows, e_dump = _dump_tangential_energy(out, meta, ts)
