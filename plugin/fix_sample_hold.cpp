@@ -105,8 +105,8 @@ int FixSampleHold::setmask()
 }
 
 /* Finds the source of a value and checks that it gives what is asked.
-   Variables are looked up at init() only (strict), since a deck may define
-   them after the fix. */
+   Variables are checked at init() only (strict), since a deck may define
+   them after the fix; sample() looks them up by name again. */
 void FixSampleHold::resolve(Value &v, bool strict)
 {
   if (v.kind == COMPUTE) {
@@ -183,7 +183,13 @@ void FixSampleHold::sample()
       Fix *f = modify->fix[v.which];
       x = v.index == 0 ? f->compute_scalar() : f->compute_vector(v.index - 1);
     } else {
-      x = input->variable->compute_equal(v.which);
+      // by name at every sample: LIGGGHTS moves a redefined variable to the
+      // end of its list, so an index found before a redefinition between runs
+      // (the drop deck redefines its loop variables) would read another one
+      const int iv = input->variable->find(v.id);
+      if (iv < 0 || !input->variable->equalstyle(iv))
+        style_fail(lmp, "Fix sample/hold %s: variable '%s' is gone or no longer equal-style", id, v.id);
+      x = input->variable->compute_equal(iv);
     }
     held_[k] = x;
   }

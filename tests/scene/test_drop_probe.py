@@ -226,3 +226,34 @@ def test_probe_accepts_the_drop_deck_line(tiny_bed, tmp_path):
                        "create_atoms 2 single 0 0 0.7 units box\ngroup block type 2\n"
                        f"{PROBE} block block slab f_force_wz[3]", "c_p[13] c_slab")
     assert rc == 0, out[-1500:]
+
+
+def test_sample_hold_reads_variables_by_name_after_a_redefinition(tmp_path):
+    """LIGGGHTS moves a redefined variable to the end of its list: a variable
+    defined before the sampled one and redefined between runs (as the drop
+    deck's loop does) must not make sample/hold read another variable."""
+    deck = tmp_path / "redef.lmp"
+    deck.write_text("""atom_style sphere
+atom_modify map array sort 0 0
+boundary f f f
+region box block -1 1 -1 1 -1 1 units box
+create_box 1 box
+create_atoms 1 single 0 0 0 units box
+fix integ all nve/sphere
+variable a equal 1
+variable b equal 2
+variable c equal 3
+fix h all sample/hold 1 v_b
+run 1
+variable a equal 5
+run 1 pre no
+print "HELD $(f_h[1])"
+variable b equal 7
+run 1 pre no
+print "HELD $(f_h[1])"
+""")
+    p = subprocess.run([str(LMP), "-in", str(deck), "-log", "none", "-echo", "none"], cwd=tmp_path,
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stdout[-2000:]
+    held = [float(l.split()[1]) for l in p.stdout.splitlines() if l.startswith("HELD")]
+    assert held == [2.0, 7.0], p.stdout[-2000:]

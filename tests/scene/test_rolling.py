@@ -52,25 +52,33 @@ def _reference_rows(path):
     return names, rows
 
 
-def test_mu_roll_zero_is_the_seeds_model(tiny):
-    """The tiny case (mu_roll = 0 by default) against the same case run by
-    the code before rolling resistance existed: every stored column equal to
-    the printed digits, and the rolling columns zero."""
+def test_mu_roll_zero_is_the_seeds_model(tmp_path, cache, tiny):
+    """The tiny case with mu_roll = 0 given (the default) and every row's
+    energies evaluated (energy_dt = 0, as the code before rolling resistance
+    wrote them), against the same case run by that code: every stored
+    column to 13 significant digits (the block's position and velocity are
+    read from its atom now, not as xcm's (m x) / m: last-digit differences),
+    and the rolling columns zero. Same bed as the tiny case of the session."""
+    out = tmp_path / "roll0"
+    run_case(out, TINY_BED + TINY_DROP + ["mu_roll=0", "energy_dt=0"], cache)
+    ts, _ = read_table(out / "raw" / "timeseries.txt")
     if os.environ.get("ROCKSHED_REGEN_REFERENCE") == "1":
-        lines = (tiny.path / "raw" / "timeseries.txt").read_text().splitlines()
+        lines = (out / "raw" / "timeseries.txt").read_text().splitlines()
         keep = lines[1:][::100] + ([lines[-1]] if (len(lines) - 2) % 100 else [])
         head = [l for l in REFERENCE.read_text().splitlines() if l.startswith("#") and not l.startswith("# time")]
         REFERENCE.write_text("\n".join(head + [lines[0]] + keep) + "\n")
     names, ref = _reference_rows(REFERENCE)
-    n = len(tiny.ts["time"])
+    n = len(ts["time"])
     idx = list(range(0, n, 100))
     if idx[-1] != n - 1:
         idx.append(n - 1)
     assert len(idx) == len(ref), f"{n} rows now; the reference has {len(ref)} sampled rows"
     for k, name in enumerate(names):
-        np.testing.assert_allclose(tiny.ts[name][idx], ref[:, k], rtol=2e-15, atol=0, err_msg=name)
-    assert not tiny.ts["e_rolling"].any() and not tiny.ts["e_elastic_rolling"].any()
-    assert tiny.meta["parameters"]["mu_roll"] == 0
+        np.testing.assert_allclose(ts[name][idx], ref[:, k], rtol=1e-13, atol=0, err_msg=name)
+    assert not ts["e_rolling"].any() and not ts["e_elastic_rolling"].any()
+    import json
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["parameters"]["mu_roll"] == 0 and meta["bed"]["key"] == tiny.meta["bed"]["key"]
 
 
 def _spin(out, dt, mu_roll=MU_ROLL, t_end=0.4, model="epsd2"):
