@@ -46,8 +46,9 @@ def test_progress_lines_arrive_while_the_case_runs(tmp_path, cache, tiny):
     run_case.sh's stdout as LIGGGHTS writes them: the first one is read while
     the case is still running."""
     out = tmp_path / "live"
-    p = subprocess.Popen([str(RUN_CASE), str(out)] + TINY_BED + BLOCK + ["h=1", "t_max=0.1", "vtk=0",
-                                                                         "progress_dt=0.2"],
+    # a drop of a few thousand steps, several progress_dt long even on a fast machine
+    p = subprocess.Popen([str(RUN_CASE), str(out)] + TINY_BED + BLOCK + ["h=1", "t_max=0.3", "vtk=0",
+                                                                         "progress_dt=0.05"],
                          env=_env(cache), stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, cwd="/")
     # run_case.sh's own progress lines ("run_case.sh: ...") come first
     before = []
@@ -60,7 +61,7 @@ def test_progress_lines_arrive_while_the_case_runs(tmp_path, cache, tiny):
     assert p.wait(timeout=600) == 0
     assert first.startswith("Progress drop: t = "), (before, first)
     assert running, "the first progress line came only after the case had ended"
-    assert " s of 0.1 s (" in first and "steps/s, about " in first and first.rstrip().endswith("left")
+    assert " s of 0.3 s (" in first and "steps/s, about " in first and first.rstrip().endswith("left")
     lines = before + [first] + rest.splitlines()
     # stdout holds progress only: LIGGGHTS' progress lines and run_case.sh's
     assert all(l.startswith(("Progress ", "run_case.sh: ")) for l in lines if l.strip()), lines
