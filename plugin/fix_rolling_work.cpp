@@ -113,7 +113,6 @@ void FixRollingWork::end_of_step()
   const int roll = 3;
   double **omega = atom->omega;
   const int *mask = atom->mask;
-  const int *tag = atom->tag;
   const int nlocal = atom->nlocal;
   const double dt = update->dt;
   const double zero[3] = {0.0, 0.0, 0.0};
@@ -136,8 +135,12 @@ void FixRollingWork::end_of_step()
         const double dx = x[i][0] - x[j][0], dy = x[i][1] - x[j][1], dz = x[i][2] - x[j][2];
         const double radsum = radius[i] + radius[j];
         if (dx * dx + dy * dy + dz * dz >= radsum * radsum) continue;
-        if (!EnergyBudget::counts_here(j >= nlocal, tag[i], tag[j])) continue;
-        p += RollingWork::power(&h[dnum * jj + roll], omega[i], omega[j]);
+        // Each rank books the share of its own spheres, with their on-step
+        // angular velocity: a ghost's is still the half-step one at
+        // end_of_step. With newton off a pair across two ranks is in both
+        // lists, each rank's sphere as i and the torque kept as seen from
+        // it (-M on the other rank), so the two shares make the whole.
+        p += RollingWork::power(&h[dnum * jj + roll], omega[i], j < nlocal ? omega[j] : zero);
       }
     }
   }

@@ -11,6 +11,7 @@ raw/timeseries.txt (every 100th row and the last).
 """
 
 import os
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -81,14 +82,18 @@ def test_mu_roll_zero_is_the_seeds_model(tmp_path, cache, tiny):
     assert meta["parameters"]["mu_roll"] == 0 and meta["bed"]["key"] == tiny.meta["bed"]["key"]
 
 
-def _spin(out, dt, mu_roll=MU_ROLL, t_end=0.4, model="epsd2"):
+def _spin(out, dt, mu_roll=MU_ROLL, t_end=0.4, model="epsd2", ranks=1):
     out.mkdir(parents=True, exist_ok=True)
     n = int(round(t_end / dt))
     deck = SPIN.read_text().replace("timestep 2e-5", f"timestep {dt!r}")
     (out / "spin.lmp").write_text(deck)
-    p = subprocess.run([str(LMP), "-in", "spin.lmp", "-var", "out", ".", "-var", "nsteps", str(n),
-                        "-var", "every", str(n // 40), "-var", "mu_roll", str(mu_roll), "-var", "model", model, "-log", "none",
-                        "-echo", "none"], cwd=out, capture_output=True, text=True, timeout=300)
+    cmd = [str(LMP), "-in", "spin.lmp", "-var", "out", ".", "-var", "nsteps", str(n),
+           "-var", "every", str(n // 40), "-var", "mu_roll", str(mu_roll), "-var", "model", model,
+           "-var", "pz", str(ranks), "-log", "none", "-echo", "none"]
+    if ranks > 1:
+        root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
+        cmd = [shutil.which("mpirun")] + root + ["--oversubscribe", "-np", str(ranks)] + cmd
+    p = subprocess.run(cmd, cwd=out, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     e = np.loadtxt(out / "energy.txt")
     return e, n // 40
@@ -142,6 +147,18 @@ def test_spinning_spheres_close_the_budget(tmp_path, model):
     e2, _ = _spin(tmp_path / "b", 1e-5, model=model)
     drift2 = abs(e2[-1, -1] - e2[0, -1])
     assert 0.4 < drift2 / drift < 0.6                      # first order: half the step, half the error
+
+
+def test_two_ranks_book_the_same_work(tmp_path):
+    """The spin deck split between two ranks at z = 0.05, between the two
+    spheres, so that their contact crosses the ranks: the same energies
+    and rolling work as on one rank, to round-off (each rank books its own
+    spheres' share with their on-step angular velocity)."""
+    one, _ = _spin(tmp_path / "one", 2e-5, t_end=0.2)
+    two, _ = _spin(tmp_path / "two", 2e-5, t_end=0.2, ranks=2)
+    assert one.shape == two.shape
+    np.testing.assert_allclose(two, one, rtol=1e-12, atol=1e-18)
+    assert one[-1, 8] > 0.005                              # the contact between the spheres did work
 
 
 def test_no_rolling_without_mu_roll(tmp_path):
