@@ -430,6 +430,9 @@ def deck_value(v):
 def bed_parameters(values, params=None):
     params = params if params is not None else read_defaults()
     names = [n for n, p in params.items() if p["group"] == "bed"] + ["seed_psd"]
+    # without rolling resistance the rolling model is not used: the same bed
+    if values.get("mu_roll", 0) == 0:
+        names = [n for n in names if n != "rolling_model"]
     return {n: values[n] for n in names}
 
 

@@ -261,3 +261,17 @@ def test_mu_roll_and_rolling_model_ranges(tmp_path):
         for w in words:
             assert w in p.stderr, p.stderr
         assert not out.exists()
+
+
+def test_bed_key_of_the_rolling_model():
+    """rolling_model is part of the bed's key only when rolling resistance
+    is on: with mu_roll = 0 the bed is the same whatever the model's name."""
+    import sys
+    sys.path.insert(0, str(REPO / "scripts" / "lib"))
+    import params as P
+
+    def key(*args):
+        return P.bed_key(P.case_parameters(P.parse_assignments(list(args))))
+    assert key() == key("rolling_model=epsd") == key("mu_roll=0", "rolling_model=epsd")
+    assert key("mu_roll=0.2") != key("mu_roll=0.2", "rolling_model=epsd")
+    assert key("mu_roll=0.2") != key()
