@@ -59,7 +59,7 @@ int LAMMPS_NS::check_rolling_model(LAMMPS *lmp, const char *who, double const *c
   if (model < 0)
     style_fail(lmp, "%s: the pair style's rolling friction model is not supported (allowed: none, "
                "rolling_friction epsd2 or epsd, whose torque is the one they keep in the contact history)", who);
-  *mu_r = NULL;
+  if (mu_r) *mu_r = NULL;
   if (model != EnergyBudget::ROLLING_EPSD) return model;
   const int nt = lmp->atom->ntypes;
   Fix *fm = lmp->modify->find_fix_property("coefficientRollingFriction", "property/global", "peratomtypepair",
@@ -76,7 +76,7 @@ int LAMMPS_NS::check_rolling_model(LAMMPS *lmp, const char *who, double const *c
         style_fail(lmp, "%s: rolling_friction epsd with coefficientRollingViscousDamping %g for types %d-%d; "
                    "only 0 is supported (the dashpot's torque is applied but not kept in the contact history)",
                    who, visc[a][b], a + 1, b + 1);
-  *mu_r = static_cast<FixPropertyGlobal *>(fm)->get_array();
+  if (mu_r) *mu_r = static_cast<FixPropertyGlobal *>(fm)->get_array();
   return model;
 }
 

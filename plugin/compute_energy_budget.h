@@ -110,7 +110,8 @@ inline bool counts_here(bool j_is_ghost, int tag_i, int tag_j)
 // The rolling model of the pair style for a style that reads its torques
 // (compute energy/budget, fix rolling/work): refuses other models, and epsd
 // with a nonzero rolling dashpot (its torque is not the one kept). Sets
-// mu_r for epsd. `who` names the style and ID in the messages.
+// *mu_r (when mu_r is given) for epsd, NULL otherwise. `who` names the style
+// and ID in the messages.
 int check_rolling_model(class LAMMPS *lmp, const char *who, double const *const **mu_r);
 
 class ComputeEnergyBudget : public Compute {

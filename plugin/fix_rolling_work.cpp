@@ -81,8 +81,7 @@ void FixRollingWork::init()
   if (strcmp(update->integrate_style, "verlet") != 0)
     style_fail(lmp, "Fix rolling/work %s: needs run_style verlet (got %s)", id, update->integrate_style);
   const std::string who = std::string("Fix rolling/work ") + id;
-  double const *const *mu_r = NULL;
-  const int model = check_rolling_model(lmp, who.c_str(), &mu_r);
+  const int model = check_rolling_model(lmp, who.c_str(), NULL);
   PairGranProxy *pg = dynamic_cast<PairGranProxy *>(force->pair_match("gran", 0));
   if (model == EnergyBudget::ROLLING_NONE || !pg->contact_match("tangential", "history") || pg->dnum_pair() != 6)
     style_fail(lmp, "Fix rolling/work %s: needs pair_style gran ... tangential history rolling_friction epsd2 "

@@ -12,12 +12,12 @@ SWEEPDIR by default). Means over packings with their standard deviation.
 """
 
 import csv
-import json
 from pathlib import Path
 
 import numpy as np
 
-from . import analysis, readers
+from . import analysis, readers, sweep
+from .errors import InputFileError
 from .plotting import finish, new_figure, plt
 
 # (key, heading, scale to the unit of the heading, digits), from summary.json
@@ -36,14 +36,14 @@ SEED_SOLID_FRACTION = 0.53
 
 
 def _cases(sweepdir):
-    out = []
-    for d in sorted(Path(sweepdir).iterdir()):
-        if not (d / "DONE").exists() or not (d / "summary.json").exists():
-            continue
-        meta = json.loads((d / "metadata.json").read_text())
-        summ = json.loads((d / "summary.json").read_text())
-        out.append((d, meta, summ))
-    return out
+    """The finished cases of the sweep (rockshed.sweep's records)."""
+    try:
+        recs = sweep.done(sweep.collect(sweepdir))
+    except InputFileError:
+        recs = []
+    if not recs:
+        raise ValueError(f"{sweepdir}: no finished case (DONE and summary.json)")
+    return recs
 
 
 def _calibration(caldir):
@@ -71,12 +71,10 @@ def study(sweepdir, caldir=None, outdir=None):
     outdir = Path(outdir) if outdir else sweepdir
     outdir.mkdir(parents=True, exist_ok=True)
     cases = _cases(sweepdir)
-    if not cases:
-        raise ValueError(f"{sweepdir}: no finished case (DONE and summary.json)")
     cal = _calibration(caldir)
     by = {}
-    for d, meta, summ in cases:
-        by.setdefault(float(meta["parameters"]["mu_roll"]), []).append((d, meta, summ))
+    for r in cases:
+        by.setdefault(float(r.parameters["mu_roll"]), []).append(r)
 
     head = ["mu_roll", "phi_peak / phi_cs at 10 kPa (deg)", "E at 10 kPa (MPa)", "spheres", "solid fraction",
             "packings"] + [h for _, h, _, _ in RESPONSES]
@@ -88,18 +86,19 @@ def study(sweepdir, caldir=None, outdir=None):
         phi = (f"{float(c10['phi_peak_deg']):.1f} / {float(c10['phi_cs_deg']):.1f}"
                if c10 and c10.get("phi_peak_deg") else "n/a")
         e10 = f"{float(c10['E_MPa']):.2f}" if c10 else "n/a"
-        n = [m["bed"]["stats"]["particles"] for _, m, _ in group]
-        sf = [m["bed"]["stats"]["solid_fraction_overall"] for _, m, _ in group]
+        n = [r.metadata["bed"]["stats"]["particles"] for r in group]
+        sf = [r.metadata["bed"]["stats"]["solid_fraction_overall"] for r in group]
         cells = [f"{mu:g}", phi, e10, _ms(n, 1, 0), _ms(sf, 1, 3), str(len(group))]
-        cells += [_ms([s.get(k) for _, _, s in group], sc, dg) for k, _, sc, dg in RESPONSES]
+        cells += [_ms([sweep.response(r, k) for r in group], sc, dg) for k, _, sc, dg in RESPONSES]
         lines.append("| " + " | ".join(cells) + " |")
-        for d, m, s in group:
-            rows.append({"case": d.name, "mu_roll": mu, "seed": m["parameters"]["seed"],
-                         "spheres": m["bed"]["stats"]["particles"],
-                         "solid_fraction": m["bed"]["stats"]["solid_fraction_overall"],
-                         **{k: s.get(k) for k, _, _, _ in RESPONSES},
-                         "energy_rolling_J": s.get("energy_rolling_J"), "energy_input_J": s.get("energy_input_J")})
-    commits = sorted({m.get("git_commit", "unknown")[:12] for _, m, _ in cases})
+        for r in group:
+            stats = r.metadata["bed"]["stats"]
+            rows.append({"case": r.name, "mu_roll": mu, "seed": r.parameters["seed"],
+                         "spheres": stats["particles"], "solid_fraction": stats["solid_fraction_overall"],
+                         **{k: r.summary.get(k) for k, _, _, _ in RESPONSES},
+                         "energy_rolling_J": r.summary.get("energy_rolling_J"),
+                         "energy_input_J": r.summary.get("energy_input_J")})
+    commits = sorted({r.metadata.get("git_commit", "unknown")[:12] for r in cases})
     lines += ["", f"Means ± standard deviation over the packings of each value (seeds of "
               f"`inputs/sweeps/rolling.txt`); seed's packing: {SEED_SPHERES} spheres, solid fraction about "
               f"{SEED_SOLID_FRACTION}. Friction angles and E: triaxial tests at 10 kPa "
@@ -117,8 +116,8 @@ def _figure(by, path):
     fig, axes = new_figure()
     ax = axes[0, 0]
     for k, mu in enumerate(sorted(by)):
-        for j, (d, _, _) in enumerate(by[mu]):
-            a = analysis.analyze(readers.load_run(d))
+        for j, r in enumerate(by[mu]):
+            a = analysis.analyze(readers.load_run(r.path))
             sel = np.isfinite(a.penetration)
             ax.plot(a.t[sel] - a.t_contact, a.penetration[sel] * 1e3, color=f"C{k}", lw=1,
                     label=f"mu_roll = {mu:g} ({len(by[mu])} packings)" if j == 0 else None)
@@ -126,6 +125,6 @@ def _figure(by, path):
     ax.set_ylabel("penetration of the block [mm]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    heights = sorted({m.get("drop_height_m") for g in by.values() for _, m, _ in g})
+    heights = sorted({r.metadata.get("drop_height_m") for g in by.values() for r in g})
     finish(fig, path, "Penetration against time, h = " + ", ".join(f"{x:g}" for x in heights) + " m, by rolling resistance",
            "One line per packing; penetration = height of the block at first contact minus its height now.")

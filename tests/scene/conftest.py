@@ -91,3 +91,29 @@ def tiny(tmp_path_factory, cache):
     out = tmp_path_factory.mktemp("cases") / "tiny"
     proc = run_case(out, TINY_BED + TINY_DROP, cache)
     return Case(out, proc)
+
+
+@pytest.fixture(scope="session")
+def tiny_bed(tiny):
+    """The restart file of the tiny case's bed (built once per session)."""
+    return tiny.meta["bed"]["path"] + "/bed.restart"
+
+
+def run_on_tiny_bed(bed, tmp_path, lines, thermo):
+    """(exit status, output) of LIGGGHTS on the tiny bed with the drop's
+    contact law, then LINES, then a run 0 whose thermo output reads THERMO
+    (styles check their arguments at init): for the refusal tests."""
+    deck = tmp_path / "refused.lmp"
+    deck.write_text(f"""variable inputs index {REPO / 'inputs'}
+include ${{inputs}}/defaults.lmp
+include ${{inputs}}/lib/setup.lmp
+read_restart {bed}
+include ${{inputs}}/lib/derived.lmp
+include ${{inputs}}/lib/contact.lmp
+{lines}
+thermo_style custom step {thermo}
+run 0
+""")
+    p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
+                       capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
+    return p.returncode, p.stdout + p.stderr

@@ -13,16 +13,11 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import LMP, REPO, TINY_BED, TINY_DROP, read_table, run_case
+from conftest import LMP, REPO, TINY_BED, TINY_DROP, read_table, run_case, run_on_tiny_bed
 
 DECK = REPO / "tests" / "scene" / "decks" / "drop_probe.lmp"
 CHUNK_ENDS = (100, 200, 301)   # the deck's runs end at these steps
 HOLD_EVERY = 3
-
-
-@pytest.fixture(scope="module")
-def tiny_bed(tiny):
-    return tiny.meta["bed"]["path"] + "/bed.restart"
 
 
 def _lmp(np_ranks):
@@ -181,15 +176,8 @@ BAD_HOLD = [
 ]
 
 
-def _refusal(tiny_bed, tmp_path, lines, thermo):
-    deck = tmp_path / "refused.lmp"
-    deck.write_text(f"""variable inputs index {REPO / 'inputs'}
-include ${{inputs}}/defaults.lmp
-include ${{inputs}}/lib/setup.lmp
-read_restart {tiny_bed}
-include ${{inputs}}/lib/derived.lmp
-include ${{inputs}}/lib/contact.lmp
-include ${{inputs}}/lib/walls.lmp
+# what the drop deck defines before its probe and its energies
+DROP_PREAMBLE = """include ${inputs}/lib/walls.lmp
 group block type 2
 fix fstore block store/force
 fix grav all gravity 9.81 vector 0 0 -1
@@ -199,13 +187,11 @@ timestep 1e-5
 compute slab all reduce sum f_force_wz[3]
 compute rad all property/atom radius
 region r1 block -0.1 0.1 -0.1 0.1 INF INF units box
-{lines}
-thermo_style custom step {thermo}
-run 0
-""")
-    p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
-                       capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
-    return p.returncode, p.stdout + p.stderr
+"""
+
+
+def _refusal(tiny_bed, tmp_path, lines, thermo):
+    return run_on_tiny_bed(tiny_bed, tmp_path, DROP_PREAMBLE + lines, thermo)
 
 
 @pytest.mark.parametrize("lines, words", BAD_PROBE)

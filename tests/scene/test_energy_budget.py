@@ -13,7 +13,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import LMP, REPO
+from conftest import LMP, REPO, run_on_tiny_bed
 
 DECK = REPO / "tests" / "scene" / "decks" / "energy_budget.lmp"
 # kn, kt [N/m] per type pair (1 soil, 2 block, 3 slab, 4 side walls), all different
@@ -26,12 +26,6 @@ WALLS = [("wz", 3, 2), ("wx1", 4, 0), ("wx2", 4, 0), ("wy1", 4, 1), ("wy2", 4, 1
 
 def _k(table, a, b):
     return table[(min(a, b), max(a, b))]
-
-
-@pytest.fixture(scope="module")
-def tiny_bed(tiny):
-    """The tiny bed of the scene tests (built once per session)."""
-    return tiny.meta["bed"]["path"] + "/bed.restart"
 
 
 def _run_deck(bed, out, np_ranks, extra=()):
@@ -151,22 +145,7 @@ BAD = [
 
 
 def _refusal(tiny_bed, tmp_path, lines):
-    """LIGGGHTS' output of the tiny bed with the drop's contact law and
-    LINES, then a run 0 that reads c_e (the compute checks at init)."""
-    deck = tmp_path / "refused.lmp"
-    deck.write_text(f"""variable inputs index {REPO / 'inputs'}
-include ${{inputs}}/defaults.lmp
-include ${{inputs}}/lib/setup.lmp
-read_restart {tiny_bed}
-include ${{inputs}}/lib/derived.lmp
-include ${{inputs}}/lib/contact.lmp
-{lines}
-thermo_style custom step c_e
-run 0
-""")
-    p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
-                       capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
-    return p.stdout + p.stderr
+    return run_on_tiny_bed(tiny_bed, tmp_path, lines, "c_e")[1]
 
 
 @pytest.mark.parametrize("lines, words", BAD)
