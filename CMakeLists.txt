@@ -24,6 +24,7 @@ add_library(rockshed_styles STATIC
   plugin/compute_drop_probe.cpp
   plugin/compute_energy_budget.cpp
   plugin/fix_damping_local.cpp
+  plugin/fix_neigh_single.cpp
   plugin/fix_progress.cpp
   plugin/fix_rolling_work.cpp
   plugin/fix_sample_hold.cpp

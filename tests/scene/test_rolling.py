@@ -56,10 +56,11 @@ def _reference_rows(path):
 def test_mu_roll_zero_is_the_seeds_model(tmp_path, cache, tiny):
     """The tiny case with mu_roll = 0 given (the default) and every row's
     energies evaluated (energy_dt = 0, as the code before rolling resistance
-    wrote them), against the same case run by that code: every stored
-    column to 13 significant digits (the block's position and velocity are
-    read from its atom now, not as xcm's (m x) / m: last-digit differences),
-    and the rolling columns zero. Same bed as the tiny case of the session."""
+    wrote them), against the stored run (its header says which code wrote
+    it; until fix neigh/single changed the order of the neighbour lists,
+    the code before rolling resistance): every stored column to 13
+    significant digits, and the rolling columns zero. Same bed as the tiny
+    case of the session."""
     out = tmp_path / "roll0"
     run_case(out, TINY_BED + TINY_DROP + ["mu_roll=0", "energy_dt=0"], cache)
     ts, _ = read_table(out / "raw" / "timeseries.txt")
