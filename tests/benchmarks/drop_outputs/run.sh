@@ -78,7 +78,7 @@ WRAP
     instr[$kind]=$(sed -n 's/^summary: *\([0-9]*\).*/\1/p' "$work/cg.$kind.out")
     # the neighbour-list builds of the granular pair style (newton off)
     neigh[$kind]=$(callgrind_annotate --inclusive=no --threshold=100 "$work/cg.$kind.out" 2>/dev/null |
-      awk '/Neighbor::granular_bin_no_newton\(/{gsub(",","",$1); print $1; exit}')
+      awk '/Neighbor::granular_bin_no_newton\(/ && !seen {gsub(",","",$1); print $1; seen=1}')
     echo "   $kind: ${instr[$kind]} (neighbour-list builds ${neigh[$kind]:-?})"
   done
 fi
