@@ -9,6 +9,7 @@ ROCKSHED_LONG=1 adds the full reference case (test_reference.py).
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -29,6 +30,15 @@ sys.path.insert(0, str(REPO / "scripts" / "lib"))
 # small bed takes much longer with 0.05).
 TINY_BED = ["L=0.8"]
 TINY_DROP = ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=1.0", "rest_v=0.01", "alpha_block=0.5"]
+
+
+def lmp_command(ranks=1):
+    """The command that starts the driver under test on RANKS MPI ranks
+    (mpirun for more than one; as root, mpirun must be told it may run)."""
+    if ranks == 1:
+        return [str(LMP)]
+    root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
+    return [shutil.which("mpirun")] + root + ["--oversubscribe", "-np", str(ranks), str(LMP)]
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -6,31 +6,22 @@ sample/hold against the same quantities evaluated every step; the drop's
 held energy columns against a drop that evaluates them every row; each bad
 argument's own message."""
 
-import os
-import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import LMP, REPO, TINY_BED, TINY_DROP, read_table, run_case, run_on_tiny_bed
+from conftest import LMP, REPO, TINY_BED, TINY_DROP, lmp_command, read_table, run_case, run_on_tiny_bed
 
 DECK = REPO / "tests" / "scene" / "decks" / "drop_probe.lmp"
 CHUNK_ENDS = (100, 200, 301)   # the deck's runs end at these steps
 HOLD_EVERY = 3
 
 
-def _lmp(np_ranks):
-    if np_ranks == 1:
-        return [str(LMP)]
-    root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
-    return [shutil.which("mpirun")] + root + ["--oversubscribe", "-np", str(np_ranks), str(LMP)]
-
-
 def _rows(bed, out, np_ranks):
     """{step: the row's fields as printed (%.20g, exact doubles)}."""
     out.mkdir(parents=True, exist_ok=True)
-    cmd = _lmp(np_ranks) + ["-in", str(DECK), "-var", "inputs", str(REPO / "inputs"), "-var", "bed", bed,
+    cmd = lmp_command(np_ranks) + ["-in", str(DECK), "-var", "inputs", str(REPO / "inputs"), "-var", "bed", bed,
                             "-var", "out", str(out), "-var", "L", "0.8", "-log", "none", "-echo", "none"]
     p = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=300, cwd=out)
     assert p.returncode == 0, (p.stdout + p.stderr)[-3000:]

@@ -6,14 +6,12 @@ sum_normal_force_ accumulator and the pair virial for the normal springs,
 per-atom variables for the walls, ke() + erotate/sphere, mass() xcm()), on
 1 and 2 MPI ranks. Its bad arguments each get their own message."""
 
-import os
-import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import LMP, REPO, run_on_tiny_bed
+from conftest import REPO, lmp_command, run_on_tiny_bed
 
 DECK = REPO / "tests" / "scene" / "decks" / "energy_budget.lmp"
 # kn, kt [N/m] per type pair (1 soil, 2 block, 3 slab, 4 side walls), all different
@@ -37,11 +35,7 @@ def _run_deck(bed, out, np_ranks, extra=()):
     for (a, b), v in KT.items():
         args += ["-var", f"kt{a}{b}", repr(v)]
     args += list(extra)
-    cmd = [str(LMP)] + args
-    if np_ranks > 1:
-        mpirun = shutil.which("mpirun")
-        root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
-        cmd = [mpirun] + root + ["--oversubscribe", "-np", str(np_ranks)] + cmd
+    cmd = lmp_command(np_ranks) + args
     p = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=300, cwd=out)
     assert p.returncode == 0, (p.stdout + p.stderr)[-3000:]
     return p

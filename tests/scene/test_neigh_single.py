@@ -5,15 +5,13 @@ without it, on 1 and 2 MPI ranks (the 2-rank split runs through the block);
 that it changes the order of the neighbour lists (else it would do nothing);
 each refusal's own message."""
 
-import os
 import re
-import shutil
 import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import LMP, REPO, run_on_tiny_bed
+from conftest import LMP, REPO, lmp_command, run_on_tiny_bed
 
 DECK = REPO / "tests" / "scene" / "decks" / "neigh_single.lmp"
 BLOCK_R = 0.15           # the deck's block
@@ -23,12 +21,9 @@ NSTEPS = 300
 
 def _run(bed, out, single, ranks=1):
     out.mkdir(parents=True, exist_ok=True)
-    cmd = [str(LMP), "-in", str(DECK), "-var", "inputs", str(REPO / "inputs"), "-var", "bed", bed,
-           "-var", "out", str(out), "-var", "L", "0.8", "-var", "single", str(single),
-           "-log", "none", "-echo", "none"]
-    if ranks > 1:
-        root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
-        cmd = [shutil.which("mpirun")] + root + ["--oversubscribe", "-np", str(ranks)] + cmd
+    cmd = lmp_command(ranks) + ["-in", str(DECK), "-var", "inputs", str(REPO / "inputs"), "-var", "bed", bed,
+                                "-var", "out", str(out), "-var", "L", "0.8", "-var", "single", str(single),
+                                "-log", "none", "-echo", "none"]
     p = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=300, cwd=out)
     assert p.returncode == 0, (p.stdout + p.stderr)[-3000:]
     rows = np.loadtxt(out / "rows.txt")

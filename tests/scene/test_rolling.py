@@ -11,14 +11,13 @@ raw/timeseries.txt (every 100th row and the last).
 """
 
 import os
-import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 
-from conftest import LMP, REPO, TINY_BED, TINY_DROP, read_table, run_case
+from conftest import LMP, REPO, TINY_BED, TINY_DROP, lmp_command, read_table, run_case
 
 REFERENCE = REPO / "tests" / "scene" / "reference" / "tiny_drop_timeseries.txt"
 SPIN = REPO / "tests" / "scene" / "decks" / "rolling_spin.lmp"
@@ -88,12 +87,9 @@ def _spin(out, dt, mu_roll=MU_ROLL, t_end=0.4, model="epsd2", ranks=1):
     n = int(round(t_end / dt))
     deck = SPIN.read_text().replace("timestep 2e-5", f"timestep {dt!r}")
     (out / "spin.lmp").write_text(deck)
-    cmd = [str(LMP), "-in", "spin.lmp", "-var", "out", ".", "-var", "nsteps", str(n),
-           "-var", "every", str(n // 40), "-var", "mu_roll", str(mu_roll), "-var", "model", model,
-           "-var", "pz", str(ranks), "-log", "none", "-echo", "none"]
-    if ranks > 1:
-        root = ["--allow-run-as-root"] if os.geteuid() == 0 else []
-        cmd = [shutil.which("mpirun")] + root + ["--oversubscribe", "-np", str(ranks)] + cmd
+    cmd = lmp_command(ranks) + ["-in", "spin.lmp", "-var", "out", ".", "-var", "nsteps", str(n),
+                                "-var", "every", str(n // 40), "-var", "mu_roll", str(mu_roll), "-var", "model", model,
+                                "-var", "pz", str(ranks), "-log", "none", "-echo", "none"]
     p = subprocess.run(cmd, cwd=out, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     e = np.loadtxt(out / "energy.txt")

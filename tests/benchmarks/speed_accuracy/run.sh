@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Speed against accuracy benchmark (issue 6; a benchmark, not a test: it
-# took 32 minutes of two cores here, docs/speed-accuracy.md).
+# took 10 minutes of two cores here, docs/speed-accuracy.md).
 #
 #   tests/benchmarks/speed_accuracy/run.sh OUTDIR [-j JOBS] [TABLE]
 #
