@@ -24,7 +24,9 @@ add_library(rockshed_styles STATIC
   plugin/compute_drop_probe.cpp
   plugin/compute_energy_budget.cpp
   plugin/fix_damping_local.cpp
+  plugin/fix_halt.cpp
   plugin/fix_neigh_single.cpp
+  plugin/fix_print_values.cpp
   plugin/fix_progress.cpp
   plugin/fix_rolling_work.cpp
   plugin/fix_sample_hold.cpp

@@ -18,9 +18,11 @@ FixStyle(sample/hold,FixSampleHold)
 #ifndef LMP_FIX_SAMPLE_HOLD_H
 #define LMP_FIX_SAMPLE_HOLD_H
 
+#include <string>
 #include <vector>
 
 #include "fix.h"
+#include "global_values.h"
 
 namespace LAMMPS_NS {
 
@@ -35,19 +37,12 @@ class FixSampleHold : public Fix {
   double compute_vector(int);
 
  private:
-  enum Kind { COMPUTE, FIX, VARIABLE };
-  struct Value {
-    Kind kind;
-    char *id;       // compute, fix or variable name
-    int index;      // 0 = scalar, k = element k (1-based) of a global vector
-    int which;      // index into modify->compute / modify->fix / variable list
-  };
   bigint period_;
-  std::vector<Value> values_;
+  std::string who_;        // "Fix sample/hold ID", for messages
+  std::vector<GlobalValues::Value> values_;
   std::vector<double> held_;
   bigint sampled_step_;   // step of the held values; -1 = none yet
 
-  void resolve(Value &v, bool strict);
   void sample();
 };
 

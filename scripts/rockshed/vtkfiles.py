@@ -1,8 +1,8 @@
 """ParaView-ready files of a run folder (docs/paraview.md), in plain Python.
 
-LIGGGHTS 3.8 writes the particles as legacy VTK 5.1 text (`dump custom/vtk`,
-which VTK 8 and older cannot read) and the contacts as XML PolyData text
-(`dump local/gran/vtk`) whose ids are Float64 and whose only force array is
+LIGGGHTS 3.8 writes the particles as legacy VTK 5.1 (`dump custom/vtk`,
+which VTK 8 and older cannot read) and the contacts as XML PolyData
+(`dump local/gran/vtk`), as text or binary (the drop deck: binary), whose ids are Float64 and whose only force array is
 a vector (a Tube filter wants a scalar). This module reads both, adds what
 a viewer needs, and writes, next to them in raw/vtk/:
 
@@ -25,6 +25,7 @@ and only Int32, Float32 and Float64 arrays, the subset older VTK readers
 know. No VTK package is needed. The LIGGGHTS files are never changed.
 """
 
+import base64
 import json
 import re
 import xml.etree.ElementTree as ET
@@ -48,59 +49,57 @@ _XML_NAMES = {np.dtype(v): k for k, v in _XML_TYPES.items()}
 # ---------------------------------------------------------------- readers
 
 def read_legacy_polydata(path):
-    """(points (n, 3), {name: array}) of an ASCII legacy VTK POLYDATA file with
-    FIELD point data, as LIGGGHTS' dump custom/vtk writes it (5.1 or older)."""
+    """(points (n, 3), {name: array}) of a legacy VTK POLYDATA file with FIELD
+    point data, as LIGGGHTS' dump custom/vtk writes it (5.1 or older), in
+    ASCII or BINARY (big-endian, each block of data followed by a newline)."""
     path = Path(path)
     try:
-        tokens = path.read_text().split()
-    except (OSError, UnicodeDecodeError) as e:
+        raw = path.read_bytes()
+    except OSError as e:
         raise InputFileError(path, f"cannot read: {e}") from None
-    if len(tokens) < 4 or tokens[0] != "#" or "ASCII" not in tokens:
-        raise InputFileError(path, "not an ASCII legacy VTK file")
-    i = tokens.index("ASCII") + 1
-    if tokens[i:i + 2] != ["DATASET", "POLYDATA"]:
-        raise InputFileError(path, f"dataset {' '.join(tokens[i:i + 2])}: only POLYDATA is read")
-    i += 2
+    head = raw[:256].split(b"\n", 4)
+    if len(head) < 4 or not head[0].startswith(b"# vtk DataFile"):
+        raise InputFileError(path, "not a legacy VTK file")
+    mode = head[2].strip()
+    if mode == b"ASCII":
+        try:
+            tokens = raw.decode().split()
+        except UnicodeDecodeError as e:
+            raise InputFileError(path, f"cannot read: {e}") from None
+        i = tokens.index("ASCII") + 1
+        reader = _AsciiTokens(tokens, i, path)
+    elif mode == b"BINARY":
+        reader = _BinaryBlocks(raw, len(b"\n".join(head[:3])) + 1, path)
+    else:
+        raise InputFileError(path, f"legacy VTK file neither ASCII nor BINARY ({mode[:20]!r})")
+    if reader.words(2) != ["DATASET", "POLYDATA"]:
+        raise InputFileError(path, "only POLYDATA datasets are read")
     points, data = None, {}
-
-    def take(k, dtype):
-        nonlocal i
-        if i + k > len(tokens):
-            raise InputFileError(path, "ends early (truncated file?)")
-        a = np.array(tokens[i:i + k], dtype=np.float64)
-        i += k
-        return a.astype(dtype)
-
     n = 0
-    while i < len(tokens):
-        key = tokens[i]
+    while not reader.done():
+        key = reader.words(1)[0]
         if key == "POINTS":
-            n = int(tokens[i + 1])
-            i += 3
-            points = take(3 * n, np.float64).reshape(n, 3)
+            n, typ = reader.words(2)
+            n = int(n)
+            points = reader.values(3 * n, typ).astype(np.float64).reshape(n, 3)
         elif key in ("VERTICES", "LINES", "POLYGONS"):
-            ncell, nval = int(tokens[i + 1]), int(tokens[i + 2])
-            i += 3
-            if i < len(tokens) and tokens[i] == "OFFSETS":   # 5.1: offsets then connectivity
-                i += 2
-                take(ncell, np.int64)
-                i += 2
-                take(nval, np.int64)
+            ncell, nval = (int(w) for w in reader.words(2))
+            if reader.peek() == "OFFSETS":                   # 5.1: offsets then connectivity
+                reader.values(ncell, reader.words(2)[1])
+                reader.values(nval, reader.words(2)[1])
             else:                                            # older: counts inline
-                take(nval, np.int64)
+                reader.values(nval, "int")
         elif key == "POINT_DATA":
-            i += 2
+            reader.words(1)
         elif key == "FIELD":
-            narr = int(tokens[i + 2])
-            i += 3
+            narr = int(reader.words(2)[1])
             for _ in range(narr):
-                name, ncomp, ntup, typ = tokens[i:i + 4]
-                i += 4
+                name, ncomp, ntup, typ = reader.words(4)
                 ncomp, ntup = int(ncomp), int(ntup)
-                a = take(ncomp * ntup, _VTK_TYPES.get(typ, np.float64))
+                a = reader.values(ncomp * ntup, typ)
                 data[name] = a.reshape(ntup, ncomp) if ncomp > 1 else a
         else:
-            raise InputFileError(path, f"unexpected section {key!r} (token {i})")
+            raise InputFileError(path, f"unexpected section {key!r}")
     if points is None:
         raise InputFileError(path, "no POINTS section")
     for name, a in data.items():
@@ -109,7 +108,79 @@ def read_legacy_polydata(path):
     return points, data
 
 
-def _xml_array(el, path, appended):
+class _AsciiTokens:
+    """Keywords and values of an ASCII legacy file, one token after another."""
+
+    def __init__(self, tokens, i, path):
+        self.t, self.i, self.path = tokens, i, path
+
+    def done(self):
+        return self.i >= len(self.t)
+
+    def peek(self):
+        return self.t[self.i] if self.i < len(self.t) else None
+
+    def words(self, k):
+        if self.i + k > len(self.t):
+            raise InputFileError(self.path, "ends early (truncated file?)")
+        self.i += k
+        return self.t[self.i - k:self.i]
+
+    def values(self, k, typ):
+        a = np.array(self.words(k), dtype=np.float64)
+        return a.astype(_VTK_TYPES.get(typ, np.float64))
+
+
+class _BinaryBlocks:
+    """Keyword lines and big-endian blocks of data of a BINARY legacy file."""
+
+    def __init__(self, raw, pos, path):
+        self.raw, self.pos, self.path = raw, pos, path
+        self.pending = []
+
+    def _skip_blank(self):
+        while self.pos < len(self.raw) and self.raw[self.pos] in b" \t\r\n":
+            self.pos += 1
+
+    def done(self):
+        self._skip_blank()
+        return not self.pending and self.pos >= len(self.raw)
+
+    def _line(self):
+        self._skip_blank()
+        end = self.raw.find(b"\n", self.pos)
+        end = len(self.raw) if end < 0 else end
+        words = self.raw[self.pos:end].decode("ascii", "replace").split()
+        self.pos = end + 1
+        return words
+
+    def peek(self):
+        if not self.pending:
+            self.pending = self._line()
+        return self.pending[0] if self.pending else None
+
+    def words(self, k):
+        while len(self.pending) < k:
+            more = self._line()
+            if not more:
+                raise InputFileError(self.path, "ends early (truncated file?)")
+            self.pending += more
+        out, self.pending = self.pending[:k], self.pending[k:]
+        return out
+
+    def values(self, k, typ):
+        if typ not in _VTK_TYPES:
+            raise InputFileError(self.path, f"data type {typ!r} not read")
+        dtype = np.dtype(_VTK_TYPES[typ]).newbyteorder(">")
+        nbytes = k * dtype.itemsize
+        if self.pos + nbytes > len(self.raw):
+            raise InputFileError(self.path, "ends early (truncated file?)")
+        a = np.frombuffer(self.raw, dtype, k, self.pos).astype(dtype.newbyteorder("="))
+        self.pos += nbytes
+        return a
+
+
+def _xml_array(el, path, appended, header="UInt32"):
     typ = el.get("type")
     if typ not in _XML_TYPES:
         raise InputFileError(path, f"DataArray {el.get('Name')}: type {typ} not read")
@@ -118,19 +189,31 @@ def _xml_array(el, path, appended):
     fmt = el.get("format", "ascii")
     if fmt == "ascii":
         a = np.array((el.text or "").split(), dtype=np.float64).astype(dtype)
+    elif fmt == "binary":
+        # inline base64 of the block header (header_type) and the data together
+        try:
+            block = base64.b64decode("".join((el.text or "").split()), validate=True)
+        except ValueError:
+            raise InputFileError(path, f"DataArray {el.get('Name')}: not base64") from None
+        head = np.dtype(_XML_TYPES[header]).newbyteorder("<")
+        size = int(np.frombuffer(block, head, 1, 0)[0])
+        if len(block) < head.itemsize + size:
+            raise InputFileError(path, f"DataArray {el.get('Name')}: ends early (truncated file?)")
+        a = np.frombuffer(block, dtype, size // dtype.itemsize, head.itemsize).copy()
     elif fmt == "appended" and appended is not None:
         off = int(el.get("offset"))
         size = int(np.frombuffer(appended, "<u4", 1, off)[0])
         a = np.frombuffer(appended, dtype, size // dtype.itemsize, off + 4).copy()
     else:
         raise InputFileError(path, f"DataArray {el.get('Name')}: format {fmt} not read "
-                                   "(ascii and raw appended are)")
+                                   "(ascii, binary and raw appended are)")
     return a.reshape(-1, ncomp) if ncomp > 1 else a
 
 
 def read_xml_polydata(path):
     """{'points', 'verts', 'lines', 'polys' (lists of index arrays),
-    'point_data', 'cell_data'} of an XML PolyData file, ASCII or raw appended;
+    'point_data', 'cell_data'} of an XML PolyData file, ASCII, inline binary
+    (base64) or raw appended;
     several pieces are joined."""
     path = Path(path)
     try:
@@ -149,17 +232,22 @@ def read_xml_polydata(path):
         raise InputFileError(path, f"not valid XML: {e}") from None
     if root.get("type") != "PolyData":
         raise InputFileError(path, f"VTK file type {root.get('type')}, expected PolyData")
-    if appended is not None and root.get("header_type", "UInt32") != "UInt32":
-        raise InputFileError(path, "only UInt32 block headers are read")
+    header = root.get("header_type", "UInt32")
+    if header not in ("UInt32", "UInt64") or (appended is not None and header != "UInt32"):
+        raise InputFileError(path, f"block headers {header}: UInt32 (and UInt64 inline) are read")
+
+    def array(el):
+        return _xml_array(el, path, appended, header)
+
     out = {"points": [], "verts": [], "lines": [], "polys": [], "point_data": {}, "cell_data": {}}
     base = 0
     for piece in root.iter("Piece"):
-        pts = _xml_array(piece.find("Points/DataArray"), path, appended).reshape(-1, 3)
+        pts = array(piece.find("Points/DataArray")).reshape(-1, 3)
         for kind, tag in (("verts", "Verts"), ("lines", "Lines"), ("polys", "Polys")):
             el = piece.find(tag)
             if el is None:
                 continue
-            arrays = {a.get("Name"): _xml_array(a, path, appended) for a in el.findall("DataArray")}
+            arrays = {a.get("Name"): array(a) for a in el.findall("DataArray")}
             conn, offs = arrays.get("connectivity"), arrays.get("offsets")
             if conn is None or offs is None or len(offs) == 0:
                 continue
@@ -167,7 +255,7 @@ def read_xml_polydata(path):
             out[kind] += [conn[s:e].astype(np.int64) + base for s, e in zip(starts, offs)]
         for section, key in (("PointData", "point_data"), ("CellData", "cell_data")):
             for a in piece.findall(f"{section}/DataArray"):
-                out[key].setdefault(a.get("Name"), []).append(_xml_array(a, path, appended))
+                out[key].setdefault(a.get("Name"), []).append(array(a))
         out["points"].append(pts)
         base += len(pts)
     if not out["points"]:

@@ -109,6 +109,23 @@ def tiny_bed(tiny):
     return tiny.meta["bed"]["path"] + "/bed.restart"
 
 
+def run_deck(tmp_path, body, ranks=1, check=True, name="in.lmp"):
+    """LIGGGHTS on RANKS ranks on the deck BODY (written to tmp_path/NAME,
+    run there); the CompletedProcess. With CHECK, it must succeed."""
+    deck = tmp_path / name
+    deck.write_text(body)
+    p = subprocess.run(lmp_command(ranks) + ["-in", str(deck), "-log", "none", "-echo", "none"],
+                       capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
+    if check:
+        assert p.returncode == 0, (p.stdout + p.stderr)[-3000:]
+    return p
+
+
+def first_error(out):
+    """The first ERROR line of LIGGGHTS' output ('' if none)."""
+    return next((l for l in out.splitlines() if l.startswith("ERROR")), "")
+
+
 def run_on_tiny_bed(bed, tmp_path, lines, thermo):
     """(exit status, output) of LIGGGHTS on the tiny bed with the drop's
     contact law, then LINES, then a run 0 whose thermo output reads THERMO

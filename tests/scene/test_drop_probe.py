@@ -6,6 +6,7 @@ sample/hold against the same quantities evaluated every step; the drop's
 held energy columns against a drop that evaluates them every row; each bad
 argument's own message."""
 
+import re
 import subprocess
 
 import numpy as np
@@ -82,8 +83,9 @@ def test_sample_hold_holds_the_last_sample(tiny_bed, tmp_path):
 def test_drop_energy_columns_are_held_samples(tmp_path, cache):
     """The drop with energies every 5 rows against the same drop with them
     on every row: the same rows, the energy columns equal on the sample rows
-    (and the last one) and repeating the last sample in between; every other
-    column equal everywhere."""
+    (every energy_dt and the last step of each run: a halt of the checks,
+    the end of the slab maps, t_max) and repeating the last sample in
+    between; every other column equal everywhere."""
     drop = [a for a in TINY_DROP if not a.startswith("t_max=")]
     common = TINY_BED + drop + ["t_max=0.05", "vtk=0", "out_dt=2e-4", "check_dt=2e-3"]
     every = run_case(tmp_path / "every", common + ["energy_dt=0"], cache)
@@ -99,6 +101,12 @@ def test_drop_energy_columns_are_held_samples(tmp_path, cache):
     n_energy = int(sched.split("energies every ")[1].split()[0])
     n_chk = int(sched.split("checks every ")[1].split()[0])
     assert n_energy % n_out == 0 and n_energy >= 4 * n_out, sched
+    # the last step of each run of the drop (after its run 0 at the release)
+    screen = (tmp_path / "held" / "raw" / "screen.drop.txt").read_text()
+    loops = re.findall(r"^Loop time of \S+ on \d+ procs for (\d+) steps", screen.split("ROCKSHED-START")[1], re.M)
+    run_ends = set(np.cumsum([int(n) for n in loops]).tolist())
+    # some runs end at a check (fix halt), between the multiples of n_energy
+    assert any(e % n_chk == 0 and e % n_energy != 0 for e in run_ends), (sorted(run_ends), n_chk, n_energy)
     energy = [k for k in a if k.startswith(("ke_", "pe_", "e_"))]
     assert {"ke_block", "ke_soil", "pe_block", "pe_soil", "e_damp", "e_elastic"} <= set(energy)
     assert len(a["time"]) == len(b["time"]) > 50
@@ -109,7 +117,7 @@ def test_drop_energy_columns_are_held_samples(tmp_path, cache):
     last_sample = 0
     repeated = 0
     for i, s in enumerate(steps):
-        fresh = s % n_energy == 0 or s % n_chk == 0 or i == len(steps) - 1
+        fresh = s % n_energy == 0 or s in run_ends
         if fresh:
             last_sample = i
         repeated += not fresh

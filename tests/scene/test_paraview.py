@@ -11,18 +11,23 @@ setup.sh installs them, so their absence fails these tests instead of
 skipping them, which would hide a broken setup.
 """
 
+import base64
 import json
 import os
 import re
 import shutil
 import subprocess
+import sys
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 from matplotlib import image as mpimg
 
-from conftest import REPO, TINY_BED, Case, run_case
+from conftest import REPO, TINY_BED, Case, run_case, run_on_tiny_bed
+
+sys.path.insert(0, str(REPO / "scripts"))
+from rockshed import vtkfiles  # noqa: E402
 
 RENDER_CASE = REPO / "scripts" / "render_case.sh"
 # t_max short (the pictures are at the peak, about 7 ms); slab_tmax 0.03 s
@@ -108,12 +113,60 @@ def test_block_is_drawn_where_the_time_series_has_it(rendered):
 
 
 def _liggghts_contacts(path):
-    """Cell arrays of LIGGGHTS' ASCII dump local/gran/vtk file."""
+    """Cell arrays of LIGGGHTS' dump local/gran/vtk file, text or inline
+    binary (the drop deck's; base64 of a UInt32 byte count and the Float64
+    values), decoded here rather than by the converter under test."""
     root = ET.parse(path).getroot()
-    cells = {a.get("Name"): np.array(a.text.split(), dtype=float) for a in root.iter("DataArray")
-             if a.get("Name") in ("id1", "id2", "force")}
+    assert root.get("header_type", "UInt32") == "UInt32"
+
+    def values(a):
+        if a.get("format") == "binary":
+            block = base64.b64decode("".join(a.text.split()))
+            size = int(np.frombuffer(block, "<u4", 1)[0])
+            assert a.get("type") == "Float64" and len(block) == 4 + size
+            return np.frombuffer(block, "<f8", size // 8, 4)
+        return np.array(a.text.split(), dtype=float)
+
+    cells = {a.get("Name"): values(a) for a in root.iter("DataArray") if a.get("Name") in ("id1", "id2", "force")}
     cells["force"] = cells["force"].reshape(-1, 3)
     return cells
+
+
+def test_the_snapshots_are_binary(rendered):
+    for name in ("before_particles.vtk", "peak_particles.vtk", "end_particles.vtk"):
+        assert (rendered.vtk / name).read_bytes().split(b"\n")[2] == b"BINARY", name
+    for name in ("before_contacts.vtp", "peak_contacts.vtp"):
+        assert b'format="binary"' in (rendered.vtk / name).read_bytes(), name
+
+
+def test_text_and_binary_snapshots_read_alike(tmp_path, tiny_bed):
+    """The converter's readers on one state written by LIGGGHTS as text and
+    as binary: the same arrays (positions to the 6 digits of the text)."""
+    fields = "id type radius x y z vx vy vz fx fy fz omegax omegay omegaz"
+    rc, out = run_on_tiny_bed(tiny_bed, tmp_path, f"""include ${{inputs}}/lib/walls.lmp
+fix integ all nve/sphere
+compute pgl all pair/gran/local pos id force delta
+run 0
+write_dump all custom/vtk {tmp_path}/p_text.vtk {fields}
+write_dump all custom/vtk {tmp_path}/p_bin.vtk {fields} modify binary yes
+write_dump all local/gran/vtk {tmp_path}/c_text.vtp pgl
+write_dump all local/gran/vtk {tmp_path}/c_bin.vtp pgl modify binary yes""", "atoms")
+    assert rc == 0, out[-2000:]
+    pt, dt_ = vtkfiles.read_legacy_polydata(tmp_path / "p_text.vtk")
+    pb, db = vtkfiles.read_legacy_polydata(tmp_path / "p_bin.vtk")
+    assert pb.shape == pt.shape and len(pt) > 100
+    np.testing.assert_allclose(pb, pt, rtol=1e-5, atol=1e-5)
+    assert sorted(db) == sorted(dt_) == ["f", "id", "omega", "radius", "type", "v"]
+    for k in dt_:
+        np.testing.assert_allclose(db[k], dt_[k], rtol=1e-9, atol=1e-12 * max(1.0, np.abs(dt_[k]).max()))
+    ct = vtkfiles.read_xml_polydata(tmp_path / "c_text.vtp")
+    cb = vtkfiles.read_xml_polydata(tmp_path / "c_bin.vtp")
+    assert len(cb["lines"]) == len(ct["lines"]) > 100
+    np.testing.assert_allclose(cb["points"], ct["points"], rtol=1e-9)
+    raw = _liggghts_contacts(tmp_path / "c_bin.vtp")
+    for k in ("id1", "id2", "force", "delta"):
+        np.testing.assert_allclose(cb["cell_data"][k], ct["cell_data"][k], rtol=1e-9, atol=1e-15)
+    np.testing.assert_array_equal(cb["cell_data"]["force"], raw["force"])
 
 
 def test_colour_range_ends_at_the_largest_contact_force(rendered):

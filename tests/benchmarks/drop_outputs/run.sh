@@ -7,9 +7,10 @@
 # one thing differs from the first. Two figures:
 #   1. wall time of the drop (metadata.json wall_time_drop_s), interleaved
 #      triples (default, minimal, neigh_single=0), and the ratios;
-#   2. instructions executed in the time loop of a short drop (callgrind,
-#      t_max = CG_TMAX), in all and in the neighbour-list builds,
-#      deterministic where the machine is shared.
+#   2. instructions executed by a short drop (callgrind, t_max = CG_TMAX):
+#      the whole LIGGGHTS process (outputs and checks between runs
+#      included), its time loop (Verlet::run) and the neighbour-list
+#      builds in it; deterministic where the machine is shared.
 # Usage: tests/benchmarks/drop_outputs/run.sh [WORK_DIR] [TRIPLES]
 # Defaults: /tmp/drop_outputs (the settled bed is cached there) and 3 triples.
 # LIGGGHTS_PFC as for run_case.sh. Needs valgrind for figure 2 (skipped
@@ -63,23 +64,26 @@ med() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END{print a[int((NR+1)/2)
 steps=$(/usr/bin/python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['end']['step'])" "$work/default_1/metadata.json")
 
 if command -v valgrind > /dev/null; then
-  echo "== callgrind: instructions in Verlet::run, t_max = $cg_tmax s"
+  echo "== callgrind: instructions of the drop and of its Verlet::run, t_max = $cg_tmax s"
   wrap="$work/callgrind_lmp.sh"
   cat > "$wrap" <<WRAP
 #!/bin/sh
 case " \$* " in *" -h "*) exec "$lmp" "\$@";; esac
-exec valgrind --tool=callgrind --toggle-collect='LAMMPS_NS::Verlet::run*' --callgrind-out-file="\$CG_OUT" "$lmp" "\$@"
+exec valgrind --tool=callgrind --callgrind-out-file="\$CG_OUT" "$lmp" "\$@"
 WRAP
   chmod +x "$wrap"
-  declare -A instr neigh
+  declare -A whole instr neigh
   for kind in default minimal stock; do
     extra=(); [ "$kind" = minimal ] && extra=("$minimal"); [ "$kind" = stock ] && extra=("$stock")
-    CG_OUT="$work/cg.$kind.out" INNER_LMP="$wrap" case_wall "$work/cg_$kind" t_max="$cg_tmax" vtk=0 "${extra[@]}" > /dev/null
-    instr[$kind]=$(sed -n 's/^summary: *\([0-9]*\).*/\1/p' "$work/cg.$kind.out")
-    # the neighbour-list builds of the granular pair style (newton off)
+    CG_OUT="$work/cg.$kind.out" INNER_LMP="$wrap" case_wall "$work/cg_$kind" t_max="$cg_tmax" "${extra[@]}" > /dev/null
+    whole[$kind]=$(sed -n 's/^summary: *\([0-9]*\).*/\1/p' "$work/cg.$kind.out")
+    # the time loop, and in it the neighbour-list builds of the granular
+    # pair style (newton off)
+    instr[$kind]=$(callgrind_annotate --inclusive=yes --threshold=100 "$work/cg.$kind.out" 2>/dev/null |
+      awk '/LAMMPS_NS::Verlet::run\(int\)/ && !seen {gsub(",","",$1); print $1; seen=1}')
     neigh[$kind]=$(callgrind_annotate --inclusive=no --threshold=100 "$work/cg.$kind.out" 2>/dev/null |
       awk '/Neighbor::granular_bin_no_newton\(/ && !seen {gsub(",","",$1); print $1; seen=1}')
-    echo "   $kind: ${instr[$kind]} (neighbour-list builds ${neigh[$kind]:-?})"
+    echo "   $kind: ${whole[$kind]} in all, ${instr[$kind]:-?} in Verlet::run (neighbour-list builds ${neigh[$kind]:-?})"
   done
 fi
 
@@ -93,9 +97,12 @@ echo "wall-time ratios default / $stock: ${nratios[*]} (median $(med "${nratios[
 echo "default outputs, drop wall times: ${walls[*]} s (median $(med "${walls[@]}") s)"
 echo "default outputs, drop CPU times: ${cpus[*]} s (median $(med "${cpus[@]}") s)"
 if [ -n "${instr[default]:-}" ]; then
+  awk -v a="${whole[default]}" -v b="${whole[minimal]}" -v c="${whole[stock]}" 'BEGIN{
+    printf "instruction ratio of the whole drop, default / minimal (t_max = '"$cg_tmax"' s): %.3f\n", a/b
+    printf "instruction ratio of the whole drop, default / '"$stock"' (t_max = '"$cg_tmax"' s): %.3f\n", a/c }'
   awk -v a="${instr[default]}" -v b="${instr[minimal]}" -v c="${instr[stock]}" 'BEGIN{
-    printf "instruction ratio default / minimal (t_max = '"$cg_tmax"' s): %.3f\n", a/b
-    printf "instruction ratio default / '"$stock"' (t_max = '"$cg_tmax"' s): %.3f\n", a/c }'
+    printf "instruction ratio of Verlet::run, default / minimal (t_max = '"$cg_tmax"' s): %.3f\n", a/b
+    printf "instruction ratio of Verlet::run, default / '"$stock"' (t_max = '"$cg_tmax"' s): %.3f\n", a/c }'
   if [ -n "${neigh[default]:-}" ] && [ -n "${neigh[stock]:-}" ]; then
     awk -v a="${neigh[default]}" -v b="${neigh[stock]}" 'BEGIN{
       printf "neighbour-list builds default / '"$stock"': %.3f\n", a/b }'
