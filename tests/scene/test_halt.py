@@ -51,6 +51,19 @@ print "END $(step) $(f_h) $(f_h[2]) $(f_h[3])"
     assert re.search(r"Loop time of \S+ on 1 procs for 36 steps", p.stdout), p.stdout[-2000:]
 
 
+def test_the_halt_step_prints_thermo_and_its_computes_are_current(tmp_path):
+    # thermo every 1000 steps: the halt at 36 prints one anyway, as a run's
+    # last step does, so a compute in it may be read between runs
+    p = run_deck(tmp_path, HEAD.replace("thermo_style custom step atoms", "compute kk all ke\n"
+                                        "thermo_style custom step atoms c_kk") + """fix h all halt 4 v_z > 0.0345 error continue message no
+run 100
+print "KE $(c_kk)"
+""")
+    assert re.search(r"^\s+36\s+1\s+\S+\s*$", p.stdout, re.M), p.stdout[-1500:]
+    m = 4 / 3 * 3.141592653589793 * 0.05 ** 3 * 1000
+    assert _values(p.stdout, "KE")[0] == pytest.approx(0.5 * m * 0.1 ** 2, rel=1e-12)
+
+
 def test_repeat_needs_consecutive_checks(tmp_path):
     # holds from step 35 on; checks at 36, 40, 44: the third is 44
     p = run_deck(tmp_path, HEAD + """fix h all halt 4 v_z > 0.0345 repeat 3 error continue message no
