@@ -5,8 +5,9 @@
    evaluated every N steps only; fix ave/time with Nrepeat 1 samples alike
    but its output may be read only on its own steps.
 
-   Drop-in compatible with an upstream source build (copy both files and
-   style_error.h into LIGGGHTS' src/). Manual page: docs/fix_sample_hold.md.
+   Drop-in compatible with an upstream source build (copy both files,
+   global_values.h and style_error.h into LIGGGHTS' src/). Manual page:
+   docs/fix_sample_hold.md.
 ------------------------------------------------------------------------- */
 
 #ifdef FIX_CLASS
