@@ -23,6 +23,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import params as P  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from rockshed.seed_study import SEED_SOLID_FRACTION, SEED_SPHERES  # noqa: E402
 
 
 # ---------------------------------------------------------------- validate
@@ -313,8 +315,8 @@ def cmd_bedstats(a):
     }
     (d / "bed.json").write_text(json.dumps(bed, indent=2) + "\n")
     s = stats
-    print(f"bed: {s['particles']} spheres (seed study: 5592), surface at {s['surface_z_m']:.4f} m, "
-          f"solid fraction {s['solid_fraction_overall']:.3f} (seed: 0.53 at 5592 in 0.5 m), "
+    print(f"bed: {s['particles']} spheres (seed study: {SEED_SPHERES}), surface at {s['surface_z_m']:.4f} m, "
+          f"solid fraction {s['solid_fraction_overall']:.3f} (seed: {SEED_SOLID_FRACTION} at {SEED_SPHERES} in 0.5 m), "
           f"slab load / weight at rest {s.get('slab_load_over_weight', float('nan')):.5f}")
     return 0
 

@@ -17,6 +17,7 @@ Modules, one job each:
   report       Markdown/HTML report
   compare      regression comparison with a reference summary
   cli          the rockshed-post command
+  seed_study   the seed study's packing (spheres, solid fraction)
 """
 
 __version__ = "0.1.0"

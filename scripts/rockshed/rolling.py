@@ -19,6 +19,7 @@ import numpy as np
 from . import analysis, readers, sweep
 from .errors import InputFileError
 from .plotting import finish, new_figure, plt
+from .seed_study import SEED_SOLID_FRACTION, SEED_SPHERES
 
 # (key, heading, scale to the unit of the heading, digits), from summary.json
 RESPONSES = [
@@ -30,9 +31,6 @@ RESPONSES = [
     ("peak_slab_force_from_sensors_N", "peak slab load, from the gauges (kN)", 1e-3, 0),
     ("rest_time_s", "at rest after (s)", 1.0, 2),
 ]
-# the seed's packing (Table 1 and its text: 5592 spheres in the 0.5 m bed)
-SEED_SPHERES = 5592
-SEED_SOLID_FRACTION = 0.53
 
 
 def _cases(sweepdir):
