@@ -35,11 +35,17 @@
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
+namespace {
+
+// in the order of Halt::Op
+const char *const OP_NAMES[] = {"<", "<=", ">", ">=", "==", "!="};
+
+}  // namespace
+
 bool Halt::parse_op(const char *s, Op &op)
 {
-  static const char *names[] = {"<", "<=", ">", ">=", "==", "!="};
   for (int k = 0; k < 6; k++)
-    if (strcmp(s, names[k]) == 0) {
+    if (strcmp(s, OP_NAMES[k]) == 0) {
       op = static_cast<Op>(k);
       return true;
     }
@@ -48,8 +54,7 @@ bool Halt::parse_op(const char *s, Op &op)
 
 const char *Halt::op_name(Op op)
 {
-  static const char *names[] = {"<", "<=", ">", ">=", "==", "!="};
-  return names[op];
+  return OP_NAMES[op];
 }
 
 bool Halt::holds(double value, Op op, double threshold)

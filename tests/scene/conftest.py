@@ -126,12 +126,22 @@ def first_error(out):
     return next((l for l in out.splitlines() if l.startswith("ERROR")), "")
 
 
+def refusal(p, who):
+    """The ERROR line of a run that must have stopped, checked to be WHO's
+    ("Fix halt h"): a bad argument's message."""
+    assert p.returncode != 0, p.stdout[-1500:]
+    err = first_error(p.stdout)
+    assert err.startswith(f"ERROR: {who}: "), p.stdout[-1500:]
+    return err
+
+
 def run_on_tiny_bed(bed, tmp_path, lines, thermo):
-    """(exit status, output) of LIGGGHTS on the tiny bed with the drop's
-    contact law, then LINES, then a run 0 whose thermo output reads THERMO
-    (styles check their arguments at init): for the refusal tests."""
-    deck = tmp_path / "refused.lmp"
-    deck.write_text(f"""variable inputs index {REPO / 'inputs'}
+    """(exit status, output) of LIGGGHTS on the tiny bed (L = 0.8 m) with
+    the drop's contact law, then LINES, then a run 0 whose thermo output
+    reads THERMO (styles check their arguments at init): for the refusal
+    tests."""
+    p = run_deck(tmp_path, f"""variable inputs index {REPO / 'inputs'}
+variable L index 0.8
 include ${{inputs}}/defaults.lmp
 include ${{inputs}}/lib/setup.lmp
 read_restart {bed}
@@ -140,7 +150,5 @@ include ${{inputs}}/lib/contact.lmp
 {lines}
 thermo_style custom step {thermo}
 run 0
-""")
-    p = subprocess.run([str(LMP), "-in", str(deck), "-var", "L", "0.8", "-log", "none"],
-                       capture_output=True, text=True, errors="replace", timeout=120, cwd=tmp_path)
+""", check=False, name="refused.lmp")
     return p.returncode, p.stdout + p.stderr

@@ -11,7 +11,7 @@ import re
 
 import pytest
 
-from conftest import first_error, run_deck
+from conftest import refusal, run_deck
 
 # z = 0.001 * step: the sphere starts at z = 0 and moves at 0.1 m/s, dt = 0.01 s
 HEAD = """units si
@@ -230,7 +230,4 @@ BAD = [
 @pytest.mark.parametrize("line,message", BAD, ids=[m for _, m in BAD])
 def test_bad_arguments_get_their_own_message(tmp_path, line, message):
     p = run_deck(tmp_path, HEAD + line + "\nrun 10\n", check=False)
-    assert p.returncode != 0
-    err = first_error(p.stdout)
-    assert err.startswith("ERROR: Fix halt h: "), p.stdout[-1500:]
-    assert message in err, err
+    assert message in refusal(p, "Fix halt h"), p.stdout[-1500:]

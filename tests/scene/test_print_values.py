@@ -7,7 +7,7 @@ fixes' scalars and elements; each bad argument's own message."""
 
 import pytest
 
-from conftest import first_error, run_deck
+from conftest import refusal, run_deck
 
 HEAD = """units si
 atom_style sphere
@@ -126,7 +126,4 @@ BAD = [
 @pytest.mark.parametrize("line,message", BAD, ids=[m for _, m in BAD])
 def test_bad_arguments_get_their_own_message(tmp_path, line, message):
     p = run_deck(tmp_path, HEAD + line + "\nrun 10\n", check=False)
-    assert p.returncode != 0
-    err = first_error(p.stdout)
-    assert err.startswith("ERROR: Fix print/values pv: "), p.stdout[-1500:]
-    assert message in err, err
+    assert message in refusal(p, "Fix print/values pv"), p.stdout[-1500:]
