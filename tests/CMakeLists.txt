@@ -57,6 +57,12 @@ endfunction()
 add_pytest(post.pytest ${PROJECT_SOURCE_DIR}/tests/python)
 set_tests_properties(post.pytest PROPERTIES LABELS post TIMEOUT 600)
 
+# The drivers (scripts/rockshed/drivers/) on a stand-in for LIGGGHTS: the
+# bed lock, the check of a cached bed, the stop of a process tree, FAILED
+# and its stage (seconds).
+add_pytest(drivers.pytest ${PROJECT_SOURCE_DIR}/tests/drivers)
+set_tests_properties(drivers.pytest PROPERTIES LABELS drivers TIMEOUT 600)
+
 # Sweeps: the machinery with a stand-in for run_case.sh (seconds), and a tiny
 # real sweep on the tiny bed (half a minute).
 add_pytest(sweep.machinery ${PROJECT_SOURCE_DIR}/tests/sweep/test_sweep_machinery.py)

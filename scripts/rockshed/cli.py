@@ -65,7 +65,7 @@ def cmd_run(args):
 
 def cmd_vtk(args):
     from .vtkfiles import write_paraview_files
-    written = write_paraview_files(args.rundir, paths.REPO_ROOT / "scripts" / "render_paraview.py")
+    written = write_paraview_files(args.rundir, paths.PACKAGE_DIR / "render_paraview.py")
     for p in written:
         print(p)
     if not written:

@@ -1,7 +1,6 @@
 """Common figure layout: Agg backend, parameter captions, saving."""
 
 import functools
-import importlib.util
 import math
 import textwrap
 
@@ -11,7 +10,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from .paths import REPO_ROOT  # noqa: E402
 
 DPI = 120
 
@@ -47,12 +45,10 @@ def fmt(v, digits=4):
 @functools.lru_cache(maxsize=1)
 def deck_defaults():
     """{name: {default, group, unit, ...}} of inputs/defaults.lmp, read by the
-    decks' own parser (scripts/lib/params.py); {} if it cannot be read."""
+    decks' own parser (params.py); {} if it cannot be read."""
+    from .params import read_defaults
     try:
-        spec = importlib.util.spec_from_file_location("rockshed_deck_params", REPO_ROOT / "scripts" / "lib" / "params.py")
-        mod = importlib.util.module_from_spec(spec)
-        spec.loader.exec_module(mod)
-        return mod.read_defaults()
+        return read_defaults()
     except Exception:  # a caption must not cost a run its figures
         return {}
 

@@ -527,7 +527,7 @@ def write_paraview_files(rundir, renderer=None):
         script = vtkdir / OPEN_SCRIPT
         script.write_text("# Written by scripts/rockshed-post vtk: opens this run folder in ParaView\n"
                           "#   paraview raw/vtk/open_in_paraview.py   (or pvpython it, or Tools >\n"
-                          "#   Python Shell > Run Script). A copy of scripts/render_paraview.py.\n"
+                          "#   Python Shell > Run Script). A copy of scripts/rockshed/render_paraview.py.\n"
                           f"ROCKSHED_VTK_DIR = {str(vtkdir.resolve())!r}\n\n" + Path(renderer).read_text())
         written.append(script)
     return written

@@ -1,4 +1,4 @@
-"""Friction angles of scripts/lib/calibration.py on synthetic triaxial
+"""Friction angles of scripts/rockshed/calibration.py on synthetic triaxial
 curves whose angles are known in closed form."""
 
 import math
@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts" / "lib"))
-import calibration  # noqa: E402
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "scripts"))
+from rockshed import calibration  # noqa: E402
 
 
 def _curve(strain_end=0.2, n=2001, p3=1e4, phi_peak=38.0, phi_cs=30.0, at_peak=0.04, dilate_to=0.6):

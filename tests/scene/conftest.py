@@ -22,7 +22,7 @@ RUN_CASE = REPO / "scripts" / "run_case.sh"
 RUN_CALIBRATION = REPO / "scripts" / "run_calibration.sh"
 LMP = Path(os.environ.get("LIGGGHTS_PFC", REPO / "build" / "liggghts-pfc"))
 
-sys.path.insert(0, str(REPO / "scripts" / "lib"))
+sys.path.insert(0, str(REPO / "scripts"))
 
 # A tiny bed: the seed's radii and contact law, a 0.8 m square (about 300
 # spheres), a smaller block (R = 0.15 m, 36 kg). With alpha_block = 0.5 and a

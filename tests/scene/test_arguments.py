@@ -7,7 +7,7 @@ import pytest
 
 from conftest import REPO, RUN_CASE, run_case
 
-import params as P
+from rockshed import params as P
 
 
 @pytest.mark.parametrize("arg, words", [

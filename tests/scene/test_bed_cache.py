@@ -25,7 +25,7 @@ def test_second_case_reuses_the_bed(tiny, cache, tmp_path):
     assert (restart.stat().st_mtime_ns, restart.stat().st_size) == before
     assert meta["particles"] == tiny.meta["particles"]
     # a drop parameter does not change the bed key, a soil parameter does
-    import params as P
+    from rockshed import params as P
     base = P.case_parameters(P.parse_assignments(TINY_BED))
     v = dict(base, h=7.0, alpha_soil=0.4, mu_block=0.1, dt_fraction=0.2)
     assert P.bed_key(v, meta["liggghts_version"]) == P.bed_key(base, meta["liggghts_version"])
@@ -59,7 +59,7 @@ def test_key_follows_the_bed_deck_and_what_it_includes(tmp_path):
     fix's source; not with defaults.lmp's text (its [bed] values are in the
     key as values). An include the key cannot follow is refused. No
     LIGGGHTS run: a copy of inputs/ and plugin/."""
-    import params as P
+    from rockshed import params as P
     inputs, plugin = tmp_path / "inputs", tmp_path / "plugin"
     shutil.copytree(REPO / "inputs", inputs)
     shutil.copytree(REPO / "plugin", plugin)
@@ -111,7 +111,7 @@ def test_a_damaged_cached_bed_is_never_used(tiny, cache, tmp_path):
     truncated bed.restart gave "Did not assign all atoms correctly" and
     stayed cached (issue 15). Checked before every reuse now."""
     import shutil
-    import rockshed_case as RC
+    from rockshed.drivers import bedcache as RC
     mine, key = _copy_bed(tiny, cache, tmp_path)
     bed = mine / key
     assert RC.check_bed(bed, key) is None

@@ -78,7 +78,7 @@ def test_drop_friction_reuses_the_bed_and_reequilibrates(tiny, tmp_path, cache):
 def test_drop_values_keep_the_bed_key_and_bed_values_change_it():
     """The rebuilt-bed variant (kn=..., mu_soil=...) settles a new packing;
     the drop-only variant keeps the packing. No LIGGGHTS run."""
-    import params as P
+    from rockshed import params as P
 
     def key(*args):
         return P.bed_key(P.case_parameters(P.parse_assignments(list(args))), "v")

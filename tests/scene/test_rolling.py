@@ -263,9 +263,7 @@ def test_mu_roll_and_rolling_model_ranges(tmp_path):
 def test_bed_key_of_the_rolling_model():
     """rolling_model is part of the bed's key only when rolling resistance
     is on: with mu_roll = 0 the bed is the same whatever the model's name."""
-    import sys
-    sys.path.insert(0, str(REPO / "scripts" / "lib"))
-    import params as P
+    from rockshed import params as P
 
     def key(*args):
         return P.bed_key(P.case_parameters(P.parse_assignments(list(args))))

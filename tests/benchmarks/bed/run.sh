@@ -9,7 +9,7 @@
 # inputs/sweeps/repeatability.txt), one after the other, never two at once:
 #   1. the reference bed built by the decks of OLD_COMMIT (default 5d744e1,
 #      the protocol before issue 11) into OUTDIR/old_K, timed, with the
-#      statistics of scripts/lib/rockshed_case.py bedstats (bed.json);
+#      statistics of scripts/rockshed/drivers/bedcache.py write_bed_json (bed.json);
 #   2. the reference case on the current decks, scripts/run_case.sh
 #      OUTDIR/new_K seed=SEED, with a bed cache of its own (OUTDIR/cache_K),
 #      so that its bed is built, and timed, here.
@@ -42,14 +42,17 @@ now() { date +%s.%N; }
 k=0
 for seed in "${seeds[@]}"; do
   k=$((k + 1))
-  psd=$("$PY" -c "import sys; sys.path.insert(0, '$repo/scripts/lib'); import params; print(params.next_prime($seed))")
+  psd=$("$PY" -c "import sys; sys.path.insert(0, '$repo/scripts'); from rockshed import params; print(params.next_prime($seed))")
   o="$outdir/old_$k"
   rm -rf "$o"; mkdir -p "$o"
   t0=$(now)
   stdbuf -oL "$LMP" -in "$outdir/old_inputs/inputs/bed.lmp" -var inputs "$outdir/old_inputs/inputs" -var out "$o" \
     -var seed "$seed" -var seed_psd "$psd" -echo none -log "$o/log.bed.lammps" > "$o/screen.bed.txt" 2>&1
   wall=$(awk -v a="$t0" -v b="$(now)" 'BEGIN { printf "%.2f", b - a }')
-  "$PY" "$repo/scripts/lib/rockshed_case.py" bedstats "$o" --wall-time "$wall" -- "seed=$seed" >> "$outdir/benchmark.log"
+  "$PY" -c "import sys; sys.path.insert(0, '$repo/scripts'); from rockshed import params as P
+from rockshed.drivers.bedcache import write_bed_json
+v = P.case_parameters(P.parse_assignments(['seed=$seed']))
+print(write_bed_json('$o', '', v, 1, $wall, ''))" >> "$outdir/benchmark.log"
   echo "old seed $seed: bed $wall s" >> "$outdir/benchmark.log"
   rm -rf "$outdir/new_$k" "$outdir/cache_$k"
   ROCKSHED_BED_CACHE="$outdir/cache_$k" "$repo/scripts/run_case.sh" "$outdir/new_$k" "seed=$seed" \

@@ -15,7 +15,7 @@ import math
 import re
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+from .paths import REPO_ROOT as REPO
 INPUTS = REPO / "inputs"
 DEFAULTS = INPUTS / "defaults.lmp"
 PRESETS = INPUTS / "presets.txt"

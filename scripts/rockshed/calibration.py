@@ -1,9 +1,10 @@
 """Young's modulus and Poisson's ratio from a triaxial test written by
-inputs/calibration.lmp (raw/calibration.txt), run with /usr/bin/python3:
+inputs/calibration.lmp (raw/calibration.txt). The drivers call `fit_run`,
+`read_rows` and `table` (rockshed/drivers/calibration.py); by hand:
 
-    calibration.py RUNDIR [--fit-strain 5e-5] [--rate R --p0 P ...]
-    calibration.py --rows TABLE           (the rows of a calibration table)
-    calibration.py --table TABLE OUTDIR   (OUTDIR/calibration_table.md, .csv)
+    scripts/rockshed-run fit-calibration RUNDIR [--fit-strain 5e-5] [--rate R --p0 P ...]
+    scripts/rockshed-run fit-calibration --rows TABLE          (the rows of a calibration table)
+    scripts/rockshed-run fit-calibration --table TABLE OUTDIR  (OUTDIR/calibration_table.md, .csv)
 
 Definitions (compression positive for stresses, strains eps = ln(L/L0),
 increments from the start of the axial loading, first row of the file):
@@ -30,11 +31,12 @@ Writes RUNDIR/calibration.json and prints a one-line result.
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
 import numpy as np
+
+from .paths import REPO_ROOT
 
 TARGET_E_PA = 1.2e9
 TARGET_NU = 0.27
@@ -123,8 +125,7 @@ def friction_angles(t, ez):
 
 def _git_commit():
     import subprocess
-    repo = Path(__file__).resolve().parents[2]
-    p = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True)
+    p = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "HEAD"], capture_output=True, text=True)
     return p.stdout.strip() or None
 
 
@@ -164,8 +165,10 @@ TABLE_COLUMNS = [  # (heading, key of calibration.json or of the row, format)
 ]
 
 
-def table(table_path, outdir):
-    """OUTDIR/calibration_table.md and .csv from the tests of a table."""
+def table(table_path, outdir, prog="calibration.py"):
+    """OUTDIR/calibration_table.md and .csv from the tests of a table; 1 if
+    a test is not done (its row is left out), else 0. PROG: the command the
+    line printed is said to come from."""
     import csv
     import re
     outdir = Path(outdir)
@@ -204,13 +207,46 @@ def table(table_path, outdir):
         w.writerow([k for _, k, _ in TABLE_COLUMNS])
         for r in out:
             w.writerow(["" if r.get(k) is None else r[k] for _, k, _ in TABLE_COLUMNS])
-    print(f"calibration.py: {len(out)} tests in {outdir / 'calibration_table.md'}"
+    print(f"{prog}: {len(out)} tests in {outdir / 'calibration_table.md'}"
           + (f"; not done: {', '.join(missing)}" if missing else ""))
     return 1 if missing else 0
 
 
+def fit_run(rundir, fit_strain, rate, p0, inertial, particles, size=None):
+    """The fit of the triaxial test in RUNDIR (RUNDIR/raw/calibration.txt)
+    into RUNDIR/calibration.json; the result lines to print. RATE, P0,
+    INERTIAL, PARTICLES are recorded as given (the driver reads them from
+    the screen output and the parameters). SIZE is accepted for the CLI's
+    --size but not recorded: calibration.json never held it."""
+    run = Path(rundir)
+    t = read(run / "raw" / "calibration.txt")
+    res = analyse(t, fit_strain)
+    res.update({
+        "strain_rate_1_s": rate,
+        "confining_stress_Pa": p0,
+        "inertial_number": inertial,
+        "particles": particles,
+        "target_E_Pa": TARGET_E_PA,
+        "target_nu": TARGET_NU,
+        "E_over_target": res["E_Pa"] / TARGET_E_PA,
+        "test": "drained triaxial compression, constant lateral stress, periodic cube",
+        "git_commit": _git_commit(),
+    })
+    (run / "calibration.json").write_text(json.dumps(res, indent=2) + "\n")
+    lines = [f"calibration: E = {res['E_Pa'] / 1e6:.3g} MPa (target {TARGET_E_PA / 1e9:g} GPa, ratio "
+             f"{res['E_over_target']:.3g}), nu = {res['nu']:.3f} (target {TARGET_NU}); Hooke check "
+             f"E = {res['E_hooke_Pa'] / 1e6:.3g} MPa, nu = {res['nu_hooke']:.3f}; solid fraction "
+             f"{res['solid_fraction']:.3f}; {res['fit_rows']} rows over {fit_strain:g} axial strain"]
+    if res["phi_peak_deg"] is not None:
+        lines.append(f"calibration: friction angle peak {res['phi_peak_deg']:.1f} deg at axial strain "
+                     f"{res['axial_strain_at_peak']:.3f}, critical state {res['phi_cs_deg']:.1f} deg "
+                     f"(sd {res['phi_cs_sd_deg']:.1f} deg, dilatancy rate {res['dilatancy_rate_cs']:.3f}) over "
+                     f"the last quarter of {res['axial_strain_end']:.3f}")
+    return lines
+
+
 def main(argv=None):
-    argv = sys.argv[1:] if argv is None else argv
+    argv = sys.argv[1:] if argv is None else list(argv)
     try:
         if argv[:1] == ["--rows"] and len(argv) == 2:
             for case, args in read_rows(argv[1]):
@@ -221,7 +257,7 @@ def main(argv=None):
     except (OSError, ValueError) as e:
         print(f"calibration.py: {e}", file=sys.stderr)
         return 2
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="rockshed-run fit-calibration", description=__doc__.split("\n")[0])
     ap.add_argument("rundir")
     ap.add_argument("--fit-strain", type=float, default=5e-5)
     ap.add_argument("--rate", type=float, default=None)
@@ -230,30 +266,8 @@ def main(argv=None):
     ap.add_argument("--inertial", type=float, default=None)
     ap.add_argument("--particles", type=int, default=None)
     a = ap.parse_args(argv)
-    run = Path(a.rundir)
-    t = read(run / "raw" / "calibration.txt")
-    res = analyse(t, a.fit_strain)
-    res.update({
-        "strain_rate_1_s": a.rate,
-        "confining_stress_Pa": a.p0,
-        "inertial_number": a.inertial,
-        "particles": a.particles,
-        "target_E_Pa": TARGET_E_PA,
-        "target_nu": TARGET_NU,
-        "E_over_target": res["E_Pa"] / TARGET_E_PA,
-        "test": "drained triaxial compression, constant lateral stress, periodic cube",
-        "git_commit": _git_commit(),
-    })
-    (run / "calibration.json").write_text(json.dumps(res, indent=2) + "\n")
-    print(f"calibration: E = {res['E_Pa'] / 1e6:.3g} MPa (target {TARGET_E_PA / 1e9:g} GPa, ratio "
-          f"{res['E_over_target']:.3g}), nu = {res['nu']:.3f} (target {TARGET_NU}); Hooke check "
-          f"E = {res['E_hooke_Pa'] / 1e6:.3g} MPa, nu = {res['nu_hooke']:.3f}; solid fraction "
-          f"{res['solid_fraction']:.3f}; {res['fit_rows']} rows over {a.fit_strain:g} axial strain")
-    if res["phi_peak_deg"] is not None:
-        print(f"calibration: friction angle peak {res['phi_peak_deg']:.1f} deg at axial strain "
-              f"{res['axial_strain_at_peak']:.3f}, critical state {res['phi_cs_deg']:.1f} deg "
-              f"(sd {res['phi_cs_sd_deg']:.1f} deg, dilatancy rate {res['dilatancy_rate_cs']:.3f}) over the last "
-              f"quarter of {res['axial_strain_end']:.3f}")
+    for line in fit_run(a.rundir, a.fit_strain, a.rate, a.p0, a.inertial, a.particles, a.size):
+        print(line)
     return 0
 
 

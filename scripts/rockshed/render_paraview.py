@@ -1,8 +1,8 @@
 """Force chains and particles of a run folder, rendered by ParaView.
 
-  pvbatch scripts/render_paraview.py RUNDIR [--size W H]
+  pvbatch scripts/rockshed/render_paraview.py RUNDIR [--size W H]
       writes RUNDIR/figures/force_chains.png and particles_peak.png at the
-      peak slab load (scripts/render_case.sh starts it under Xvfb)
+      peak slab load (scripts/render_case.sh starts it under Xvfb: drivers/render.py)
 
 Reads the files of scripts/rockshed-post vtk (raw/vtk/xml/, walls.vtp);
 docs/paraview.md has the conventions. The same file, copied to

@@ -1,0 +1,458 @@
+"""The triaxial calibration test of the soil spheres (scripts/run_calibration.sh)
+and a table of them (scripts/run_calibrations.sh); docs/calibration.md.
+
+One test, `main_one`, in the order it runs:
+  1. `check_arguments` (case.py, params.py): every NAME=VALUE before anything
+     is written;
+  2. `take_folder`: OUTDIR new, empty or a calibration folder, locked;
+  3. inputs/calibration.lmp into OUTDIR/raw (process.py);
+  4. the fit (rockshed/calibration.py) into OUTDIR/calibration.json, DONE.
+A signal (INT, TERM, HUP) stops LIGGGHTS, writes FAILED and exits 130, 143
+or 129. Environment as for run_case.sh (LIGGGHTS_PFC, ROCKSHED_MPIRUN,
+ROCKSHED_QUIET), and CAL_FIT_STRAIN, the fit window (default 5e-5).
+
+A table, `main_table`: every row checked first, then one test per row as a
+child `rockshed-run calibration` (at most -j at once), the table of results
+(rockshed/calibration.py) and provenance.json.
+"""
+
+import json
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import traceback
+from pathlib import Path
+
+from .. import calibration as fit
+from .. import params as P
+from ..paths import REPO_ROOT
+from . import process
+from .case import check_arguments
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Lock, Refused, foreign_entries, make_folder, unsafe_for_liggghts
+from .folders import now_utc, write_done, write_failed
+
+PROG = "run_calibration.sh"
+USAGE = """usage: scripts/run_calibration.sh OUTDIR [NAME=VALUE ...]
+       scripts/run_calibration.sh --help
+
+Runs the triaxial compression test of the soil spheres (inputs/calibration.lmp)
+into OUTDIR and fits its Young's modulus and Poisson's ratio
+(docs/calibration.md). NAME=VALUE: the soil's [bed] parameters and the cal_*
+group of inputs/defaults.lmp, plus np=N; the drop's parameters are refused
+(they do nothing here).
+
+Examples:
+  scripts/run_calibration.sh runs/cal                      # the seed's soil
+  scripts/run_calibration.sh runs/cal_mu05 mu_soil=0.5 np=2
+  scripts/run_calibration.sh runs/cal_small cal_size=0.6   # a small specimen
+
+Expected time: minutes on one core for the default 1.5 m specimen (about
+1950 spheres; docs/calibration.md), far less for cal_size=0.6.
+OUTDIR must be new, empty or a calibration folder: anything else in it is
+refused, never deleted. Exit status: 0 done, 1 failed or interrupted
+(OUTDIR/FAILED says why), 2 refused before anything ran.
+"""
+
+# What run_calibration.sh writes into OUTDIR: all of it is replaced by a new run.
+OURS = ("raw", "DONE", "FAILED", "calibration.json")
+FIT_STRAIN_DEFAULT = "5e-5"
+
+
+class Failed(Exception):
+    """The test failed (exit status 1): REASON into FAILED, with the last
+    lines of LOG."""
+
+    def __init__(self, reason, log=None):
+        super().__init__(reason)
+        self.log = log
+
+
+def refuse(message, prog=PROG):
+    for line in str(message).splitlines():
+        print(f"{prog}: {line}", file=sys.stderr)
+    return 2
+
+
+# ---------------------------------------------------------------- one test
+
+def take_folder(outdir):
+    """The absolute output folder, created, locked and cleared of a former
+    run (the Lock is returned with it); Refused if it holds anything else."""
+    out = Path(outdir)
+    if out.exists() and not out.is_dir():
+        raise Refused(f"'{outdir}' exists and is not a folder")
+    if out.is_dir():
+        # the shell listed visible names before hidden ones: the same one is named first
+        foreign = sorted(foreign_entries(out, OURS), key=lambda n: (n.startswith("."), n))
+        if foreign:
+            raise Refused(f"{outdir} holds files that run_calibration.sh did not write ({foreign[0]}); "
+                          "give a new or empty folder (nothing was deleted)")
+    make_folder(out)
+    # the logical path (cd && pwd), not one with its symbolic links resolved:
+    # the paths in FAILED and the messages are the ones the user gave
+    out = Path(os.path.abspath(out))
+    # a second test in the same folder would delete the first one's raw/ under it
+    lock = Lock(out, folder=True)
+    if not lock.try_acquire():
+        raise Refused(f"another run_calibration.sh is running in {out}; wait for it or choose another folder")
+    try:
+        for name in OURS:
+            p = out / name
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            elif p.exists() or p.is_symlink():
+                p.unlink()
+        (out / "raw").mkdir()
+    except OSError as e:
+        raise Refused(f"cannot clear the output folder {out} of its former run ({e})") from None
+    return out, lock
+
+
+def run_test(setup, out):
+    raw = out / "raw"
+    inputs = str(P.INPUTS)
+    screen = raw / "screen.calibration.txt"
+    status = process.run_liggghts(setup.ranks, screen,
+                                  ["-in", f"{inputs}/calibration.lmp", "-var", "inputs", inputs,
+                                   "-var", "out", str(raw), *setup.deck_vars,
+                                   "-log", str(raw / "log.calibration.lammps")], cwd=raw)
+    if status != 0:
+        raise Failed(f"calibration failed: {process.failure_reason(screen, status)}", screen)
+    return screen
+
+
+def _first_number(pattern, text, kind, what):
+    m = re.search(pattern, text)
+    if not m or not m.group(1):
+        raise ValueError(f"no {what} in the screen output (raw/screen.calibration.txt)")
+    return kind(m.group(1))
+
+
+def fit_test(setup, out, screen):
+    """The fit, in this process; its result lines. What the deck printed
+    (the rate, the inertial number, the spheres) goes into calibration.json."""
+    text = screen.read_text(errors="replace")
+    rate = _first_number(r"strain rate ([-0-9.e+]*)", text, float, "'strain rate'")
+    inertial = _first_number(r"inertial number ([-0-9.e+]*)", text, float, "'inertial number'")
+    particles = _first_number(r"([0-9]*) spheres, box", text, int, "'N spheres, box'")
+    fit_strain = float(os.environ.get("CAL_FIT_STRAIN") or FIT_STRAIN_DEFAULT)
+    return fit.fit_run(out, fit_strain, rate, setup.values["cal_p0"], inertial, particles)
+
+
+def _ignore_signals():
+    # FAILED is being written: a second signal must not leave it half done
+    for s in process.SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
+
+
+def run_one(setup, out, lock):
+    """The test in the taken folder OUT; the exit status. The lock is
+    released only after FAILED or DONE is written: a second test must not
+    take the folder while this one still writes into it."""
+    process.catch_signals()
+    try:
+        return _run_one(setup, out)
+    finally:
+        lock.release()
+
+
+def _run_one(setup, out):
+    try:
+        screen = run_test(setup, out)
+        try:
+            lines = fit_test(setup, out, screen)
+        except process.Interrupted:
+            raise
+        except Exception as e:      # noqa: BLE001 - any failure of the fit is this test's, said in FAILED
+            expected = isinstance(e, (ValueError, OSError)) and str(e)
+            if not expected:
+                traceback.print_exc()       # a bug of the fit: where, for whoever mends it
+            raise Failed(f"calibration analysis failed: {e if expected else f'{type(e).__name__}: {e}'}") from None
+        for line in lines:
+            print(line, flush=True)
+        # a signal now must find either no DONE or all of it, never DONE and FAILED
+        _ignore_signals()
+        write_done(out)
+        process.release_signals()
+        return 0
+    except process.Interrupted as sig:
+        _ignore_signals()
+        process.remove_forced_restarts(out / "raw")
+        reason = f"interrupted (SIG{sig.name}); run the same command again to rerun the calibration"
+        write_failed(out, reason)
+        print(f"{PROG}: FAILED: {reason}", file=sys.stderr)
+        return sig.exit_status
+    except Failed as e:
+        _ignore_signals()
+        write_failed(out, str(e), e.log)
+        print(f"{PROG}: FAILED: {e}", file=sys.stderr)
+        return 1
+
+
+def main_one(argv):
+    argv = list(argv)
+    first = argv[0] if argv else ""
+    if first in ("-h", "--help", "help"):
+        sys.stdout.write(USAGE)
+        return 0
+    if first == "":
+        sys.stderr.write(USAGE)
+        return 2
+    try:
+        if first.startswith("-"):
+            raise Refused(f"unknown option '{first}' (--help; an output folder may not start with '-')")
+        outdir, words = first, argv[1:]
+        if ASSIGNMENT.match(outdir):
+            raise Refused(f"the first argument must be the output folder, got '{outdir}'")
+        if unsafe_for_liggghts(outdir):
+            raise Refused(f"the output folder '{outdir}' holds {UNSAFE_TEXT}, which LIGGGHTS cannot take in a "
+                          "file name")
+        setup = check_arguments(words, command="calibration", prog=PROG)
+        for w in setup.warnings:
+            print(f"{PROG}: warning: {w}", file=sys.stderr)
+        out, lock = take_folder(outdir)
+    except Refused as e:
+        return refuse(e)
+    return run_one(setup, out, lock)
+
+
+# ---------------------------------------------------------------- a table of tests
+
+TABLE_PROG = "run_calibrations.sh"
+TABLE_USAGE = """usage: scripts/run_calibrations.sh TABLE OUTDIR [-j JOBS]
+       scripts/run_calibrations.sh --help
+
+Runs scripts/run_calibration.sh once per row of TABLE (format: the head of
+inputs/calibration/cushion.txt: a line "common NAME=VALUE ...", a header
+"case NAME ...", one row per test) into OUTDIR/<case>/, then writes
+OUTDIR/calibration_table.md and .csv (scripts/rockshed/calibration.py):
+E, nu, the friction angles, the solid fraction and the inertial numbers of
+every test, with the commit and the LIGGGHTS version.
+
+  -j JOBS   tests run at once (default 1; each test runs on one core)
+
+Every row is checked before anything runs (run_calibration.sh's own checks).
+A test whose folder holds DONE is skipped when it ran with the same
+parameters (OUTDIR/<case>.args), else run again; a failed test is recorded
+(FAILED in its folder) and the others go on. Each test's terminal output is
+in OUTDIR/<case>.log.
+Expected time: 2 to 4 minutes per row of cushion.txt on one core.
+Exit status: 0 all done, 1 a test failed, 2 refused before anything ran.
+"""
+POLL_S = 0.1
+
+
+def parse_table_options(argv):
+    """(table, outdir, jobs), or an exit status (help, or refused)."""
+    table = outdir = ""
+    jobs = "1"
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in ("-h", "--help", "help"):
+            sys.stdout.write(TABLE_USAGE)
+            return 0
+        if a == "-j":
+            if i + 1 >= len(argv):
+                return refuse("-j needs a number of jobs", TABLE_PROG)
+            jobs = argv[i + 1]
+            i += 2
+            continue
+        if a.startswith("-"):
+            return refuse(f"unknown option '{a}' (--help)", TABLE_PROG)
+        if not table:
+            table = a
+        elif not outdir:
+            outdir = a
+        else:
+            return refuse(f"unexpected argument '{a}' (--help)", TABLE_PROG)
+        i += 1
+    if not table or not outdir:
+        sys.stderr.write(TABLE_USAGE)
+        return 2
+    if not Path(table).is_file():
+        return refuse(f"no table '{table}'", TABLE_PROG)
+    if not re.fullmatch(r"[1-9][0-9]*", jobs):
+        return refuse(f"-j must be a whole number >= 1, got '{jobs}'", TABLE_PROG)
+    return table, outdir, int(jobs)
+
+
+def check_rows(rows):
+    """Refused (after run_calibration.sh's messages, prefixed with the
+    row's case) at the first row it would refuse."""
+    for case, args in rows:
+        prog = f"{TABLE_PROG}: {case}"
+        try:
+            setup = check_arguments(args, command="calibration", prog=prog)
+        except Refused as e:
+            refuse(e, prog)
+            raise Refused(f"row '{case}' refused (nothing was run)") from None
+        for w in setup.warnings:
+            print(f"{prog}: warning: {w}", file=sys.stderr)
+
+
+class Row:
+    """One test of the table, run as a child rockshed-run calibration."""
+
+    def __init__(self, outdir, case, args):
+        self.case, self.args = case, args
+        self.dir = Path(outdir) / case
+        self.log = Path(outdir) / f"{case}.log"
+        self.args_file = Path(outdir) / f"{case}.args"
+        self.proc = None
+
+    def done_before(self):
+        try:
+            recorded = self.args_file.read_text().rstrip("\n")
+        except OSError:
+            return False
+        return (self.dir / "DONE").is_file() and recorded == " ".join(self.args)
+
+    def start(self):
+        try:
+            (self.dir / "DONE").unlink()
+        except FileNotFoundError:
+            pass
+        self.args_file.write_text(" ".join(self.args) + "\n")
+        with open(self.log, "wb") as log:
+            # a session of its own, as LIGGGHTS under a test: a Ctrl-C reaches
+            # this driver only, which stops every test itself
+            self.proc = subprocess.Popen([sys.executable, str(REPO_ROOT / "scripts" / "rockshed-run"),
+                                          "calibration", str(self.dir), *self.args],
+                                         stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
+                                         start_new_session=True)
+
+    def result(self):
+        """The line said when the test has ended; True if it succeeded."""
+        if self.proc.returncode == 0:
+            lines = self.log.read_text(errors="replace").splitlines()
+            said = next((l for l in lines if "friction angle" in l), lines[-1] if lines else "")
+            print(f"{TABLE_PROG}: {self.case}: {said}", flush=True)
+            return True
+        try:
+            first = (self.dir / "FAILED").read_text(errors="replace").splitlines()[:1]
+        except OSError:
+            first = []
+        print(f"{TABLE_PROG}: {self.case}: FAILED ({first[0] if first else ''})", file=sys.stderr, flush=True)
+        return False
+
+
+def run_rows(rows, outdir, jobs):
+    """Every row's test, at most JOBS at once, in the table's order; False
+    if one failed. On Interrupted every running test is stopped (each writes
+    its own FAILED) before the exception goes on."""
+    ok = True
+    waiting = [Row(outdir, case, args) for case, args in rows]
+    running = []
+    try:
+        while waiting or running:
+            for r in [r for r in running if r.proc.poll() is not None]:
+                running.remove(r)
+                ok = r.result() and ok
+            while waiting and len(running) < jobs:
+                r = waiting.pop(0)
+                if r.done_before():
+                    print(f"{TABLE_PROG}: {r.case}: done before with the same parameters, skipped", flush=True)
+                    continue
+                running.append(r)       # before it starts: an interrupt must find it
+                r.start()
+            if running:
+                time.sleep(POLL_S)
+    except BaseException as e:
+        # the tests learn the signal this driver got (their FAILED names it)
+        sig = getattr(signal, f"SIG{e.name}") if isinstance(e, process.Interrupted) else signal.SIGTERM
+        stop_tests([r.proc for r in running if r.proc is not None], sig)
+        raise
+    return ok
+
+
+def stop_tests(procs, sig=signal.SIGTERM):
+    """SIG to each test's driver first, so that it stops its LIGGGHTS and
+    writes its FAILED itself (a LIGGGHTS ended under it first would make it
+    report a failure, not the interrupt); what is left after its own grace
+    is stopped here, tree and all."""
+    for proc in procs:
+        try:
+            os.kill(proc.pid, sig)
+        except ProcessLookupError:
+            pass
+    deadline = time.monotonic() + process.GRACE_S + 5.0
+    for proc in procs:
+        try:
+            proc.wait(timeout=max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            pass
+    for proc in procs:
+        process.stop_tree(proc)
+
+
+def write_provenance(path, table, command, outdir):
+    """What ran, for the record next to the results: no path of this machine
+    (the folder becomes OUTDIR, the checkout's own paths relative ones; a
+    table outside the checkout by its name: its text is stored too)."""
+    root = str(REPO_ROOT.resolve()) + "/"
+    tpath = str(Path(table).resolve())
+    command = command.replace(outdir, "OUTDIR").replace(table, tpath[len(root):] if tpath.startswith(root)
+                                                        else Path(table).name).replace(root, "")
+
+    def git(*a):
+        return subprocess.run(["git", "-C", str(REPO_ROOT), *a], capture_output=True, text=True).stdout.strip()
+    with open(path, "w") as fh:
+        json.dump({"command": command, "table": Path(table).read_text(),
+                   "git_commit": git("rev-parse", "HEAD") or "unknown",
+                   "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+                   "finished": now_utc()}, fh, indent=1)
+
+
+def main_table(argv):
+    argv = list(argv)
+    command = "scripts/run_calibrations.sh " + " ".join(argv)
+    parsed = parse_table_options(argv)
+    if isinstance(parsed, int):
+        return parsed
+    table, outdir, jobs = parsed
+    try:
+        try:
+            rows = fit.read_rows(table)
+        except (OSError, ValueError) as e:
+            raise Refused(str(e)) from None
+        if not rows:
+            raise Refused(f"{table} has no rows")
+        check_rows(rows)
+        try:
+            Path(outdir).mkdir(parents=True, exist_ok=True)
+        except OSError as e:
+            raise Refused(f"cannot create '{outdir}' ({e.strerror})") from None
+    except Refused as e:
+        return refuse(e, TABLE_PROG)
+
+    process.catch_signals()
+    try:
+        ok = run_rows(rows, outdir, jobs)
+    except process.Interrupted as sig:
+        _ignore_signals()
+        print(f"{TABLE_PROG}: interrupted (SIG{sig.name}); the tests that ran were stopped (FAILED in their "
+              "folders); run the same command again to go on", file=sys.stderr)
+        return sig.exit_status
+    process.release_signals()
+    try:
+        if fit.table(table, outdir, prog=TABLE_PROG) != 0:
+            ok = False
+    except Exception as e:      # noqa: BLE001 - a table that cannot be made fails the command, said
+        print(f"{TABLE_PROG}: the table of results failed: {e}", file=sys.stderr)
+        ok = False
+    try:
+        write_provenance(Path(outdir) / "provenance.json", table, command, outdir)
+    except Exception as e:      # noqa: BLE001 - as for the table
+        print(f"{TABLE_PROG}: provenance.json failed: {e}", file=sys.stderr)
+        ok = False
+    if ok:
+        print(f"{TABLE_PROG}: {len(rows)} tests done: {outdir}/calibration_table.md")
+        return 0
+    print(f"{TABLE_PROG}: some tests failed (FAILED in their folders); the table lists the others",
+          file=sys.stderr)
+    return 1

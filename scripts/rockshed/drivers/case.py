@@ -1,0 +1,401 @@
+"""One drop case, from its arguments to DONE (scripts/run_case.sh).
+
+The order it runs, one function each below:
+  1. `check_arguments`: every NAME=VALUE against inputs/defaults.lmp
+     (params.py) before anything is written; --check prints the plan;
+  2. `take_folder`: the output folder (new, empty, or an unfinished case of
+     run_case.sh; a second run_case.sh on it is refused);
+  3. the settled bed, reused or built (bedcache.py);
+  4. the drop, inputs/drop.lmp, into OUTDIR/raw (process.py);
+  5. metadata.json (metadata.py), the post-processing (rockshed-post run),
+     the ParaView pictures (render.py), DONE, the end line.
+A signal (INT, TERM, HUP) at any stage stops what runs, writes FAILED with
+the stage and exits 130, 143 or 129. Exit status: 0 done, 1 failed or
+interrupted, 2 refused before anything ran.
+"""
+
+import json
+import math
+import os
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from .. import params as P
+from ..paths import REPO_ROOT
+from . import process
+from .bedcache import BedFailed, SettledBed, cache_folder, check_bed
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Lock, Refused, make_folder, unsafe_for_liggghts
+from .folders import foreign_entries, write_done, write_failed
+from .metadata import drop_soil_given, end_line, write_metadata
+
+PROG = "run_case.sh"
+USAGE = """usage: scripts/run_case.sh [--quiet] OUTDIR [NAME=VALUE ...]
+       scripts/run_case.sh --check [NAME=VALUE ...]
+       scripts/run_case.sh --help
+
+Runs one drop case into the folder OUTDIR: the settled soil bed (built once
+per soil and cached), the block's drop, the post-processing. NAME=VALUE
+overrides a default of inputs/defaults.lmp (every name, its range and unit
+are listed there); np=N runs on N MPI ranks; preset=NAME applies a line of
+inputs/presets.txt (reference, fast, small, converged).
+
+  --check   check the arguments and print what would run (the parameters
+            changed, the ranks, whether the bed is cached or will be built);
+            nothing is run or written; exit 0 if accepted, 2 if not
+  --quiet   no progress lines (errors and warnings still go to stderr, the
+            result line still to stdout); sets ROCKSHED_QUIET=1 for LIGGGHTS
+  --help    this text
+
+Examples:
+  scripts/run_case.sh runs/reference h=10        # the reference case
+  scripts/run_case.sh runs/h4 h=4 preset=fast    # a cheaper case
+  scripts/run_case.sh --check h=4 np=2           # what would run, nothing runs
+
+Expected times (one core, README.md): the reference bed is built once per
+soil in about 35 s; a drop of the reference block from 10 m runs to rest in
+35 to 90 s (t_max=0.1 stops it after the impact, in a few seconds); the
+ParaView pictures take 10-20 s (render=0 skips them); a cached bed is read
+in seconds. preset=fast is several times cheaper (docs/speed-accuracy.md).
+
+OUTDIR must be new, empty, or a case folder of run_case.sh that did not
+finish (a folder with DONE is refused; anything else in it is refused, never
+deleted). Progress and the result line go to stdout, errors and warnings
+to stderr. Exit status: 0 done, 1 the case failed or was interrupted
+(OUTDIR/FAILED says why), 2 refused before anything ran.
+Environment: LIGGGHTS_PFC, ROCKSHED_BED_CACHE, ROCKSHED_PYTHON,
+ROCKSHED_MPIRUN (e.g. "mpirun --hostfile hosts"), ROCKSHED_QUIET=1.
+"""
+SHORT_USAGE = "usage: scripts/run_case.sh OUTDIR [NAME=VALUE ...] (--help for more)"
+
+# What run_case.sh writes into OUTDIR (sweep_row.txt: the sweep's row the
+# case runs with; report.*: rockshed-post report). Anything else is foreign.
+OURS = {"raw", "FAILED", "metadata.json", "summary.json", "figures", "post.log", "run_case.log", "render.err",
+        "sweep_row.txt", "report.md", "report.html"}
+# What a new run of the case replaces.
+REPLACED = ("raw", "FAILED", "metadata.json", "summary.json", "figures", "post.log")
+
+
+class Failed(Exception):
+    """The case failed (exit status 1): REASON goes into FAILED with the
+    last lines of LOG."""
+
+    def __init__(self, reason, log=None):
+        super().__init__(reason)
+        self.log = log
+
+
+def say(text):
+    """A progress line (stdout; none with --quiet)."""
+    if not process.quiet():
+        print(f"{PROG}: {text}", flush=True)
+
+
+def warn(text):
+    print(f"{PROG}: warning: {text}", file=sys.stderr, flush=True)
+
+
+def print_errors(message, prog=PROG):
+    for line in str(message).splitlines():
+        print(f"{prog}: {line}", file=sys.stderr)
+
+
+# ---------------------------------------------------------------- 1. the arguments
+
+class Setup:
+    """A case's arguments once accepted: the assignments and values
+    (params.py), the ranks, the LIGGGHTS -var words, the bed key."""
+
+    def __init__(self, words, command="drop", prog=PROG):
+        self.assignments = P.parse_assignments(words)
+        self.values = P.case_parameters(self.assignments)
+        errors, self.warnings = P.check_together(self.values, self.assignments, command)
+        if errors:
+            raise P.ParameterError("\n".join(errors))
+        self.words = list(words)
+        self.ranks = int(self.assignments.get("np", (1, "1"))[0])
+        # overrides given by the user, plus the seed of the size classes, which
+        # params derives from seed (bed.lmp and calibration.lmp read it)
+        self.deck_vars = []
+        for name, (v, _) in self.assignments.items():
+            if name not in P.RUN_CONTROL:
+                self.deck_vars += ["-var", name, P.deck_value(v)]
+        self.deck_vars += ["-var", "seed_psd", P.deck_value(self.values["seed_psd"])]
+
+    def bed_key(self, lig_version):
+        return P.bed_key(self.values, lig_version)
+
+
+def check_arguments(words, command="drop", prog=PROG):
+    """Setup of WORDS, or Refused with params.py's messages."""
+    try:
+        return Setup(words, command, prog)
+    except P.ParameterError as e:
+        raise Refused(str(e)) from None
+
+
+def print_plan(setup, key, cache):
+    """What run_case.sh OUTDIR ARGS would run, in words (run_case.sh --check)."""
+    a, values, np_ = setup.assignments, setup.values, setup.ranks
+    changed = [f"{n}={t}" for n, (v, t) in a.items() if n not in P.RUN_CONTROL]
+    print("run_case.sh --check: the arguments are accepted; a case with them would run:")
+    print(f"  preset      {a['preset'][1]}" + ("" if a["preset"][1] == "reference" else " (inputs/presets.txt)"))
+    print(f"  changed     {' '.join(changed) if changed else 'nothing (the defaults of inputs/defaults.lmp)'}")
+    print(f"  ranks       {np_}" + (" (serial, no mpirun)" if np_ == 1 else " MPI ranks (mpirun)"))
+    bed = Path(cache) / key
+    soil = ", ".join(f"{n}={P.deck_value(values[n])}" for n in ("L", "thickness", "r_min", "r_max", "seed"))
+    if not check_bed(bed, key):
+        st = json.loads((bed / "bed.json").read_text()).get("stats", {})
+        print(f"  bed         cached: {bed} ({st.get('particles', '?')} spheres), reused "
+              "(reading it takes seconds)")
+    else:
+        print(f"  bed         not cached: built first into {bed} ({soil}); the reference bed takes "
+              "about 35 s on one core (README.md)")
+    drop_soil = [f"{n}={P.deck_value(values[n])}" for n in drop_soil_given(values)]
+    if drop_soil:
+        print(f"  soil        during the drop {', '.join(drop_soil)}: the bed is brought back to rest under "
+              "them before the release (docs/scene.md, 'Drop-only soil properties')")
+    v0 = math.sqrt(2.0 * values["g"] * values["h"])
+    print(f"  drop        h = {values['h']:g} m (v0 = {v0:.3g} m/s), block {values['block_mass']:g} kg, "
+          f"R = {values['block_radius']:g} m; until rest or t_max = {values['t_max']:g} s")
+    print(f"  outputs     a row every {values['out_dt'] * 1e3:g} ms, slab maps every "
+          f"{values['slab_dt'] * 1e3:g} ms up to {values['slab_tmax'] * 1e3:g} ms, "
+          f"VTK {'on' if values['vtk'] == 1 else 'off'} (docs/run-outputs.md)")
+
+
+# ---------------------------------------------------------------- 2. the output folder
+
+def take_folder(outdir, prog=PROG):
+    """The absolute output folder, created, checked and locked (the Lock
+    is returned with it): never delete what is not ours."""
+    out = Path(outdir)
+    if out.exists() and not out.is_dir():
+        raise Refused(f"the output folder '{outdir}' exists and is not a folder")
+    if (out / "DONE").exists():
+        raise Refused(f"{outdir} already holds a finished case (DONE); remove the folder to run it again")
+    if out.is_dir():
+        foreign = foreign_entries(out, OURS)
+        # figures/ alone is not a trace of a case: a case writes raw/ first
+        if (out / "figures").exists() and not any((out / n).exists() for n in ("raw", "FAILED", "metadata.json")):
+            foreign.append("figures")
+        if foreign:
+            raise Refused(f"the output folder {outdir} holds files that run_case.sh did not write "
+                          f"({' '.join(foreign[:5])}); give a new or empty folder (nothing was deleted)")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise Refused(f"cannot create the output folder '{outdir}' ({e.strerror})") from None
+    out = out.resolve()
+    probe = out / ".run_case.write_test"
+    try:
+        probe.touch()
+        probe.unlink()
+    except OSError:
+        raise Refused(f"the output folder {out} is not writable") from None
+    # one case at a time in a folder: a second run_case.sh on it is refused
+    lock = Lock(out, folder=True)
+    if not lock.try_acquire():
+        raise Refused(f"another run_case.sh is running in {out}; wait for it or choose another folder")
+    for name in REPLACED:
+        p = out / name
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        elif p.exists() or p.is_symlink():
+            p.unlink()
+    (out / "raw").mkdir()
+    return out, lock
+
+
+# ---------------------------------------------------------------- 4. the drop
+
+def run_drop(setup, out, bed):
+    raw = out / "raw"
+    inputs = str(P.INPUTS)
+    screen = raw / "screen.drop.txt"
+    status = process.run_liggghts(setup.ranks, screen,
+                                  ["-in", f"{inputs}/drop.lmp", "-var", "inputs", inputs, "-var", "out", str(raw),
+                                   "-var", "bed", str(bed / "bed.restart"), *setup.deck_vars,
+                                   "-log", str(raw / "log.drop.lammps")], cwd=raw)
+    if status != 0:
+        reason = process.failure_reason(screen, status)
+        if any(s in reason for s in ("read_restart", "restart file", "Did not assign all atoms")):
+            reason += f" (reading the cached bed {bed}; remove it to have it built again)"
+        raise Failed(f"drop failed: {reason}", screen)
+    if "ROCKSHED-END" not in screen.read_text(errors="replace"):
+        raise Failed("drop ended without its end line (ROCKSHED-END)", screen)
+
+
+# ---------------------------------------------------------------- 5. after the drop
+
+def post_process(out):
+    """summary.json, figures/ and the ParaView files (rockshed-post run),
+    its output in post.log; raises Failed with its first error."""
+    import contextlib
+    import traceback
+    from ..cli import main as post_main
+    say("post-processing (summary.json, figures/)")
+    with open(out / "post.log", "w") as log, contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+        try:
+            status = post_main(["run", str(out)])
+        except Exception:      # noqa: BLE001 - a bug of the post-processing is this case's failure, said in full
+            traceback.print_exc()
+            status = 1
+    if status != 0:
+        text = (out / "post.log").read_text(errors="replace")
+        first = next((l for l in text.splitlines() if "error" in l.lower()), f"scripts/rockshed-post run {out}")
+        raise Failed(f"post-processing failed: {first}", out / "post.log")
+
+
+def render_pictures(out, values):
+    """The ParaView pictures (render=1, docs/paraview.md): a case does not
+    fail for want of them, it says so."""
+    if int(values.get("render", 0)) != 1:
+        return
+    if not (out / "raw" / "vtk").is_dir():
+        warn("no ParaView figures: the case has no VTK snapshots (vtk=0)")
+        return
+    from .render import render_case
+    say("rendering the force chains with ParaView (render=0 to skip)")
+    t0 = time.monotonic()
+    messages = []
+    if render_case(out, messages.append) == 0:
+        say(f"ParaView figures in {out / 'figures'} ({time.monotonic() - t0:.3f} s)")
+    else:
+        warn(f"no ParaView figures: {messages[-1] if messages else 'ParaView failed'}")
+
+
+# ---------------------------------------------------------------- the whole case
+
+def main(argv):
+    t_start = time.monotonic()
+    check, words = False, []
+    for arg in argv:
+        if arg in ("-h", "--help", "help"):
+            sys.stdout.write(USAGE)
+            return 0
+        if arg in ("-q", "--quiet"):
+            os.environ["ROCKSHED_QUIET"] = "1"
+        elif arg == "--check":
+            check = True
+        elif arg.startswith("-"):
+            return refuse(f"unknown option '{arg}' (options: --check, --quiet, --help; an output folder may not "
+                          "start with '-')")
+        else:
+            words.append(arg)
+    cache = cache_folder()
+    if cache.is_dir():
+        cache = cache.resolve()
+    try:
+        if check:
+            setup = check_arguments(words)
+            for w in setup.warnings:
+                warn(w)
+            print_plan(setup, setup.bed_key(process.liggghts_version()), cache)
+            return 0
+        if not words:
+            raise Refused("no output folder given")
+        outdir, words = words[0], words[1:]
+        if outdir == "":
+            raise Refused("the output folder is an empty word ('')")
+        if ASSIGNMENT.match(outdir):
+            raise Refused(f"the first argument must be the output folder, got '{outdir}' (a NAME=VALUE; for a "
+                          f"folder of that name write ./{outdir})")
+        for what, path in (("the output folder", outdir), ("the repository path", REPO_ROOT),
+                           ("the bed cache (ROCKSHED_BED_CACHE)", cache)):
+            if unsafe_for_liggghts(path):
+                raise Refused(f"{what} '{path}' holds {UNSAFE_TEXT}, which LIGGGHTS cannot take in a file name; "
+                              "choose another")
+        for tool, env in ((sys.executable, "ROCKSHED_PYTHON"), (process.liggghts_executable(), "LIGGGHTS_PFC")):
+            if not process.usable_executable(tool):
+                print(f"{PROG}: '{tool}' not found or not executable ({env}; build with cmake -S . -B build && "
+                      "cmake --build build)", file=sys.stderr)
+                return 2
+        setup = check_arguments(words)      # refused before asking LIGGGHTS its version (a second)
+        lig_version = process.liggghts_version()
+        key = setup.bed_key(lig_version)
+        for w in setup.warnings:
+            warn(w)
+        out, folder_lock = take_folder(outdir)
+    except Refused as e:
+        return refuse(str(e))
+    return Case(setup, out, cache, key, lig_version, t_start).run(folder_lock)
+
+
+def refuse(message):
+    print_errors(message)
+    print(f"{PROG}: {SHORT_USAGE}", file=sys.stderr)
+    return 2
+
+
+class Case:
+    """A case whose arguments and folder are accepted: its stages, and what
+    an interrupt at each of them leaves."""
+
+    def __init__(self, setup, out, cache, key, lig_version, t_start):
+        self.setup, self.out, self.cache, self.key = setup, out, cache, key
+        self.lig_version, self.t_start = lig_version, t_start
+        self.stage = "checking the arguments"
+        self.bed = None
+
+    def set_stage(self, text):
+        self.stage = text
+
+    def run(self, folder_lock):
+        process.catch_signals()
+        try:
+            try:
+                self.stages()
+            finally:
+                # the lock is released only after everything the case started has ended
+                folder_lock.release()
+        except process.Interrupted as sig:
+            note = ""
+            if self.bed is not None and self.bed.discard_build():
+                note = "; the bed being built was discarded, nothing was cached"
+            write_failed(self.out, f"interrupted (SIG{sig.name}) while {self.stage}{note}; run the same command "
+                                   "again to rerun the case")
+            print(f"{PROG}: interrupted (SIG{sig.name}) while {self.stage}; {self.out}/FAILED records it",
+                  file=sys.stderr)
+            return sig.exit_status
+        except (Failed, BedFailed) as e:
+            write_failed(self.out, str(e), e.log)
+            print(f"{PROG}: FAILED: {e}", file=sys.stderr)
+            if e.log is not None:
+                print(f"{PROG}: see {e.log}" if Path(e.log).is_file() else f"{PROG}: ({e.log} was not written)",
+                      file=sys.stderr)
+            return 1
+        return 0
+
+    def stages(self):
+        s, out = self.setup, self.out
+        self.bed = SettledBed(self.cache, self.key, s.values, s.deck_vars, s.ranks, self.lig_version,
+                              say, warn, self.set_stage)
+        self.bed.obtain()
+        say(f"drop into {out} (np={s.ranks})")
+        self.stage = "running the drop"
+        t_drop = time.monotonic()
+        run_drop(s, out, self.bed.folder)
+        wall_drop = round(time.monotonic() - t_drop, 3)
+        wall_all = round(time.monotonic() - self.t_start, 3)
+        self.stage = "post-processing"
+        try:
+            write_metadata(out, s.assignments, s.values, self.bed.folder / "bed.json", self.bed.reused,
+                           self.lig_version, wall_all, wall_drop, round(self.bed.wall_time, 3),
+                           f"scripts/run_case.sh {out} {' '.join(s.words)}".rstrip())
+        except (OSError, ValueError, KeyError) as e:
+            raise Failed(f"writing metadata.json failed ({e})")
+        post_process(out)
+        render_pictures(out, s.values)
+        # the summary's warnings (energy made by the numerics, a budget that
+        # does not close, too coarse a sampling, ...) are said here too
+        for line in (out / "post.log").read_text(errors="replace").splitlines():
+            if "warning" in line:
+                print(line.replace("rockshed-post: ", f"{PROG}: ", 1), file=sys.stderr)
+        write_done(out)
+        process.release_signals()
+        try:
+            result = end_line(out)
+        except (OSError, ValueError) as e:
+            result = f"(no summary: {e})"
+        print(f"{PROG}: done: {out}: {result} (wall time {wall_all:.0f} s)", flush=True)

@@ -1,0 +1,99 @@
+"""The rules every driver keeps for the folders it writes
+(docs/run-outputs.md, "Guarantees"):
+
+- a folder is filled only when it is new, empty, or holds nothing but what
+  the same command writes; anything else is refused and never deleted;
+- one driver at a time in a folder (an flock on a file or on the folder);
+- a run ends with DONE (written last) or FAILED (first line: the reason).
+"""
+
+import datetime
+import errno
+import fcntl
+import os
+import re
+from pathlib import Path
+
+# LIGGGHTS splits its file names at blanks and substitutes $, #, quotes and
+# &; dump names take * (the step) and % (the rank).
+_UNSAFE = re.compile(r"[\s'\"#$*%&;\\]")
+UNSAFE_TEXT = "a blank or one of ' \" # $ * % & ; \\"
+ASSIGNMENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*=")
+
+
+class Refused(Exception):
+    """Refused before anything ran (exit status 2); the message names what."""
+
+
+def unsafe_for_liggghts(path):
+    return bool(_UNSAFE.search(str(path)))
+
+
+def now_utc():
+    return datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+
+
+def write_done(folder):
+    """DONE, the last file a finished run writes: its time."""
+    (Path(folder) / "DONE").write_text(now_utc() + "\n")
+
+
+def printable(text):
+    """LIGGGHTS sometimes prints stray bytes after an error message: keep text."""
+    return "".join(c for c in text if c in "\t\n\r" or " " <= c <= "~")
+
+
+def write_failed(folder, reason, log=None, lines=15):
+    """FAILED: the reason on its first line, then the last LINES lines of LOG."""
+    text = reason + "\n"
+    if log is not None and Path(log).is_file():
+        tail = Path(log).read_text(errors="replace").splitlines()[-lines:]
+        text += f"--- last lines of {log}:\n" + printable("\n".join(tail) + "\n") + "\n"
+    (Path(folder) / "FAILED").write_text(text)
+
+
+def foreign_entries(folder, ours):
+    """Names in FOLDER that are not in OURS (sorted)."""
+    return sorted(e.name for e in Path(folder).iterdir() if e.name not in ours)
+
+
+def make_folder(path, what="the output folder"):
+    """Create PATH (and its parents); Refused with the system's reason."""
+    try:
+        Path(path).mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise Refused(f"cannot create {what} '{path}' ({e.strerror})") from None
+    if not Path(path).is_dir():
+        raise Refused(f"{what} '{path}' exists and is not a folder")
+
+
+class Lock:
+    """An exclusive flock held while the object lives (on a file that is
+    created, or on an existing folder). flock, not a lock file's existence:
+    a process that dies releases it."""
+
+    def __init__(self, path, folder=False):
+        self.path = Path(path)
+        flags = os.O_RDONLY if folder else os.O_WRONLY | os.O_CREAT
+        self.fd = os.open(self.path, flags, 0o644)
+
+    def try_acquire(self):
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            return True
+        except OSError as e:
+            if e.errno in (errno.EWOULDBLOCK, errno.EAGAIN):
+                return False
+            raise
+
+    def acquire(self):
+        """Wait for the lock (a signal raises Interrupted meanwhile)."""
+        fcntl.flock(self.fd, fcntl.LOCK_EX)
+
+    def release(self):
+        if self.fd is not None:
+            os.close(self.fd)
+            self.fd = None
+
+    def __del__(self):
+        self.release()

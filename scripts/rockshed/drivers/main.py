@@ -1,0 +1,37 @@
+"""rockshed-run COMMAND [ARGS]: the drivers behind the shell commands.
+
+  case ARGS           scripts/run_case.sh ARGS
+  calibration ARGS    scripts/run_calibration.sh ARGS
+  calibrations ARGS   scripts/run_calibrations.sh ARGS
+  sweep ARGS          scripts/sweep.sh ARGS
+  sweep-case ARGS     scripts/sweep_case.sh ARGS
+  study ARGS          scripts/run_study.sh ARGS
+  render ARGS         scripts/render_case.sh ARGS
+  fit-calibration ARGS  the fit of a finished triaxial test (rockshed.calibration)
+
+Each takes --help. Exit statuses are those of the shell commands.
+"""
+
+import importlib
+import sys
+
+COMMANDS = {  # command -> (module, function)
+    "case": ("rockshed.drivers.case", "main"),
+    "calibration": ("rockshed.drivers.calibration", "main_one"),
+    "calibrations": ("rockshed.drivers.calibration", "main_table"),
+    "sweep": ("rockshed.drivers.sweep", "main_sweep"),
+    "sweep-case": ("rockshed.drivers.sweep", "main_case"),
+    "study": ("rockshed.drivers.sweep", "main_study"),
+    "render": ("rockshed.drivers.render", "main"),
+    "fit-calibration": ("rockshed.calibration", "main"),
+}
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    if not argv or argv[0] not in COMMANDS:
+        sys.stderr.write(__doc__ if not argv or argv[0] in ("-h", "--help", "help") else
+                         f"rockshed-run: unknown command '{argv[0]}' (commands: {', '.join(COMMANDS)})\n")
+        return 0 if argv and argv[0] in ("-h", "--help", "help") else 2
+    module, function = COMMANDS[argv[0]]
+    return getattr(importlib.import_module(module), function)(argv[1:])

@@ -1,0 +1,224 @@
+"""The case driver (scripts/run_case.sh -> rockshed/drivers/) on a stand-in
+for LIGGGHTS (fake_liggghts.py): the bed lock, the check of a cached bed,
+the stop of a process tree, FAILED and its stage, in seconds. What the Bash
+driver could not be tested for; the real runs are in tests/scene."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+REPO = HERE.parents[1]
+RUN_CASE = REPO / "scripts" / "run_case.sh"
+FAKE = HERE / "fake_liggghts.py"
+sys.path.insert(0, str(REPO / "scripts"))
+
+from rockshed.drivers import bedcache, folders, process  # noqa: E402
+
+ARGS = ["L=0.8", "thickness=0.1", "block_radius=0.1", "block_mass=10", "h=0.2", "t_max=0.05", "render=0"]
+
+
+def env_for(tmp_path, **fake):
+    env = dict(os.environ, LIGGGHTS_PFC=str(FAKE), ROCKSHED_BED_CACHE=str(tmp_path / "beds"),
+               FAKE_PIDS=str(tmp_path / "pids"))
+    env.pop("ROCKSHED_QUIET", None)
+    env.update({f"FAKE_{k.upper()}": str(v) for k, v in fake.items()})
+    return env
+
+
+def start(tmp_path, out, **fake):
+    return subprocess.Popen([str(RUN_CASE), str(out), *ARGS], env=env_for(tmp_path, **fake), text=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+def alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    with open(f"/proc/{pid}/stat") as fh:
+        return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+
+
+def wait_for(path, proc, timeout=30):
+    deadline = time.time() + timeout
+    while not (path.exists() and path.read_text().strip()):
+        assert proc.poll() is None, proc.communicate()
+        assert time.time() < deadline, f"{path} never written"
+        time.sleep(0.05)
+    return [int(p) for p in path.read_text().split()]
+
+
+# ---------------------------------------------------------------- the lock
+
+def test_a_lock_is_exclusive_between_processes_and_freed_when_its_holder_dies(tmp_path):
+    path = tmp_path / "k.lock"
+    holder = subprocess.Popen([sys.executable, "-c", f"""
+import sys, time
+sys.path.insert(0, {str(REPO / 'scripts')!r})
+from rockshed.drivers.folders import Lock
+lock = Lock({str(path)!r})
+assert lock.try_acquire()
+print("held", flush=True)
+time.sleep(60)
+"""], stdout=subprocess.PIPE, text=True)
+    assert holder.stdout.readline().strip() == "held"
+    mine = folders.Lock(path)
+    assert not mine.try_acquire()
+    holder.kill()
+    holder.wait()
+    assert mine.try_acquire(), "a dead holder must not keep the lock"
+    mine.release()
+
+
+def test_a_folder_lock_refuses_a_second_holder(tmp_path):
+    a, b = folders.Lock(tmp_path, folder=True), folders.Lock(tmp_path, folder=True)
+    assert a.try_acquire() and not b.try_acquire()
+    a.release()
+    assert b.try_acquire()
+
+
+# ---------------------------------------------------------------- the check of a cached bed
+
+def test_check_bed_names_each_kind_of_damage(tmp_path):
+    bed = tmp_path / "KEY"
+    bed.mkdir()
+    assert "missing" in bedcache.check_bed(bed, "KEY")
+    data = os.urandom(1000)
+    (bed / "bed.restart").write_bytes(data)
+    good = {"key": "KEY", "stats": {"particles": 4},
+            "restart": {"bytes": 1000, "sha256": bedcache.file_sha256(bed / "bed.restart")}}
+    (bed / "bed.json").write_text(json.dumps(good))
+    assert bedcache.check_bed(bed, "KEY") is None
+    assert "for key 'KEY', not OTHER" in bedcache.check_bed(bed, "OTHER")
+    (bed / "bed.restart").write_bytes(data[:500])
+    assert "500 bytes" in bedcache.check_bed(bed, "KEY") and "truncated" in bedcache.check_bed(bed, "KEY")
+    (bed / "bed.restart").write_bytes(bytes([data[0] ^ 1]) + data[1:])
+    assert "checksum" in bedcache.check_bed(bed, "KEY")
+    (bed / "bed.json").write_text(json.dumps(dict(good, restart={})))
+    assert "no checksum" in bedcache.check_bed(bed, "KEY")
+    (bed / "bed.json").write_text("{")
+    assert "not valid JSON" in bedcache.check_bed(bed, "KEY")
+
+
+# ---------------------------------------------------------------- the stop of a process tree
+
+def test_a_signal_to_the_driver_stops_descendants_that_left_the_group(tmp_path):
+    """supervise() raises Interrupted after TERM and KILL reached the child,
+    its process group, and a grandchild in a session of its own."""
+    pids = tmp_path / "pids"
+    script = f"""
+import os, signal, sys, threading
+sys.path.insert(0, {str(REPO / 'scripts')!r})
+from rockshed.drivers import process
+process.catch_signals()
+threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGHUP)).start()
+try:
+    process.supervise([{str(FAKE)!r}, "-in", "drop.lmp"], env=dict(os.environ, FAKE_MODE="sleep",
+                      FAKE_PIDS={str(pids)!r}))
+except process.Interrupted as e:
+    sys.exit(e.exit_status)
+"""
+    p = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert p.returncode == 129, p.stderr
+    child, grandchild = [int(x) for x in pids.read_text().split()]
+    time.sleep(0.2)
+    assert not alive(child) and not alive(grandchild)
+
+
+def test_a_tree_that_ignores_term_is_killed_after_the_grace_time(tmp_path):
+    proc = subprocess.Popen(["bash", "-c", "trap '' TERM; sleep 60 & wait"], start_new_session=True)
+    time.sleep(0.3)
+    kids = process.descendants(proc.pid)
+    assert kids, "the shell's sleep"
+    t0 = time.monotonic()
+    process.stop_tree(proc, grace=1.0)
+    assert 0.9 < time.monotonic() - t0 < 10
+    assert not any(alive(p) for p in kids + [proc.pid])
+
+
+# ---------------------------------------------------------------- FAILED, DONE and the stages
+
+def test_a_failed_bed_build_is_set_aside_and_recorded(tmp_path):
+    out = tmp_path / "case"
+    p = start(tmp_path, out, mode="fail", stage="bed")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1, err
+    failed = (out / "FAILED").read_text()
+    assert failed.startswith("bed build failed: ERROR: stand-in failure"), failed
+    assert "--- last lines of" in failed and "screen.bed.txt" in failed
+    beds = tmp_path / "beds"
+    assert [d.name for d in beds.iterdir() if d.is_dir()] == ["failed"]
+    assert not (out / "DONE").exists()
+
+
+def test_a_failed_drop_names_liggghts_words_and_no_done(tmp_path):
+    out = tmp_path / "case"
+    p = start(tmp_path, out, mode="fail", stage="drop")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1
+    assert (out / "FAILED").read_text().startswith("drop failed: ERROR: stand-in failure")
+    assert "run_case.sh: FAILED: drop failed" in err and not (out / "DONE").exists()
+    # the bed was built and cached before the drop failed: the next case reuses it
+    q = start(tmp_path, tmp_path / "again", mode="fail", stage="drop")
+    stdout, _ = q.communicate(timeout=60)
+    assert "reusing the settled bed" in stdout
+
+
+@pytest.mark.parametrize("sig, status", [(signal.SIGTERM, 143), (signal.SIGINT, 130), (signal.SIGHUP, 129)])
+def test_an_interrupt_during_the_bed_build_leaves_nothing_cached(tmp_path, sig, status):
+    out = tmp_path / "case"
+    p = start(tmp_path, out, mode="sleep", stage="bed")
+    child, grandchild = wait_for(tmp_path / "pids", p)
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == status, err
+    name = signal.Signals(sig).name
+    assert (out / "FAILED").read_text().startswith(
+        f"interrupted ({name}) while building the settled bed; the bed being built was discarded")
+    assert not alive(child) and not alive(grandchild)
+    left = [d.name for d in (tmp_path / "beds").iterdir() if not d.name.endswith(".lock")]
+    assert left == [], left
+    # the bed's lock is free: another case may build it now
+    lock = folders.Lock(next((tmp_path / "beds").glob("*.lock")))
+    assert lock.try_acquire()
+
+
+def test_an_interrupt_during_the_drop_frees_the_folder(tmp_path):
+    out = tmp_path / "case"
+    p = start(tmp_path, out, mode="sleep", stage="drop")
+    wait_for(tmp_path / "pids", p)
+    p.send_signal(signal.SIGTERM)
+    p.communicate(timeout=60)
+    assert p.returncode == 143
+    assert (out / "FAILED").read_text().startswith("interrupted (SIGTERM) while running the drop")
+    # the same command may run the case again at once (folder lock released, folder ours)
+    (tmp_path / "pids").unlink()
+    q = start(tmp_path, out, mode="fail", stage="drop")
+    _, err = q.communicate(timeout=60)
+    assert q.returncode == 1 and "another run_case.sh" not in err, err
+
+
+def test_two_cases_on_a_new_soil_build_one_bed(tmp_path):
+    """The second case waits for the first one's build and reuses it (the
+    stand-in's drop then fails at the post-processing: no DONE, FAILED
+    names the stage)."""
+    procs = [start(tmp_path, tmp_path / f"c{k}", delay=2) for k in range(2)]
+    outs = [p.communicate(timeout=60) for p in procs]
+    stdout = [o for o, _ in outs]
+    assert sum("building the settled bed" in s for s in stdout) == 1, stdout
+    assert sum("being built by another case; waiting" in s for s in stdout) == 1, stdout
+    assert sum("reusing the settled bed" in s for s in stdout) == 1, stdout
+    beds = [d for d in (tmp_path / "beds").iterdir() if d.is_dir()]
+    assert len(beds) == 1 and bedcache.check_bed(beds[0], beds[0].name) is None
+    for k, p in enumerate(procs):
+        assert p.returncode == 1
+        failed = (tmp_path / f"c{k}" / "FAILED").read_text()
+        assert failed.startswith("post-processing failed"), failed
+        assert (tmp_path / f"c{k}" / "metadata.json").is_file() and not (tmp_path / f"c{k}" / "DONE").exists()
