@@ -17,6 +17,7 @@ import hashlib
 import json
 import os
 import shutil
+import time
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +26,7 @@ from .. import params as P
 from ..paths import REPO_ROOT
 from ..seed_study import SEED_SOLID_FRACTION, SEED_SPHERES
 from . import process
-from .folders import Lock, Refused
+from .folders import Lock
 
 
 def cache_folder():
@@ -259,7 +260,6 @@ class SettledBed:
             lock.release()
 
     def _build(self):
-        import time
         self.reused = False
         tmp = self.cache / f".build.{self.key}.{os.getpid()}"
         shutil.rmtree(tmp, ignore_errors=True)
@@ -299,5 +299,3 @@ class SettledBed:
             return True
         return False
 
-
-__all__ = ["BedFailed", "Refused", "SettledBed", "cache_folder", "check_bed", "write_bed_json"]

@@ -26,7 +26,7 @@ from .. import params as P
 from ..paths import REPO_ROOT
 from . import process
 from .bedcache import BedFailed, SettledBed, cache_folder, check_bed
-from .folders import ASSIGNMENT, UNSAFE_TEXT, Lock, Refused, make_folder, unsafe_for_liggghts
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Lock, Refused, unsafe_for_liggghts
 from .folders import foreign_entries, write_done, write_failed
 from .metadata import drop_soil_given, end_line, write_metadata
 
@@ -344,11 +344,16 @@ class Case:
     def run(self, folder_lock):
         process.catch_signals()
         try:
-            try:
-                self.stages()
-            finally:
-                # the lock is released only after everything the case started has ended
-                folder_lock.release()
+            return self.outcome()
+        finally:
+            # released only once FAILED or DONE is written: a second run_case.sh
+            # on the folder must not start before this one has said how it ended
+            folder_lock.release()
+
+    def outcome(self):
+        """The exit status of the stages, with FAILED written when they fail."""
+        try:
+            self.stages()
         except process.Interrupted as sig:
             note = ""
             if self.bed is not None and self.bed.discard_build():
@@ -364,6 +369,13 @@ class Case:
             if e.log is not None:
                 print(f"{PROG}: see {e.log}" if Path(e.log).is_file() else f"{PROG}: ({e.log} was not written)",
                       file=sys.stderr)
+            return 1
+        except Exception as e:      # noqa: BLE001 - a full disk or a bug: the case still says how it ended
+            import traceback
+            traceback.print_exc()
+            write_failed(self.out, f"internal error while {self.stage}: {type(e).__name__}: {e} (the traceback is "
+                                   "on stderr; please report it)")
+            print(f"{PROG}: FAILED: internal error while {self.stage}: {e}", file=sys.stderr)
             return 1
         return 0
 
