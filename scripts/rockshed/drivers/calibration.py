@@ -19,7 +19,6 @@ child `rockshed-run calibration` (at most -j at once), the table of results
 import json
 import os
 import re
-import shutil
 import signal
 import subprocess
 import sys
@@ -32,8 +31,8 @@ from .. import params as P
 from ..paths import REPO_ROOT
 from . import process
 from .case import check_arguments
-from .folders import ASSIGNMENT, UNSAFE_TEXT, Lock, Refused, foreign_entries, make_folder, unsafe_for_liggghts
-from .folders import now_utc, write_done, write_failed
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, make_folder
+from .folders import now_utc, unsafe_for_liggghts, write_done, write_failed
 
 PROG = "run_calibration.sh"
 USAGE = """usage: scripts/run_calibration.sh OUTDIR [NAME=VALUE ...]
@@ -62,15 +61,6 @@ OURS = ("raw", "DONE", "FAILED", "calibration.json")
 FIT_STRAIN_DEFAULT = "5e-5"
 
 
-class Failed(Exception):
-    """The test failed (exit status 1): REASON into FAILED, with the last
-    lines of LOG."""
-
-    def __init__(self, reason, log=None):
-        super().__init__(reason)
-        self.log = log
-
-
 def refuse(message, prog=PROG):
     for line in str(message).splitlines():
         print(f"{prog}: {line}", file=sys.stderr)
@@ -95,21 +85,7 @@ def take_folder(outdir):
     # the logical path (cd && pwd), not one with its symbolic links resolved:
     # the paths in FAILED and the messages are the ones the user gave
     out = Path(os.path.abspath(out))
-    # a second test in the same folder would delete the first one's raw/ under it
-    lock = Lock(out, folder=True)
-    if not lock.try_acquire():
-        raise Refused(f"another run_calibration.sh is running in {out}; wait for it or choose another folder")
-    try:
-        for name in OURS:
-            p = out / name
-            if p.is_dir() and not p.is_symlink():
-                shutil.rmtree(p)
-            elif p.exists() or p.is_symlink():
-                p.unlink()
-        (out / "raw").mkdir()
-    except OSError as e:
-        raise Refused(f"cannot clear the output folder {out} of its former run ({e})") from None
-    return out, lock
+    return out, claim(out, OURS, "run_calibration.sh")
 
 
 def run_test(setup, out):

@@ -17,7 +17,6 @@ interrupted, 2 refused before anything ran.
 import json
 import math
 import os
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -26,8 +25,8 @@ from .. import params as P
 from ..paths import REPO_ROOT
 from . import process
 from .bedcache import BedFailed, SettledBed, cache_folder, check_bed
-from .folders import ASSIGNMENT, UNSAFE_TEXT, Lock, Refused, unsafe_for_liggghts
-from .folders import foreign_entries, write_done, write_failed
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, unsafe_for_liggghts
+from .folders import write_done, write_failed
 from .metadata import drop_soil_given, end_line, write_metadata
 
 PROG = "run_case.sh"
@@ -75,15 +74,6 @@ OURS = {"raw", "FAILED", "metadata.json", "summary.json", "figures", "post.log",
         "sweep_row.txt", "report.md", "report.html"}
 # What a new run of the case replaces.
 REPLACED = ("raw", "FAILED", "metadata.json", "summary.json", "figures", "post.log")
-
-
-class Failed(Exception):
-    """The case failed (exit status 1): REASON goes into FAILED with the
-    last lines of LOG."""
-
-    def __init__(self, reason, log=None):
-        super().__init__(reason)
-        self.log = log
 
 
 def say(text):
@@ -193,18 +183,7 @@ def take_folder(outdir, prog=PROG):
         probe.unlink()
     except OSError:
         raise Refused(f"the output folder {out} is not writable") from None
-    # one case at a time in a folder: a second run_case.sh on it is refused
-    lock = Lock(out, folder=True)
-    if not lock.try_acquire():
-        raise Refused(f"another run_case.sh is running in {out}; wait for it or choose another folder")
-    for name in REPLACED:
-        p = out / name
-        if p.is_dir() and not p.is_symlink():
-            shutil.rmtree(p)
-        elif p.exists() or p.is_symlink():
-            p.unlink()
-    (out / "raw").mkdir()
-    return out, lock
+    return out, claim(out, REPLACED, "run_case.sh")
 
 
 # ---------------------------------------------------------------- 4. the drop

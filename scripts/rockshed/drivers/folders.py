@@ -12,6 +12,7 @@ import errno
 import fcntl
 import os
 import re
+import shutil
 from pathlib import Path
 
 # LIGGGHTS splits its file names at blanks and substitutes $, #, quotes and
@@ -23,6 +24,15 @@ ASSIGNMENT = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*=")
 
 class Refused(Exception):
     """Refused before anything ran (exit status 2); the message names what."""
+
+
+class Failed(Exception):
+    """A run failed (exit status 1): the reason goes into FAILED, with the
+    last lines of LOG."""
+
+    def __init__(self, reason, log=None):
+        super().__init__(reason)
+        self.log = log
 
 
 def unsafe_for_liggghts(path):
@@ -55,6 +65,31 @@ def write_failed(folder, reason, log=None, lines=15):
 def foreign_entries(folder, ours):
     """Names in FOLDER that are not in OURS (sorted)."""
     return sorted(e.name for e in Path(folder).iterdir() if e.name not in ours)
+
+
+def remove_entry(path):
+    path = Path(path)
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path)
+    elif path.exists() or path.is_symlink():
+        path.unlink()
+
+
+def claim(folder, replaced, who):
+    """Lock FOLDER for one WHO (a command's name) at a time, then clear what
+    a former run left (REPLACED) and make a fresh raw/; the Lock. Refused
+    when another WHO holds the folder: it would delete that one's raw/."""
+    lock = Lock(folder, folder=True)
+    if not lock.try_acquire():
+        raise Refused(f"another {who} is running in {folder}; wait for it or choose another folder")
+    try:
+        for name in replaced:
+            remove_entry(Path(folder) / name)
+        (Path(folder) / "raw").mkdir()
+    except OSError as e:
+        lock.release()
+        raise Refused(f"cannot clear the output folder {folder} of its former run ({e})") from None
+    return lock
 
 
 def make_folder(path, what="the output folder"):

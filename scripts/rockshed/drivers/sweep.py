@@ -29,7 +29,7 @@ from pathlib import Path
 from ..errors import InputFileError
 from ..paths import REPO_ROOT
 from . import process
-from .folders import UNSAFE_TEXT, Lock, Refused, now_utc, unsafe_for_liggghts
+from .folders import UNSAFE_TEXT, Lock, Refused, now_utc, remove_entry, unsafe_for_liggghts
 
 SCRIPTS = REPO_ROOT / "scripts"
 ROCKSHED_RUN = SCRIPTS / "rockshed-run"
@@ -122,13 +122,6 @@ def is_case_folder(d):
     if not d.is_dir():
         return False
     return not any(d.iterdir()) or any((d / m).exists() for m in CASE_MARKS)
-
-
-def remove(path):
-    if path.is_dir() and not path.is_symlink():
-        shutil.rmtree(path)
-    else:
-        path.unlink()
 
 
 def main_case(argv):
@@ -238,7 +231,7 @@ class CaseOfSweep:
                           file=sys.stderr)
                     return 2
             try:
-                remove(d)
+                remove_entry(d)
             except OSError as e:
                 print(f"sweep_case.sh: cannot remove {d} ({e.strerror})", file=sys.stderr)
                 return 1
