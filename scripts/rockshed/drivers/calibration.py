@@ -119,12 +119,6 @@ def fit_test(setup, out, screen):
     return fit.fit_run(out, fit_strain, rate, setup.values["cal_p0"], inertial, particles)
 
 
-def _ignore_signals():
-    # FAILED is being written: a second signal must not leave it half done
-    for s in process.SIGNALS:
-        signal.signal(s, signal.SIG_IGN)
-
-
 def run_one(setup, out, lock):
     """The test in the taken folder OUT; the exit status. The lock is
     released only after FAILED or DONE is written: a second test must not
@@ -151,19 +145,19 @@ def _run_one(setup, out):
         for line in lines:
             print(line, flush=True)
         # a signal now must find either no DONE or all of it, never DONE and FAILED
-        _ignore_signals()
+        process.hold_signals()
         write_done(out)
         process.release_signals()
         return 0
     except process.Interrupted as sig:
-        _ignore_signals()
+        process.hold_signals()
         process.remove_forced_restarts(out / "raw")
         reason = f"interrupted (SIG{sig.name}); run the same command again to rerun the calibration"
         write_failed(out, reason)
         print(f"{PROG}: FAILED: {reason}", file=sys.stderr)
         return sig.exit_status
     except Failed as e:
-        _ignore_signals()
+        process.hold_signals()
         write_failed(out, str(e), e.log)
         print(f"{PROG}: FAILED: {e}", file=sys.stderr)
         return 1
@@ -410,7 +404,7 @@ def main_table(argv):
     try:
         ok = run_rows(rows, outdir, jobs)
     except process.Interrupted as sig:
-        _ignore_signals()
+        process.hold_signals()
         print(f"{TABLE_PROG}: interrupted (SIG{sig.name}); the tests that ran were stopped (FAILED in their "
               "folders); run the same command again to go on", file=sys.stderr)
         return sig.exit_status

@@ -343,6 +343,7 @@ class Case:
                   file=sys.stderr)
             return sig.exit_status
         except (Failed, BedFailed) as e:
+            process.hold_signals()
             write_failed(self.out, str(e), e.log)
             print(f"{PROG}: FAILED: {e}", file=sys.stderr)
             if e.log is not None:
@@ -383,6 +384,7 @@ class Case:
         for line in (out / "post.log").read_text(errors="replace").splitlines():
             if "warning" in line:
                 print(line.replace("rockshed-post: ", f"{PROG}: ", 1), file=sys.stderr)
+        process.hold_signals()
         write_done(out)
         process.release_signals()
         try:

@@ -47,8 +47,7 @@ class Interrupted(Exception):
 
 def _raise_interrupted(signum, _frame):
     # The first signal wins: cleaning up must not be cut short by a second one.
-    for s in SIGNALS:
-        signal.signal(s, signal.SIG_IGN)
+    hold_signals()
     raise Interrupted(SIGNALS[signum])
 
 
@@ -56,6 +55,13 @@ def catch_signals():
     """From now on INT, TERM and HUP raise Interrupted in the main thread."""
     for s in SIGNALS:
         signal.signal(s, _raise_interrupted)
+
+
+def hold_signals():
+    """Ignore INT, TERM and HUP while a status file is written: a run must
+    end with DONE or with FAILED, never with both or half of one."""
+    for s in SIGNALS:
+        signal.signal(s, signal.SIG_IGN)
 
 
 def release_signals():
