@@ -222,3 +222,18 @@ def test_two_cases_on_a_new_soil_build_one_bed(tmp_path):
         failed = (tmp_path / f"c{k}" / "FAILED").read_text()
         assert failed.startswith("post-processing failed"), failed
         assert (tmp_path / f"c{k}" / "metadata.json").is_file() and not (tmp_path / f"c{k}" / "DONE").exists()
+
+
+def test_an_interrupt_inside_the_post_processing_is_an_interrupt(tmp_path, monkeypatch):
+    """The post-processing runs in the case's process, behind a handler that
+    makes any error of it the case's failure: a signal arriving there must
+    still end the case as interrupted (exit 130/143/129), not as failed."""
+    from rockshed import cli
+    from rockshed.drivers import case
+
+    def signal_arrives(_argv):
+        raise process.Interrupted("TERM")
+    monkeypatch.setattr(cli, "main", signal_arrives)
+    with pytest.raises(process.Interrupted):
+        case.post_process(tmp_path)
+    assert "Traceback" not in (tmp_path / "post.log").read_text()

@@ -33,8 +33,11 @@ SIGNALS = {signal.SIGINT: "INT", signal.SIGTERM: "TERM", signal.SIGHUP: "HUP"}
 EXIT_ON_SIGNAL = {"INT": 130, "TERM": 143, "HUP": 129}     # the shell's 128 + signal number
 
 
-class Interrupted(Exception):
-    """The driver received INT, TERM or HUP (its name in .name)."""
+class Interrupted(BaseException):
+    """The driver received INT, TERM or HUP (its name in .name). A
+    BaseException, as KeyboardInterrupt is: the handlers that turn any error
+    of a stage into that stage's failure (the post-processing, a table) must
+    not turn an interrupt into a failure."""
 
     def __init__(self, name):
         super().__init__(f"SIG{name}")
