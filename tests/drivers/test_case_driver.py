@@ -237,3 +237,37 @@ def test_an_interrupt_inside_the_post_processing_is_an_interrupt(tmp_path, monke
     with pytest.raises(process.Interrupted):
         case.post_process(tmp_path)
     assert "Traceback" not in (tmp_path / "post.log").read_text()
+
+
+def test_liggghts_does_not_outlive_a_killed_driver(tmp_path):
+    """KILL cannot be caught: LIGGGHTS (the driver's child) gets TERM from
+    the kernel when the driver dies, instead of running on as an orphan."""
+    p = start(tmp_path, tmp_path / "case", mode="sleep", stage="drop")
+    child, _ = wait_for(tmp_path / "pids", p)
+    p.kill()
+    p.communicate(timeout=30)
+    deadline = time.time() + 10
+    while alive(child) and time.time() < deadline:
+        time.sleep(0.1)
+    assert not alive(child), "LIGGGHTS left running after its driver was killed"
+
+
+def test_an_interrupt_while_waiting_for_the_bed_is_said(tmp_path):
+    first = start(tmp_path, tmp_path / "c1", delay=5)
+    deadline = time.time() + 30
+    while not list((tmp_path / "beds").glob(".build.*")):
+        assert time.time() < deadline and first.poll() is None
+        time.sleep(0.05)
+    second = start(tmp_path, tmp_path / "c2")
+    deadline = time.time() + 30
+    while not (tmp_path / "c2" / "raw").is_dir():
+        assert time.time() < deadline and second.poll() is None
+        time.sleep(0.05)
+    time.sleep(0.5)
+    second.send_signal(signal.SIGTERM)
+    second.communicate(timeout=30)
+    assert second.returncode == 143
+    assert (tmp_path / "c2" / "FAILED").read_text().startswith(
+        "interrupted (SIGTERM) while waiting for another case to build the bed")
+    first.communicate(timeout=60)
+    assert "building the settled bed" not in (tmp_path / "c2" / "FAILED").read_text()

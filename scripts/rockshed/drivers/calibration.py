@@ -289,12 +289,10 @@ class Row:
             pass
         self.args_file.write_text(" ".join(self.args) + "\n")
         with open(self.log, "wb") as log:
-            # a session of its own, as LIGGGHTS under a test: a Ctrl-C reaches
-            # this driver only, which stops every test itself
-            self.proc = subprocess.Popen([sys.executable, str(REPO_ROOT / "scripts" / "rockshed-run"),
-                                          "calibration", str(self.dir), *self.args],
-                                         stdin=subprocess.DEVNULL, stdout=log, stderr=subprocess.STDOUT,
-                                         start_new_session=True)
+            # this driver stops every test itself on a signal (stop_tests)
+            self.proc = process.start([sys.executable, str(REPO_ROOT / "scripts" / "rockshed-run"),
+                                       "calibration", str(self.dir), *self.args],
+                                      stdout=log, stderr=subprocess.STDOUT)
 
     def result(self):
         """The line said when the test has ended; True if it succeeded."""

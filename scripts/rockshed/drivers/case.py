@@ -378,6 +378,7 @@ class Case:
         except (OSError, ValueError, KeyError) as e:
             raise Failed(f"writing metadata.json failed ({e})")
         post_process(out)
+        self.stage = "rendering the ParaView pictures"
         render_pictures(out, s.values)
         # the summary's warnings (energy made by the numerics, a budget that
         # does not close, too coarse a sampling, ...) are said here too

@@ -195,15 +195,33 @@ def exit_status(returncode):
     return 128 - returncode if returncode < 0 else returncode
 
 
+def _end_with_the_driver():
+    """In the child, before exec: TERM when the driver dies, even by KILL
+    (Linux' PR_SET_PDEATHSIG), so that no LIGGGHTS outlives a killed case.
+    The driver has no threads when it starts a child, as preexec_fn needs."""
+    import ctypes
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM), 0, 0, 0)   # 1: PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass        # not Linux: the signals to the driver still end the tree
+
+
+def start(cmd, **popen):
+    """CMD started as every driver starts a child: in a session of its own
+    (a Ctrl-C reaches the driver, which decides what ends) and ended by the
+    kernel when the driver dies."""
+    popen.setdefault("stdin", subprocess.DEVNULL)
+    return subprocess.Popen(cmd, start_new_session=True, preexec_fn=_end_with_the_driver, **popen)
+
+
 def supervise(cmd, *, cwd=None, stdout=None, stderr=None, relay=None, env=None):
     """Run CMD in a session of its own and wait for it; the exit status as
     the shell gives it. stdout/stderr: open files (default: inherited);
     RELAY(line) receives each line of its stdout instead when given. On
     Interrupted (a signal to the driver) the whole tree is stopped before
     the exception goes on."""
-    proc = subprocess.Popen(cmd, cwd=cwd, env=env, stdin=subprocess.DEVNULL, start_new_session=True,
-                            stdout=subprocess.PIPE if relay else stdout,
-                            stderr=subprocess.STDOUT if relay and stderr is None else stderr)
+    proc = start(cmd, cwd=cwd, env=env, stdout=subprocess.PIPE if relay else stdout,
+                 stderr=subprocess.STDOUT if relay and stderr is None else stderr)
     try:
         if relay:
             for raw in proc.stdout:

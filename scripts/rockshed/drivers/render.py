@@ -57,9 +57,8 @@ class XServer:
         self.display = None
         rd, wr = os.pipe()
         try:
-            self.proc = subprocess.Popen(["Xvfb", "-displayfd", str(wr), "-screen", "0", "1920x1440x24",
-                                          "-nolisten", "tcp"], pass_fds=(wr,), stdout=log, stderr=log,
-                                         stdin=subprocess.DEVNULL, start_new_session=True)
+            self.proc = process.start(["Xvfb", "-displayfd", str(wr), "-screen", "0", "1920x1440x24",
+                                       "-nolisten", "tcp"], pass_fds=(wr,), stdout=log, stderr=log)
         finally:
             os.close(wr)
         # the display number, or nothing when Xvfb dies (or hangs) before it has one

@@ -568,9 +568,9 @@ class Sweep:
             if self.stop.name:
                 break
             cmd = [sys.executable, str(ROCKSHED_RUN), "sweep-case", table, str(out), str(i + 1), np_]
-            # a session of its own: a Ctrl-C reaches this driver, which stops
-            # the cases in order (each its LIGGGHTS first, then FAILED)
-            self.running.append(subprocess.Popen(cmd, stdin=subprocess.DEVNULL, start_new_session=True))
+            # a Ctrl-C reaches this driver, which stops the cases in order
+            # (each its LIGGGHTS first, then FAILED)
+            self.running.append(process.start(cmd))
         if self.skipped > 0 and not self.stop.name:
             self.progress()
         while self.running and not self.stop.name:
