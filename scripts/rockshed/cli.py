@@ -218,13 +218,8 @@ def cmd_sweep_cases(args):
     With --status OUTDIR: the name, its status in OUTDIR (todo, done, or
     changed: done with other parameters than the row's) and the detail,
     separated by tabs."""
-    from .sweeptable import case_status, read_table
-    cases = read_table(args.table)
-    if args.index is not None:
-        if not 1 <= args.index <= len(cases):
-            raise InputFileError(args.table, f"has no case number {args.index} (it has {len(cases)})")
-        cases = [cases[args.index - 1]]
-    for case in cases:
+    from .sweeptable import case_status, select_cases
+    for case in select_cases(args.table, args.index):
         if args.status is None:
             print(case.name + "\t" + " ".join(case.arguments()))
         else:

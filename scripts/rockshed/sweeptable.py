@@ -214,3 +214,14 @@ def read_table(path):
     if not cases:
         raise InputFileError(path, "a header but no case")
     return cases
+
+
+def select_cases(table, index=None):
+    """The cases of TABLE, or only its case number INDEX (1-based, in table
+    order: a Slurm array task's number)."""
+    cases = read_table(table)
+    if index is None:
+        return cases
+    if not 1 <= index <= len(cases):
+        raise InputFileError(table, f"has no case number {index} (it has {len(cases)})")
+    return [cases[index - 1]]

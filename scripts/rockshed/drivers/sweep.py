@@ -49,11 +49,9 @@ def whole_number(text):
 def read_cases(table, index=None):
     """The cases of TABLE (only number INDEX when given), or None after the
     message rockshed-post sweep-cases prints for a table it cannot use."""
-    from ..sweeptable import read_table
+    from ..sweeptable import select_cases
     try:
-        cases = read_table(table)
-        if index is not None and not 1 <= index <= len(cases):
-            raise InputFileError(table, f"has no case number {index} (it has {len(cases)})")
+        return select_cases(table, index)
     except InputFileError as e:
         print(f"rockshed-post: error: {e}", file=sys.stderr)
         return None
@@ -61,7 +59,6 @@ def read_cases(table, index=None):
         print(f"rockshed-post: error: a file is not UTF-8 text (byte 0x{e.object[e.start]:02x} at "
               f"offset {e.start})", file=sys.stderr)
         return None
-    return cases if index is None else [cases[index - 1]]
 
 
 def tee(log, line):
