@@ -181,7 +181,7 @@ def main_one(argv):
         if unsafe_for_liggghts(outdir):
             raise Refused(f"the output folder '{outdir}' holds {UNSAFE_TEXT}, which LIGGGHTS cannot take in a "
                           "file name")
-        setup = check_arguments(words, command="calibration", prog=PROG)
+        setup = check_arguments(words, command="calibration")
         for w in setup.warnings:
             print(f"{PROG}: warning: {w}", file=sys.stderr)
         out, lock = take_folder(outdir)
@@ -257,7 +257,7 @@ def check_rows(rows):
     for case, args in rows:
         prog = f"{TABLE_PROG}: {case}"
         try:
-            setup = check_arguments(args, command="calibration", prog=prog)
+            setup = check_arguments(args, command="calibration")
         except Refused as e:
             refuse(e, prog)
             raise Refused(f"row '{case}' refused (nothing was run)") from None

@@ -86,18 +86,13 @@ def warn(text):
     print(f"{PROG}: warning: {text}", file=sys.stderr, flush=True)
 
 
-def print_errors(message, prog=PROG):
-    for line in str(message).splitlines():
-        print(f"{prog}: {line}", file=sys.stderr)
-
-
 # ---------------------------------------------------------------- 1. the arguments
 
 class Setup:
     """A case's arguments once accepted: the assignments and values
     (params.py), the ranks, the LIGGGHTS -var words, the bed key."""
 
-    def __init__(self, words, command="drop", prog=PROG):
+    def __init__(self, words, command="drop"):
         self.assignments = P.parse_assignments(words)
         self.values = P.case_parameters(self.assignments)
         errors, self.warnings = P.check_together(self.values, self.assignments, command)
@@ -117,10 +112,10 @@ class Setup:
         return P.bed_key(self.values, lig_version)
 
 
-def check_arguments(words, command="drop", prog=PROG):
+def check_arguments(words, command="drop"):
     """Setup of WORDS, or Refused with params.py's messages."""
     try:
-        return Setup(words, command, prog)
+        return Setup(words, command)
     except P.ParameterError as e:
         raise Refused(str(e)) from None
 
@@ -156,7 +151,7 @@ def print_plan(setup, key, cache):
 
 # ---------------------------------------------------------------- 2. the output folder
 
-def take_folder(outdir, prog=PROG):
+def take_folder(outdir):
     """The absolute output folder, created, checked and locked (the Lock
     is returned with it): never delete what is not ours."""
     out = Path(outdir)
@@ -302,7 +297,8 @@ def main(argv):
 
 
 def refuse(message):
-    print_errors(message)
+    for line in str(message).splitlines():
+        print(f"{PROG}: {line}", file=sys.stderr)
     print(f"{PROG}: {SHORT_USAGE}", file=sys.stderr)
     return 2
 
