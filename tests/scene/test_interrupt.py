@@ -88,3 +88,19 @@ def test_quiet_and_check_of_a_cached_bed(tiny, cache, tmp_path):
     c = subprocess.run([str(RUN_CASE), "--check", *TINY_BED, "block_radius=0.15", "block_mass=36"], env=env,
                        capture_output=True, text=True)
     assert c.returncode == 0 and "bed         cached: " in c.stdout and tiny.meta["bed"]["key"] in c.stdout
+
+
+def test_a_finished_case_holds_only_what_run_case_calls_its_own(tiny, tmp_path):
+    """Every file a case writes must be one run_case.sh knows as its own:
+    a case interrupted after the post-processing (processed/ written) was
+    refused by the same command ("files that run_case.sh did not write")."""
+    import shutil
+    from rockshed.drivers import case as C
+    again = tmp_path / "again"
+    shutil.copytree(tiny.path, again)
+    (again / "DONE").unlink()
+    unknown = sorted(p.name for p in again.iterdir() if p.name not in C.OURS)
+    assert unknown == [], unknown
+    out, lock = C.take_folder(again)
+    lock.release()
+    assert sorted(p.name for p in out.iterdir()) == ["raw"] and not any((out / "raw").iterdir())

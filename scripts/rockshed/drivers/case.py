@@ -68,12 +68,14 @@ ROCKSHED_MPIRUN (e.g. "mpirun --hostfile hosts"), ROCKSHED_QUIET=1.
 """
 SHORT_USAGE = "usage: scripts/run_case.sh OUTDIR [NAME=VALUE ...] (--help for more)"
 
-# What run_case.sh writes into OUTDIR (sweep_row.txt: the sweep's row the
-# case runs with; report.*: rockshed-post report). Anything else is foreign.
-OURS = {"raw", "FAILED", "metadata.json", "summary.json", "figures", "post.log", "run_case.log", "render.err",
-        "sweep_row.txt", "report.md", "report.html"}
+# What run_case.sh writes into OUTDIR (processed/: the post-processing's
+# tables; sweep_row.txt: the sweep's row the case runs with; report.*:
+# rockshed-post report; render.err: left by older versions). Anything else
+# is foreign.
+OURS = {"raw", "FAILED", "metadata.json", "summary.json", "processed", "figures", "post.log", "run_case.log",
+        "render.err", "sweep_row.txt", "report.md", "report.html"}
 # What a new run of the case replaces.
-REPLACED = ("raw", "FAILED", "metadata.json", "summary.json", "figures", "post.log")
+REPLACED = ("raw", "FAILED", "metadata.json", "summary.json", "processed", "figures", "post.log")
 
 
 def say(text):
