@@ -271,3 +271,13 @@ def test_an_interrupt_while_waiting_for_the_bed_is_said(tmp_path):
         "interrupted (SIGTERM) while waiting for another case to build the bed")
     first.communicate(timeout=60)
     assert "building the settled bed" not in (tmp_path / "c2" / "FAILED").read_text()
+
+
+def test_rockshed_run_lists_its_commands_and_refuses_others():
+    run = REPO / "scripts" / "rockshed-run"
+    p = subprocess.run([str(run), "--help"], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stderr == ""
+    from rockshed.drivers.main import COMMANDS
+    assert all(f"  {c} " in p.stdout for c in COMMANDS), p.stdout
+    p = subprocess.run([str(run), "bogus"], capture_output=True, text=True)
+    assert p.returncode == 2 and "unknown command 'bogus'" in p.stderr

@@ -29,9 +29,15 @@ COMMANDS = {  # command -> (module, function)
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
-    if not argv or argv[0] not in COMMANDS:
-        sys.stderr.write(__doc__ if not argv or argv[0] in ("-h", "--help", "help") else
-                         f"rockshed-run: unknown command '{argv[0]}' (commands: {', '.join(COMMANDS)})\n")
-        return 0 if argv and argv[0] in ("-h", "--help", "help") else 2
+    if argv[:1] in (["-h"], ["--help"], ["help"]):
+        sys.stdout.write(__doc__)
+        return 0
+    if not argv:
+        sys.stderr.write(__doc__)
+        return 2
+    if argv[0] not in COMMANDS:
+        print(f"rockshed-run: unknown command '{argv[0]}' (commands: {', '.join(COMMANDS)}; --help)",
+              file=sys.stderr)
+        return 2
     module, function = COMMANDS[argv[0]]
     return getattr(importlib.import_module(module), function)(argv[1:])
