@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .paths import REPO_ROOT
+from .paths import git_commit
 
 TARGET_E_PA = 1.2e9
 TARGET_NU = 0.27
@@ -121,12 +121,6 @@ def friction_angles(t, ez):
         "dilatancy_rate_cs": float(slope),
     })
     return out
-
-
-def _git_commit():
-    import subprocess
-    p = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "HEAD"], capture_output=True, text=True)
-    return p.stdout.strip() or None
 
 
 def read_rows(table):
@@ -230,7 +224,7 @@ def fit_run(rundir, fit_strain, rate, p0, inertial, particles, size=None):
         "target_nu": TARGET_NU,
         "E_over_target": res["E_Pa"] / TARGET_E_PA,
         "test": "drained triaxial compression, constant lateral stress, periodic cube",
-        "git_commit": _git_commit(),
+        "git_commit": git_commit(),
     })
     (run / "calibration.json").write_text(json.dumps(res, indent=2) + "\n")
     lines = [f"calibration: E = {res['E_Pa'] / 1e6:.3g} MPa (target {TARGET_E_PA / 1e9:g} GPa, ratio "

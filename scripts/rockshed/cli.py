@@ -7,8 +7,6 @@ Exit status: 0 success, 1 a comparison outside tolerance, 2 unusable input
 import argparse
 import json
 import re
-import shutil
-import subprocess
 import sys
 from pathlib import Path
 
@@ -129,15 +127,6 @@ def cmd_check_experiments(args):
     return 2 if bad else 0
 
 
-def _git_commit():
-    try:
-        r = subprocess.run(["git", "-C", str(paths.REPO_ROOT), "rev-parse", "HEAD"],
-                           capture_output=True, text=True, timeout=10)
-        return r.stdout.strip() if r.returncode == 0 else None
-    except (OSError, subprocess.SubprocessError):
-        return None
-
-
 def cmd_reference(args):
     """Store a run's summary as a regression reference with its provenance."""
     rundir = Path(args.rundir)
@@ -155,7 +144,7 @@ def cmd_reference(args):
         "liggghts_version": meta.get("liggghts_version"),
         "np": meta.get("np"),
         "postprocessing_command": f"scripts/rockshed-post summarize {rundir.name}",
-        "postprocessing_git_commit": _git_commit(),
+        "postprocessing_git_commit": paths.git_commit(),
         "postprocessing_versions": software_versions(),
         "case": summary.get("case"),
         "parameters": summary.get("parameters"),
@@ -263,7 +252,7 @@ def cmd_reference_sweep(args):
     prov = {
         "sweep_command": next((l[len("# command: "):] for l in log if l.startswith("# command: ")), None),
         "sweep_git_commit": next((l[len("# commit: "):] for l in log if l.startswith("# commit: ")), None),
-        "postprocessing_git_commit": _git_commit(),
+        "postprocessing_git_commit": paths.git_commit(),
         "postprocessing_versions": software_versions(),
         "cases": cases,
     }

@@ -28,7 +28,7 @@ from pathlib import Path
 
 from .. import calibration as fit
 from .. import params as P
-from ..paths import REPO_ROOT
+from ..paths import REPO_ROOT, git_commit, git_dirty
 from . import process
 from .case import check_arguments
 from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, make_folder
@@ -366,13 +366,10 @@ def write_provenance(path, table, command, outdir):
     tpath = str(Path(table).resolve())
     command = command.replace(outdir, "OUTDIR").replace(table, tpath[len(root):] if tpath.startswith(root)
                                                         else Path(table).name).replace(root, "")
-
-    def git(*a):
-        return subprocess.run(["git", "-C", str(REPO_ROOT), *a], capture_output=True, text=True).stdout.strip()
     with open(path, "w") as fh:
         json.dump({"command": command, "table": Path(table).read_text(),
-                   "git_commit": git("rev-parse", "HEAD") or "unknown",
-                   "git_dirty": bool(git("status", "--porcelain", "--untracked-files=no")),
+                   "git_commit": git_commit() or "unknown",
+                   "git_dirty": bool(git_dirty()),
                    "finished": now_utc()}, fh, indent=1)
 
 

@@ -7,10 +7,9 @@ import json
 import math
 import re
 import shutil
-import subprocess
 from pathlib import Path
 
-from .. import params as P
+from ..paths import git_commit, git_dirty
 from .bedcache import number, read_keyvalues
 
 # The soil's drop-only properties (inputs/drop.lmp): name -> (the bed's
@@ -46,16 +45,13 @@ def relabel_slab(raw):
     return len(list(dst.glob("slab.*.txt"))), (int(peak_file.name.split(".")[1]) if peak_file else None)
 
 
-def git_commit(repo):
-    try:
-        out = subprocess.run(["git", "-C", str(repo), "rev-parse", "HEAD"], capture_output=True, text=True)
-        commit = out.stdout.strip() if out.returncode == 0 else "none (no commit yet)"
-        st = subprocess.run(["git", "-C", str(repo), "status", "--porcelain", "--untracked-files=no"],
-                            capture_output=True, text=True)
-        dirty = bool(st.stdout.strip()) if st.returncode == 0 else None
-        return commit, dirty
-    except OSError:
-        return "unknown (git not found)", None
+def commit_and_dirty():
+    """The checkout's commit (or why there is none) and whether tracked
+    files differ from it, as metadata.json records them."""
+    commit = git_commit()
+    if commit is None:
+        commit = "unknown (git not found)" if shutil.which("git") is None else "none (no commit yet)"
+    return commit, git_dirty()
 
 
 def write_metadata(outdir, assignments, values, bed_json, bed_reused, lig_version, wall_time,
@@ -77,7 +73,7 @@ def write_metadata(outdir, assignments, values, bed_json, bed_reused, lig_versio
         sensors.append({"name": name, "x": values["sensor_x0"] + k * values["sensor_dx"], "y": 0.0,
                         "size": values["sensor_size"], "shape": "square",
                         "description": "vertical force of the spheres on the slab whose contact point lies in the square of this side centred at (x, y)"})
-    commit, dirty = git_commit(P.REPO)
+    commit, dirty = commit_and_dirty()
     meta = {
         "case": out.resolve().name,
         "preset": assignments["preset"][1],

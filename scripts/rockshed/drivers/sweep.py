@@ -27,7 +27,7 @@ import traceback
 from pathlib import Path
 
 from ..errors import InputFileError
-from ..paths import REPO_ROOT
+from ..paths import REPO_ROOT, git_commit
 from . import process
 from .folders import UNSAFE_TEXT, Lock, Refused, now_utc, remove_entry, unsafe_for_liggghts
 
@@ -528,11 +528,7 @@ class Sweep:
     def run(self, table, out, cases, jobs, np_):
         log = out / "sweep.log"
         start = time.time()
-        try:
-            commit = subprocess.run(["git", "-C", str(REPO_ROOT), "rev-parse", "HEAD"], capture_output=True,
-                                    text=True, stdin=subprocess.DEVNULL).stdout.strip() or "unknown"
-        except OSError:
-            commit = "unknown"
+        commit = git_commit() or "unknown"
         with open(log, "a") as fh:
             fh.write(f"# sweep started {now_utc()}\n"
                      f"# command: {SCRIPTS / 'sweep.sh'} {table} {out} -j {jobs} --np {np_}\n"
