@@ -134,9 +134,12 @@ except process.Interrupted as e:
 
 def test_a_tree_that_ignores_term_is_killed_after_the_grace_time(tmp_path):
     proc = subprocess.Popen(["bash", "-c", "trap '' TERM; sleep 60 & wait"], start_new_session=True)
-    time.sleep(0.3)
+    deadline = time.time() + 20        # a loaded machine may take a while to start the sleep
+    while not process.descendants(proc.pid):
+        assert time.time() < deadline, "the shell never started its sleep"
+        time.sleep(0.05)
+    time.sleep(0.2)                    # the trap is set before the sleep starts; let bash reach its wait
     kids = process.descendants(proc.pid)
-    assert kids, "the shell's sleep"
     t0 = time.monotonic()
     process.stop_tree(proc, grace=1.0)
     assert 0.9 < time.monotonic() - t0 < 10
@@ -258,14 +261,16 @@ def test_an_interrupt_while_waiting_for_the_bed_is_said(tmp_path):
     while not list((tmp_path / "beds").glob(".build.*")):
         assert time.time() < deadline and first.poll() is None
         time.sleep(0.05)
-    second = start(tmp_path, tmp_path / "c2")
+    said = tmp_path / "c2.out"
+    with open(said, "w") as fh:
+        second = subprocess.Popen([str(RUN_CASE), str(tmp_path / "c2"), *ARGS], env=env_for(tmp_path),
+                                  stdout=fh, stderr=subprocess.DEVNULL)
     deadline = time.time() + 30
-    while not (tmp_path / "c2" / "raw").is_dir():
+    while "being built by another case; waiting" not in said.read_text():
         assert time.time() < deadline and second.poll() is None
         time.sleep(0.05)
-    time.sleep(0.5)
     second.send_signal(signal.SIGTERM)
-    second.communicate(timeout=30)
+    second.wait(timeout=30)
     assert second.returncode == 143
     assert (tmp_path / "c2" / "FAILED").read_text().startswith(
         "interrupted (SIGTERM) while waiting for another case to build the bed")

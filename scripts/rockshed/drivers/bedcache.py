@@ -244,8 +244,8 @@ class SettledBed:
             raise BedFailed(f"cannot open the lock {self.cache / self.key}.lock (ROCKSHED_BED_CACHE): {e.strerror}")
         try:
             if not lock.try_acquire():
-                self.say(f"bed {self.key} is being built by another case; waiting")
                 self.stage("waiting for another case to build the bed")
+                self.say(f"bed {self.key} is being built by another case; waiting")
                 lock.acquire()
             why = check_bed(self.folder, self.key) if self.folder.exists() else None
             if self.folder.exists() and why is None:
