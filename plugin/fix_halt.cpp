@@ -171,6 +171,21 @@ int FixHalt::setmask()
   return END_OF_STEP;
 }
 
+// fix_modify ID repeat K: a deck that changes the time step between runs
+// keeps a condition's duration in seconds (the drop's rest after its sink
+// step); the consecutive checks counted so far stay counted.
+int FixHalt::modify_param(int narg, char **arg)
+{
+  if (strcmp(arg[0], "repeat") != 0)
+    style_fail(lmp, "fix_modify %s: unknown keyword '%s' (fix halt takes repeat K)", id, arg[0]);
+  double n = 0.0;
+  if (narg < 2 || !whole_number(arg[1], 1.0, 2e9, n))
+    style_fail(lmp, "fix_modify %s repeat: K (consecutive checks) must be a whole number >= 1; got '%s'", id,
+               narg < 2 ? "" : arg[1]);
+  repeat_ = static_cast<int>(n);
+  return 2;
+}
+
 void FixHalt::init()
 {
   const int iv = input->variable->find(var_);

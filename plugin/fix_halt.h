@@ -46,6 +46,7 @@ class FixHalt : public Fix {
   FixHalt(class LAMMPS *, int, char **);
   ~FixHalt();
   int setmask();
+  int modify_param(int, char **);
   void init();
   void end_of_step();
   void post_run();

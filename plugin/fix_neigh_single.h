@@ -1,7 +1,10 @@
 /* ----------------------------------------------------------------------
-   fix neigh/single: atom types that hold a single atom give up their
-   self-pair cutoff, so that they no longer set the neighbour bins and
-   stencils of everything else. For LIGGGHTS 3.8; the forces are unchanged.
+   fix neigh/single: the atoms of a single large body (a block: one atom,
+   or the few spheres of a clump) are taken out of LIGGGHTS' neighbour
+   bins, so that their size no longer sets the bins and the stencil every
+   soil sphere searches; their pairs are found by a direct pass at each
+   rebuild and added to the pair style's list. For LIGGGHTS 3.8; the
+   contacts and the forces are unchanged.
 
    Drop-in compatible with an upstream source build (copy both files and
    style_error.h into LIGGGHTS' src/). Manual page: docs/fix_neigh_single.md.
@@ -27,10 +30,34 @@ class FixNeighSingle : public Fix {
   FixNeighSingle(class LAMMPS *, int, char **);
   int setmask();
   void init();
+  void setup_pre_force(int);
+  void pre_force(int);
+  double extend_cut_ghost();
+  double memory_usage();
 
  private:
+  struct Pair_ {
+    int owner;     // local atom whose list holds the pair
+    int other;     // its partner, local or ghost
+    bool touching;
+  };
+
+  void add_pairs();
+  bool lists_already_edited() const;
+
   std::vector<int> types_;
-  double reported_cut_;    // largest pair cutoff last reported; < 0 = none yet
+  std::vector<char> listed_;     // listed_[type] = 1 for a listed type
+  double reported_cut_;          // the cutoff without the fix last reported; < 0 = none yet
+  double reach_;                 // largest contact reach of a listed atom (pair cutoff, no skin)
+  double ghost_reach_;           // the listed types' largest self cutoff (the ghost cutoff needs it)
+
+  // storage of the edited lists, valid until the next rebuild (the contact
+  // history fix reads them at the next pre_exchange)
+  std::vector<Pair_> pairs_;
+  std::vector<int> neigh_, touch_;
+  std::vector<double> hist_;
+  int marker_atom_;              // an edited atom: its list still points into neigh_
+  const int *marker_ptr_;        //   until LIGGGHTS rebuilds the lists
 };
 
 }  // namespace LAMMPS_NS

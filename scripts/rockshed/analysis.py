@@ -218,7 +218,12 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     s["soil_weight_N"] = soil_mass * g if soil_mass is not None else nan
     s["end_time_s"] = float(t[-1])
     s["samples"] = len(t)
-    s["output_interval_s"] = float(np.median(np.diff(t))) if len(t) > 1 else nan
+    # the rows of the impact: after the sink begins they come at its longer step
+    sink = meta.get("sink") or {}
+    t_rows = t[t <= sink["time_s"]] if sink.get("time_s") is not None else t
+    s["output_interval_s"] = float(np.median(np.diff(t_rows))) if len(t_rows) > 1 else nan
+    s["sink_time_s"] = float(sink["time_s"]) if sink.get("time_s") is not None else nan
+    s["dt_sink_s"] = float(sink["dt_s"]) if sink.get("dt_s") is not None else nan
 
     if run.sensors is not None:
         sens = run.sensors
@@ -252,4 +257,5 @@ def slab_frame_at(run, time_s):
         return None
     times = np.array([run.slab_time(step) for step, _ in run.slab_dumps])
     k = int(np.argmin(np.abs(times - time_s)))
-    return read_slab_dump(run.slab_dumps[k][1], run.metadata["dt_s"], run.metadata.get("drop_start_step", 0))
+    return read_slab_dump(run.slab_dumps[k][1], run.metadata["dt_s"], run.metadata.get("drop_start_step", 0),
+                          run.metadata.get("sink"))

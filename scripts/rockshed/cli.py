@@ -181,6 +181,13 @@ def cmd_speed_accuracy(args):
     return 0
 
 
+def cmd_sink_step(args):
+    from .sink_step import write_outputs
+    for p in write_outputs(args.outdir):
+        print(p)
+    return 0
+
+
 def cmd_rolling(args):
     from .rolling import study
     try:
@@ -364,6 +371,11 @@ def build_parser():
                        "benchmark folder OUTDIR (tests/benchmarks/speed_accuracy)")
     p.add_argument("outdir")
     p.set_defaults(func=cmd_speed_accuracy)
+
+    p = sub.add_parser("sink-step", help="paired differences and cost of the sink's step benchmark "
+                       "folder OUTDIR (tests/benchmarks/sink_step)")
+    p.add_argument("outdir")
+    p.set_defaults(func=cmd_sink_step)
 
     p = sub.add_parser("stability", help="stability table (outcome, diagnosis, energy budget) of a "
                        "sweep of extreme cases OUTDIR (tests/benchmarks/extremes)")

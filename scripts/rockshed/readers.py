@@ -297,8 +297,19 @@ def list_slab_dumps(slab_dir):
     return sorted(out)
 
 
-def read_slab_dump(path, dt_s, drop_start_step=0):
-    """First snapshot of a LIGGGHTS 'dump custom' text file with id x y fz."""
+def time_of_step(step, dt_s, drop_start_step=0, sink=None):
+    """Time since the release (s) of the drop's timestep STEP: the impact's
+    step dt_s up to the sink's first step, the sink's step after it (SINK:
+    metadata.json's "sink", {"step", "time_s", "dt_s"}, or None when the
+    drop had none; docs/scene.md, "The sink")."""
+    if sink and sink.get("step") is not None and step > sink["step"]:
+        return float(sink["time_s"]) + (step - int(sink["step"])) * float(sink["dt_s"])
+    return (step - drop_start_step) * dt_s
+
+
+def read_slab_dump(path, dt_s, drop_start_step=0, sink=None):
+    """First snapshot of a LIGGGHTS 'dump custom' text file with id x y fz
+    (its time from its step: time_of_step)."""
     path = Path(path)
     if not path.is_file():
         raise InputFileError(path, "file not found")
@@ -357,7 +368,7 @@ def read_slab_dump(path, dt_s, drop_start_step=0):
     if m and int(m.group("step")) != step:
         raise InputFileError(path, f"file name says timestep {m.group('step')} but the file holds {step}")
     col = {name: data[:, i] for i, name in enumerate(names)}
-    return SlabFrame(path=path, step=step, time_s=(step - drop_start_step) * dt_s,
+    return SlabFrame(path=path, step=step, time_s=time_of_step(step, dt_s, drop_start_step, sink),
                      x=col["x"], y=col["y"], fz=col["fz"])
 
 
@@ -385,7 +396,8 @@ class RunFolder:
         return float(self.metadata["block_mass_kg"])
 
     def slab_time(self, step):
-        return (step - self.metadata.get("drop_start_step", 0)) * self.metadata["dt_s"]
+        return time_of_step(step, self.metadata["dt_s"], self.metadata.get("drop_start_step", 0),
+                            self.metadata.get("sink"))
 
 
 def run_status(path):

@@ -420,7 +420,10 @@ def main(argv):
     figs = os.path.join(rundir, "figures")
     os.makedirs(figs, exist_ok=True)
     peak = meta["peak_slab"]
-    time_s = (peak["step"] - meta.get("drop_start_step", 0)) * meta["dt_s"]
+    # metadata.json has the peak's time (the sink's longer step counted)
+    time_s = peak.get("time_s")
+    if time_s is None:
+        time_s = (peak["step"] - meta.get("drop_start_step", 0)) * meta["dt_s"]
     view = CreateView("RenderView")
     scene = Scene(vtkdir, "peak")
     info = {"time_s": time_s, "block_centre_m": scene.block_centre, "block_radius_m": scene.block_radius,

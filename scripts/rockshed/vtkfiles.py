@@ -34,6 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputFileError
+from .readers import time_of_step
 
 SNAPSHOT_LABELS = ("before", "peak", "end")   # named snapshots of inputs/drop.lmp
 # periodic snapshots, LIGGGHTS' '*' replaced by the step: particles.<step>.vtk
@@ -479,13 +480,14 @@ def snapshots(rundir):
             continue
         for f in files:
             kind = "particles" if f.endswith(".vtk") else "contacts"
-            out.append((kind, label, (int(steps[label]) - start) * dt, raw / f))
+            out.append((kind, label, time_of_step(int(steps[label]), dt, start, meta.get("sink")), raw / f))
     vtkdir = raw / "vtk"
     if vtkdir.is_dir():
         for p in sorted(vtkdir.iterdir()):
             m = _PERIODIC.match(p.name)
             if m:
-                out.append((m.group(1), f"{int(m.group(2)):09d}", (int(m.group(2)) - start) * dt, p))
+                out.append((m.group(1), f"{int(m.group(2)):09d}",
+                            time_of_step(int(m.group(2)), dt, start, meta.get("sink")), p))
     out.sort(key=lambda s: (s[2], s[0]))
     return meta, out
 

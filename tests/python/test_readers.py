@@ -7,7 +7,7 @@ import pytest
 
 import synthetic
 from rockshed.errors import InputFileError
-from rockshed.readers import (load_run, read_metadata, read_sensors, read_slab_dump, read_timeseries,
+from rockshed.readers import (load_run, read_metadata, read_sensors, read_slab_dump, read_timeseries, time_of_step,
                               run_status)
 
 
@@ -150,6 +150,22 @@ def test_metadata_errors(tmp_path):
     expect_error(p, "'particles' must be a number", reader=read_metadata)
     p.write_text(json.dumps({"dt_s": 5e-5, "block_mass_kg": 500, "parameters": {}, "sensors": [{"name": "P3"}]}))
     expect_error(p, "sensor 'P3' needs a numeric 'x'", reader=read_metadata)
+
+
+def test_time_of_step_counts_the_sink_at_its_own_step():
+    sink = {"step": 600, "time_s": 0.03, "dt_s": 1.5e-4}
+    assert time_of_step(600, 5e-5, 0, sink) == pytest.approx(0.03)
+    assert time_of_step(200, 5e-5, 0, sink) == pytest.approx(0.01)       # before: the impact's step
+    assert time_of_step(1000, 5e-5, 0, sink) == pytest.approx(0.03 + 400 * 1.5e-4)
+    assert time_of_step(1000, 5e-5, 0, None) == pytest.approx(0.05)      # no sink
+    assert time_of_step(20400, 5e-5, 20000) == pytest.approx(0.02)
+
+
+def test_slab_dump_after_the_sink(tmp_path):
+    p = tmp_path / "slab.1000.txt"
+    synthetic.write_slab_dump(p, 1000, [0.0], [0.0], [1.0])
+    f = read_slab_dump(p, 5e-5, 0, {"step": 600, "time_s": 0.03, "dt_s": 1.5e-4})
+    assert f.time_s == pytest.approx(0.09)
 
 
 def test_slab_dump(tmp_path):

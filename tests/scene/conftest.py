@@ -29,7 +29,7 @@ sys.path.insert(0, str(REPO / "scripts"))
 # 0.2 m drop the block comes to rest within 0.4 s (a rolling block on the
 # small bed takes much longer with 0.05).
 TINY_BED = ["L=0.8"]
-TINY_DROP = ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=1.0", "rest_v=0.01", "alpha_block=0.5"]
+TINY_DROP = ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=2.0", "rest_v=0.01", "alpha_block=0.5"]
 
 
 def lmp_command(ranks=1):

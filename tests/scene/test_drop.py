@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from conftest import TINY_BED, read_table, run_case
+from rockshed.readers import time_of_step
 
 REQUIRED = {
     "time": "s", "block_z": "m", "block_vz": "m/s", "block_az": "m/s^2", "block_fz": "N",
@@ -38,7 +39,10 @@ def test_timeseries_columns_and_interval(tiny):
         assert tiny.ts_units[name] == unit, (name, tiny.ts_units[name])
     t = tiny.ts["time"]
     assert t[0] == 0.0
-    assert np.all(np.diff(t) > 0) and np.diff(t).max() <= 1e-4 + 1e-12
+    # out_dt = 1e-4 s during the impact; the sink's rows come every as many
+    # of its longer steps (docs/scene.md "The sink", tests/scene/test_sink.py)
+    sink = tiny.meta["sink"]
+    assert np.all(np.diff(t) > 0) and np.diff(t[t <= sink["time_s"]]).max() <= 1e-4 + 1e-12
     sens, units = read_table(tiny.path / "raw" / "sensors.txt")
     assert list(sens) == ["time", "P3", "P4", "P5", "P6", "P7"]
     assert all(units[k] == "N" for k in sens if k != "time")
@@ -77,7 +81,13 @@ def test_block_ends_at_rest_carried_by_the_soil(tiny):
     assert m["end"]["reason"] == "rest", m["end"]
     ts = tiny.ts
     mg = m["block_mass_kg"] * m["gravity_m_s2"]
-    last = ts["time"] >= ts["time"][-1] - m["parameters"]["rest_time"]
+    # from the first of the checks that found it resting (the deck checks
+    # every check_dt; in the sink at its longer step, docs/scene.md "The sink")
+    p = m["parameters"]
+    n_out = m["output_every_steps"]
+    t_chk = n_out * int(np.floor(p["check_dt"] / (n_out * m["dt_s"]) + 0.5)) * (m["dt_sink_s"] or m["dt_s"])
+    n_rest = int(np.ceil(p["rest_time"] / t_chk))
+    last = ts["time"] >= ts["time"][-1] - (n_rest - 1) * t_chk - 1e-12
     speed = np.sqrt(ts["block_vz"] ** 2 + ts["block_vx"] ** 2 + ts["block_vy"] ** 2)
     assert speed[last].max() < m["parameters"]["rest_v"]
     # contact force = weight within 2% over the last 5 ms (earlier in the
@@ -107,8 +117,9 @@ def test_sensors_and_slab_maps_agree_with_the_slab_force(tiny):
     checked = 0
     for f in sorted((tiny.path / "raw" / "slab").glob("slab.*.txt")):
         step = int(f.name.split(".")[1])
-        k = int(np.argmin(abs(ts["time"] - step * dt)))
-        if abs(ts["time"][k] - step * dt) > 1e-3 * dt:
+        t_step = time_of_step(step, dt, 0, tiny.meta["sink"])
+        k = int(np.argmin(abs(ts["time"] - t_step)))
+        if abs(ts["time"][k] - t_step) > 1e-3 * dt:
             continue
         d = np.loadtxt(f, skiprows=9, ndmin=2)
         assert np.isclose(d[:, 3].sum(), ts["slab_fz"][k], rtol=1e-6)

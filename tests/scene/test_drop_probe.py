@@ -6,6 +6,7 @@ sample/hold against the same quantities evaluated every step; the drop's
 held energy columns against a drop that evaluates them every row; each bad
 argument's own message."""
 
+import json
 import re
 import subprocess
 
@@ -113,7 +114,12 @@ def test_drop_energy_columns_are_held_samples(tmp_path, cache):
     for k in a:
         if k not in energy:
             assert np.array_equal(a[k], b[k]), k
+    # a row's step: after the sink its steps are longer (docs/scene.md "The sink")
+    sink = json.loads((tmp_path / "held" / "metadata.json").read_text())["sink"]
+    late = a["time"] > sink["time_s"] if sink else np.zeros(len(a["time"]), bool)
     steps = np.rint(a["time"] / dt).astype(int)
+    if sink:
+        steps[late] = sink["step"] + np.rint((a["time"][late] - sink["time_s"]) / sink["dt_s"]).astype(int)
     last_sample = 0
     repeated = 0
     for i, s in enumerate(steps):

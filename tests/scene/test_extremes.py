@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from conftest import LMP, REPO, TINY_BED, read_table, run_case
+from rockshed.readers import time_of_step
 
 BLOCK = ["block_radius=0.15", "block_mass=36", "rest_v=0.01", "alpha_block=0.5"]
 STIFF = ["kn=1e9", "ks=5e8", "kn_block=1e9", "ks_block=5e8"]
@@ -147,8 +148,10 @@ def _dump_tangential_energy(out, meta, ts):
     rows, e_t = [], []
     for f in sorted((out / "raw").glob("pairs.*.txt"), key=lambda f: int(f.name.split(".")[1])):
         step = int(f.name.split(".")[1])
-        k = int(np.argmin(abs(ts["time"] - step * meta["dt_s"])))
-        if abs(ts["time"][k] - step * meta["dt_s"]) > 1e-3 * meta["dt_s"]:
+        # the dump's time: after the sink its steps are longer (docs/scene.md "The sink")
+        t_step = time_of_step(step, meta["dt_s"], 0, meta.get("sink"))
+        k = int(np.argmin(abs(ts["time"] - t_step)))
+        if abs(ts["time"][k] - t_step) > 1e-3 * meta["dt_s"]:
             continue
         d = np.loadtxt(f, skiprows=9, ndmin=2)
         n = d[:, 0:3] - d[:, 3:6]
@@ -166,8 +169,10 @@ def _fall(y):
 
 # energy_dt=0: the energy columns of every row are that row's (by default
 # they are held between samples, docs/fix_sample_hold.md), so that each
-# contact dump has its row to compare with
-MU2 = ["h=1", "t_max=0.06", "mu_soil=2", "mu_slab=2", "mu_block=2", "debug_pairs=20", "energy_dt=0"]
+# contact dump has its row to compare with; dt_fraction_sink=0: the
+# impact's step throughout, so that the 60 ms hold 50 dumps or more
+MU2 = ["h=1", "t_max=0.06", "mu_soil=2", "mu_slab=2", "mu_block=2", "debug_pairs=20", "energy_dt=0",
+       "dt_fraction_sink=0"]
 
 
 def test_falling_residual_is_the_tangential_spring_energy(tmp_path, cache):

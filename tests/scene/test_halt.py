@@ -95,6 +95,30 @@ print "B $(step) $(f_b) $(z[1])"
     assert z == pytest.approx(0.02, abs=1e-12)
 
 
+def test_fix_modify_repeat_sets_k_and_keeps_the_count(tmp_path):
+    # holds from step 35 on; checks every 4 steps: 36 (1), 40 (2) in the
+    # first run of 41 steps; K raised to 4 between the runs: 44 (3), 48 (4)
+    p = run_deck(tmp_path, HEAD + """fix h all halt 4 v_z > 0.0345 repeat 10 error continue message no
+run 41
+print "A $(step) $(f_h[2])"
+fix_modify h repeat 4
+run 100
+print "B $(step) $(f_h) $(f_h[2])"
+""")
+    assert _values(p.stdout, "A") == [41, 2]
+    assert _values(p.stdout, "B") == [48, 1, 4]
+
+
+@pytest.mark.parametrize("line,message", [
+    ("fix_modify h repeat 0", "fix_modify h repeat: K (consecutive checks) must be a whole number >= 1; got '0'"),
+    ("fix_modify h repeat", "fix_modify h repeat: K (consecutive checks) must be a whole number >= 1; got ''"),
+    ("fix_modify h often 2", "fix_modify h: unknown keyword 'often' (fix halt takes repeat K)"),
+])
+def test_fix_modify_refuses_what_it_does_not_take(tmp_path, line, message):
+    p = run_deck(tmp_path, HEAD + "fix h all halt 4 v_z > 1 error continue\n" + line + "\nrun 10\n", check=False)
+    assert p.returncode != 0 and message in p.stdout, p.stdout[-1500:]
+
+
 def test_the_script_goes_on_and_later_runs_run_to_their_end(tmp_path):
     p = run_deck(tmp_path, HEAD + """fix h all halt 5 v_z > 0.0505 error continue message no
 run 30

@@ -3,7 +3,8 @@
 against the radii of the bed and the block; the same contacts and forces as
 without it, on 1 and 2 MPI ranks (the 2-rank split runs through the block);
 that it changes the order of the neighbour lists (else it would do nothing);
-each refusal's own message."""
+a pair across two ranks farther than the soil's ghost cutoff, and a
+periodic box; each refusal's own message."""
 
 import re
 import subprocess
@@ -11,7 +12,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from conftest import LMP, REPO, lmp_command, run_on_tiny_bed
+from conftest import REPO, lmp_command, run_deck, run_on_tiny_bed
 
 DECK = REPO / "tests" / "scene" / "decks" / "neigh_single.lmp"
 BLOCK_R = 0.15           # the deck's block
@@ -19,10 +20,11 @@ SKIN = 0.5 * 0.04        # its neighbour skin, 0.5 r_min
 NSTEPS = 300
 
 
-def _run(bed, out, single, ranks=1):
+def _run(bed, out, single, ranks=1, bx=0.05):
     out.mkdir(parents=True, exist_ok=True)
     cmd = lmp_command(ranks) + ["-in", str(DECK), "-var", "inputs", str(REPO / "inputs"), "-var", "bed", bed,
                                 "-var", "out", str(out), "-var", "L", "0.8", "-var", "single", str(single),
+                                "-var", "bx", str(bx),
                                 "-log", "none", "-echo", "none"]
     p = subprocess.run(cmd, capture_output=True, text=True, errors="replace", timeout=300, cwd=out)
     assert p.returncode == 0, (p.stdout + p.stderr)[-3000:]
@@ -42,13 +44,17 @@ def test_reports_the_cutoff_of_the_radii(tiny_bed, tmp_path, without):
     lines = [l for l in out.splitlines() if l.startswith("fix neigh/single lone:")]
     # one line although the deck runs twice (before the block exists the fix changes nothing)
     assert len(lines) == 1, out[-2000:]
-    m = re.search(r"largest pair cutoff (\S+) instead of (\S+) \(neighbour cutoff (\S+) with the skin\)", lines[0])
+    m = re.search(r"largest pair cutoff (\S+) instead of (\S+) \(neighbour cutoff (\S+) with the skin\); "
+                  r"the pairs of 1 listed atom\(s\) found directly within (\S+), ghost cutoff (\S+)", lines[0])
     assert m, lines[0]
-    after, before, neigh = (float(v) for v in m.groups())
-    # the block's pairs with the soil, R + r_max, instead of the block with itself, 2 R
-    assert after == pytest.approx(BLOCK_R + r_soil, rel=1e-5), lines[0]
+    after, before, neigh, reach, ghost = (float(v) for v in m.groups())
+    # the bins are the soil's, 2 r_max, instead of the block with itself, 2 R;
+    # the block's own pairs reach R + r_max + skin; the ghosts stay as they were
+    assert after == pytest.approx(2 * r_soil, rel=1e-5), lines[0]
     assert before == pytest.approx(2 * BLOCK_R, rel=1e-5), lines[0]
     assert neigh == pytest.approx(after + SKIN, rel=1e-5), lines[0]
+    assert reach == pytest.approx(BLOCK_R + r_soil + SKIN, rel=1e-5), lines[0]
+    assert ghost == pytest.approx(before + SKIN, rel=1e-5), lines[0]
     assert "neigh/single" not in without[0]
 
 
@@ -81,15 +87,10 @@ BAD = [
     (f"{FIX} 5", "TYPE must be an atom type from 1 to 4; got '5'"),
     (f"{FIX} two", "TYPE must be an atom type from 1 to 4; got 'two'"),
     (f"{FIX} 2 3 2", "type 2 is given twice"),
-    (f"{FIX} 1", "type 1 has 310 atoms; only a type with at most one atom"),
-    ("run 0 post no\ncreate_atoms 2 single 0 0 0.8 units box\ncreate_atoms 2 single 0 0 1.2 units box\n"
-     f"set type 2 diameter 0.3\n{FIX} 2", "type 2 has 2 atoms"),
-    ("fix pts all particletemplate/sphere 15485863 atom_type 2 density constant 2500 radius constant 0.05\n"
-     "fix pdd all particledistribution/discrete 32452843 1 pts 1.0\n"
-     "region ins block -0.3 0.3 -0.3 0.3 0.8 1.0 units box\n"
-     "fix ins all insert/pack seed 49979687 distributiontemplate pdd insert_every once "
-     "overlapcheck yes all_in yes particles_in_region 1 region ins\n"
-     f"{FIX} 2", "may insert atoms of type 2"),
+    (f"{FIX} 1", "the listed types hold 310 of 310 atoms; list only the types of a large body"),
+    ("newton on off\npair_style gran model hooke/stiffness tangential no_history\npair_coeff * *\n"
+     f"{FIX} 2", "needs 'newton off'"),
+    (f"neighbor 0.01 multi\n{FIX} 2", "needs 'neighbor SKIN bin' or 'nsq'"),
     ("fix plate all mesh/surface file plate.stl type 3\n"
      "fix wm all wall/gran model hooke/stiffness tangential history mesh n_meshes 1 meshes plate\n"
      f"{FIX} 2", "not with mesh walls (fix"),
@@ -114,26 +115,52 @@ def test_bad_arguments(tiny_bed, tmp_path, lines, words):
     assert rc != 0 and "ERROR: Fix neigh/single n" in out and words in out, out[-1500:]
 
 
-def test_refuses_a_periodic_box_shorter_than_the_self_cutoff(tmp_path):
-    """The single atom would touch its own image across x."""
-    deck = tmp_path / "periodic.lmp"
-    deck.write_text(f"""variable inputs index {REPO / 'inputs'}
+def _two_spheres(tmp_path, name, fix, ranks, bnd, box, big_x, small_x):
+    """Forces (N, per atom ID) at a run 0 of a small sphere (ID 1, type 1,
+    r = 0.05 m) overlapping a big one (ID 2, type 2, R = 0.3 m)."""
+    body = f"""variable inputs index {REPO / 'inputs'}
 include ${{inputs}}/defaults.lmp
-variable bnd index "p f f"
+variable bnd index "{bnd}"
 include ${{inputs}}/lib/setup.lmp
-region box block -0.1 0.1 -1 1 -1 1 units box
+region box block {box} units box
 create_box 4 box
 include ${{inputs}}/lib/derived.lmp
 include ${{inputs}}/lib/contact.lmp
-create_atoms 1 single 0 0 0.6 units box
-create_atoms 2 single 0 0 0 units box
-set type 1 diameter 0.08 density 2500
-set type 2 diameter 0.3 density 2500
-fix n all neigh/single 2
+create_atoms 1 single {small_x} 0 0 units box
+create_atoms 2 single {big_x} 0 0 units box
+set type 1 diameter 0.1 density 2500
+set type 2 diameter 0.6 density 2500
+{fix}
 run 0
-""")
-    p = subprocess.run([str(LMP), "-in", str(deck), "-log", "none"], capture_output=True, text=True,
-                       errors="replace", timeout=120, cwd=tmp_path)
-    out = p.stdout + p.stderr
-    assert p.returncode != 0 and "ERROR: Fix neigh/single n: the box is periodic in x and 0.2 long" in out \
-        and "type 2's self cutoff 0.3" in out, out[-1500:]
+write_dump all custom forces.txt id fx fy fz modify sort id format "%d %.17g %.17g %.17g"
+"""
+    out = tmp_path / name
+    out.mkdir()
+    p = run_deck(out, body, ranks=ranks)
+    return p.stdout, np.loadtxt(out / "forces.txt", skiprows=9)
+
+
+def test_a_pair_across_ranks_beyond_the_soil_ghost_cutoff(tmp_path):
+    """On 2 ranks split at x = 0, the big sphere (on the split) touches the
+    small one 0.3 m away on the other rank. LIGGGHTS sends an atom as a
+    ghost within the ghost cutoff plus its own radius: without the fix's
+    ghost cutoff (the soil's 0.1 m + skin + 0.05 m) the big sphere's rank
+    would not hold the small sphere, and would miss the force on the big
+    one."""
+    args = dict(bnd="f f f", box="-1 1 -0.5 0.5 -0.5 0.5", big_x=0.01, small_x=-0.3)
+    _, f0 = _two_spheres(tmp_path, "without", "", 1, **args)
+    out, f = _two_spheres(tmp_path, "with", "fix n all neigh/single 2", 2, **args)
+    assert "2 by 1 by 1 MPI processor grid" in out, out[-2000:]
+    assert f0[0, 1] < -1e4 and f0[1, 1] > 1e4, f0   # the overlap pushes them apart
+    np.testing.assert_allclose(f, f0, rtol=1e-12, atol=1e-9)
+
+
+def test_a_periodic_box_with_the_big_sphere_on_its_images(tmp_path):
+    """Periodic in x and 0.4 m long: the big sphere (0.6 m across) overlaps
+    its own images and the small sphere's; the direct pass finds the same
+    pairs as LIGGGHTS' bins."""
+    args = dict(bnd="p f f", box="-0.2 0.2 -0.5 0.5 -0.5 0.5", big_x=0.07, small_x=-0.12)
+    _, f0 = _two_spheres(tmp_path, "without", "", 1, **args)
+    _, f = _two_spheres(tmp_path, "with", "fix n all neigh/single 2", 1, **args)
+    assert np.abs(f0[:, 1]).min() > 1e4, f0
+    np.testing.assert_allclose(f, f0, rtol=1e-12, atol=1e-9)

@@ -28,6 +28,7 @@ from conftest import REPO, TINY_BED, Case, run_case, run_on_tiny_bed
 
 sys.path.insert(0, str(REPO / "scripts"))
 from rockshed import vtkfiles  # noqa: E402
+from rockshed.readers import time_of_step  # noqa: E402
 
 RENDER_CASE = REPO / "scripts" / "render_case.sh"
 # t_max short (the pictures are at the peak, about 7 ms); slab_tmax 0.03 s
@@ -227,10 +228,17 @@ def test_pvd_lists_the_snapshots_at_their_real_times(rendered, kind):
     periodic = {int(m.group(1)): t for f, t in by_file.items() if (m := re.search(r"_(\d+)\.vtp$", f))}
     assert sorted(periodic) == steps
     for step, t in periodic.items():
-        assert t == approx((step - start) * dt)
+        # after the sink its steps are longer (docs/scene.md "The sink")
+        assert t == approx(time_of_step(step, dt, start, meta.get("sink")))
     p = meta["parameters"]
-    assert max(periodic.values()) <= p["slab_tmax"] + 2 * dt
-    assert np.diff(sorted(periodic.values())) == pytest.approx(p["vtk_dt"], abs=2 * dt)
+    assert max(periodic.values()) <= p["slab_tmax"] + 2 * max(dt, meta.get("dt_sink_s") or 0)
+    # every vtk_dt at the impact's step: every as many steps of the sink's after it
+    sink = meta.get("sink")
+    n_vtk = int(np.floor(p["vtk_dt"] / dt + 0.5))
+    for a, b in zip(steps, steps[1:]):
+        assert b - a == n_vtk, (a, b, n_vtk)
+    impact = [t for step, t in sorted(periodic.items()) if not sink or step <= sink["step"]]
+    assert np.diff(impact) == pytest.approx(p["vtk_dt"], abs=2 * dt)
 
 
 def test_converted_contacts_have_integer_ids_and_force_magnitudes(rendered):

@@ -9,6 +9,7 @@ import re
 import shutil
 from pathlib import Path
 
+from ..readers import time_of_step
 from ..paths import git_commit, git_dirty
 from .bedcache import number, read_keyvalues
 
@@ -74,6 +75,10 @@ def write_metadata(outdir, assignments, values, bed_json, bed_reused, lig_versio
                         "size": values["sensor_size"], "shape": "square",
                         "description": "vertical force of the spheres on the slab whose contact point lies in the square of this side centred at (x, y)"})
     commit, dirty = commit_and_dirty()
+    # the sink after the impact at a longer step (docs/scene.md "The sink"):
+    # where it began; the steps after it are dt_sink_s long
+    sink = ({"step": int(drop["sink_step"]), "time_s": drop["sink_time_s"], "dt_s": drop["dt_sink_s"]}
+            if isinstance(drop.get("sink_step"), (int, float)) and drop["sink_step"] >= 0 else None)
     meta = {
         "case": out.resolve().name,
         "preset": assignments["preset"][1],
@@ -82,6 +87,8 @@ def write_metadata(outdir, assignments, values, bed_json, bed_reused, lig_versio
         "seed_size_classes": int(values["seed_psd"]),
         "dt_s": drop["dt_s"],
         "dt_critical_s": drop.get("dt_crit_s"),
+        "dt_sink_s": drop.get("dt_sink_s", 0),
+        "sink": sink,
         "output_every_steps": drop.get("out_every_steps"),
         "output_interval_s": drop["dt_s"] * drop["out_every_steps"] if isinstance(drop.get("out_every_steps"), (int, float)) else None,
         "drop_start_step": 0,
@@ -107,7 +114,8 @@ def write_metadata(outdir, assignments, values, bed_json, bed_reused, lig_versio
                 "criterion": f"block speed below rest_v = {values['rest_v']:g} m/s with a contact force for "
                              f"rest_time = {values['rest_time']:g} s, or t_max = {values['t_max']:g} s"},
         "peak_slab": {"force_N": drop.get("peak_slab_N"), "step": drop.get("peak_step"),
-                      "time_s": (drop["peak_step"] * drop["dt_s"]) if isinstance(drop.get("peak_step"), (int, float)) else None,
+                      "time_s": (time_of_step(drop["peak_step"], drop["dt_s"], 0, sink)
+                                 if isinstance(drop.get("peak_step"), (int, float)) else None),
                       "note": "at a check (every check_dt); raw/vtk/peak_* and the peak slab file are at this step"},
         "slab_files": nslab,
         "vtk": ({"before": ["vtk/before_particles.vtk", "vtk/before_contacts.vtp"],
