@@ -303,15 +303,27 @@ def parse_assignments(args, params=None, presets=None):
     return out
 
 
+# A frictionless bed (mu_soil = 0) settles with its own damping and rms
+# criterion when alpha_settle and settle_v are not given (defaults.lmp,
+# docs/scene.md "Friction 0"): {parameter: the one whose value it takes then}.
+# defaults.lmp makes the same choice for the decks run by hand.
+FRICTIONLESS = {"alpha_settle": "alpha_settle_frictionless", "settle_v": "settle_v_frictionless"}
+
+
 def case_parameters(assignments, params=None):
     """Every deck parameter of a case: defaults overridden by the assignments,
-    with the derived internal ones (seed_psd) filled in. {name: float}."""
+    with the derived internal ones (seed_psd) filled in, and on a frictionless
+    soil the FRICTIONLESS defaults. {name: float}."""
     params = params if params is not None else read_defaults()
     values = {n: p["default"] for n, p in params.items()}
     for n, (v, _) in assignments.items():
         if n in values:
             values[n] = v
     values["seed_psd"] = float(next_prime(values["seed"]))
+    if values.get("mu_soil") == 0:
+        for name, alt in FRICTIONLESS.items():
+            if name not in assignments and alt in values:
+                values[name] = values[alt]
     for name, p in params.items():
         problem = _check_range(name, values[name], p["range"])
         if problem:
@@ -367,6 +379,15 @@ def check_together(values, assignments, command="drop", environ=None):
             other = "scripts/run_calibration.sh" if command == "drop" else "scripts/run_case.sh"
             errors.append(f"argument '{n}={assignments[n][1]}': {n} is a parameter of {what} "
                           f"({other}), it does nothing here")
+    if values.get("mu_soil", 0) != 0:
+        for n in sorted(set(FRICTIONLESS.values()) & given):
+            warnings.append(f"argument '{n}={assignments[n][1]}': {n} applies to a frictionless bed "
+                            f"(mu_soil=0) only; with mu_soil={deck_value(values['mu_soil'])} it does nothing")
+    else:
+        for name, alt in FRICTIONLESS.items():
+            if name in given and alt in given:
+                warnings.append(f"argument '{alt}={assignments[alt][1]}': {name}={assignments[name][1]} "
+                                f"is given too and wins")
     if "np" in assignments:
         limit, why = max_ranks(environ)
         np_ = int(assignments["np"][0])
@@ -429,7 +450,10 @@ def deck_value(v):
 
 def bed_parameters(values, params=None):
     params = params if params is not None else read_defaults()
-    names = [n for n, p in params.items() if p["group"] == "bed"] + ["seed_psd"]
+    # the frictionless values reach the bed only as alpha_settle and
+    # settle_v (case_parameters), which are in the key
+    names = [n for n, p in params.items()
+             if p["group"] == "bed" and n not in FRICTIONLESS.values()] + ["seed_psd"]
     # without rolling resistance the rolling model is not used: the same bed
     if values.get("mu_roll", 0) == 0:
         names = [n for n in names if n != "rolling_model"]

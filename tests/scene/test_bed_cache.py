@@ -135,3 +135,68 @@ def test_a_damaged_cached_bed_is_never_used(tiny, cache, tmp_path):
     meta = json.loads((out / "metadata.json").read_text())
     assert meta["bed"]["reused"] is False and meta["particles"] == tiny.meta["particles"]
     shutil.rmtree(mine)
+
+
+def test_frictionless_bed_settles_with_its_own_damping_and_criterion(tmp_path):
+    """mu_soil=0: alpha_settle and settle_v take the values of
+    alpha_settle_frictionless and settle_v_frictionless unless they are given
+    (docs/scene.md "Friction 0"), in params.py and in the decks alike (the
+    choice is made twice: case_parameters and an if of defaults.lmp). The two
+    are not in the key, so the key of every bed with friction is what it was
+    before them. One LIGGGHTS run of a deck that only reads defaults.lmp."""
+    from rockshed import params as P
+    d = P.read_defaults()
+    fa, fv = d["alpha_settle_frictionless"]["default"], d["settle_v_frictionless"]["default"]
+    cases = {   # arguments: (alpha_settle, settle_v) the bed settles with
+        (): (d["alpha_settle"]["default"], d["settle_v"]["default"]),
+        ("mu_soil=0",): (fa, fv),
+        ("mu_soil=0.0", "mu_slab=0"): (fa, fv),
+        ("mu_soil=0", "alpha_settle=0.2"): (0.2, fv),
+        ("mu_soil=0", "settle_v=5e-4", "alpha_settle_frictionless=0.05"): (0.05, 5e-4),
+        ("mu_soil=0.5", "alpha_settle_frictionless=0.05", "settle_v_frictionless=0.02"):
+            (d["alpha_settle"]["default"], d["settle_v"]["default"]),
+    }
+    deck = tmp_path / "values.lmp"
+    deck.write_text("include ${inputs}/defaults.lmp\nprint \"VALUES ${alpha_settle} ${settle_v}\"\n")
+    for args, want in cases.items():
+        values = P.case_parameters(P.parse_assignments(list(args)))
+        assert (values["alpha_settle"], values["settle_v"]) == want, args
+        words = [w for a in args for w in ("-var", *a.split("=", 1))]
+        p = subprocess.run([str(LMP), "-in", str(deck), "-var", "inputs", str(REPO / "inputs"),
+                            "-log", "none", *words], capture_output=True, text=True, timeout=60)
+        line = next(s for s in p.stdout.splitlines() if s.startswith("VALUES"))
+        assert tuple(float(t) for t in line.split()[1:]) == want, (args, line)
+    # the key: the frictionless names are never in it, their values only as
+    # alpha_settle and settle_v of a frictionless bed
+    base = P.case_parameters(P.parse_assignments([]))
+    assert not set(P.FRICTIONLESS.values()) & set(P.bed_parameters(base))
+    odd = P.case_parameters(P.parse_assignments(["alpha_settle_frictionless=0.5", "settle_v_frictionless=0.02"]))
+    assert P.bed_key(odd, "x") == P.bed_key(base, "x")
+    mu0 = P.case_parameters(P.parse_assignments(["mu_soil=0"]))
+    mu0_other = P.case_parameters(P.parse_assignments(["mu_soil=0", "alpha_settle_frictionless=0.05"]))
+    assert P.bed_key(mu0_other, "x") != P.bed_key(mu0, "x")
+    # a frictionless value given with friction is said to do nothing
+    _, warnings = P.check_together(odd, P.parse_assignments(["alpha_settle_frictionless=0.5"]))
+    assert any("does nothing" in w for w in warnings), warnings
+
+
+def test_a_frictionless_tiny_bed_settles_within_half_of_settle_tmax(tmp_path):
+    """The frictionless protocol end to end on the tiny bed (about 15 s):
+    the bed is built with alpha_settle_frictionless and settle_v_frictionless
+    (recorded in bed.json) and both settlings end within half of settle_tmax
+    (the full bed: 5.2 to 5.4 s and 3.1 to 3.7 s, results-ref/bed-protocol/
+    frictionless_settle.txt)."""
+    import re
+    from rockshed import params as P
+    d = P.read_defaults()
+    out, cache = tmp_path / "mu0", tmp_path / "beds"
+    run_case(out, TINY_BED + ["mu_soil=0", "mu_slab=0", "mu_block=0", "block_radius=0.15", "block_mass=36",
+                              "h=0.2", "t_max=0.005", "vtk=0"], cache)
+    key = json.loads((out / "metadata.json").read_text())["bed"]["key"]
+    bed = json.loads((cache / key / "bed.json").read_text())["parameters"]
+    assert bed["alpha_settle"] == d["alpha_settle_frictionless"]["default"]
+    assert bed["settle_v"] == d["settle_v_frictionless"]["default"]
+    assert not set(P.FRICTIONLESS.values()) & set(bed)
+    times = [float(t) for t in re.findall(r"ROCKSHED-SETTLED: step \d+, \d+ steps = ([0-9.eE+-]+) s",
+                                           (cache / key / "screen.bed.txt").read_text())]
+    assert len(times) == 2 and max(times) < 0.5 * d["settle_tmax"]["default"], times

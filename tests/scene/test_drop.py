@@ -157,23 +157,54 @@ def test_normal_elastic_energy_is_exact(tmp_path, cache):
     assert worst < 1e-6
 
 
+def frictionless_residual(ts):
+    """The budget's residual R(t) of a frictionless drop (every term
+    measured) and the energy put in."""
+    e = ts["ke_block"] + ts["ke_soil"] + ts["pe_block"] + ts["pe_soil"] + ts["e_elastic"]
+    r = e[0] - e - ts["e_damp"]
+    e_in = ts["ke_block"][0] + (ts["pe_block"][0] - ts["pe_block"][-1]) + (ts["pe_soil"][0] - ts["pe_soil"][-1])
+    return r, e_in
+
+
 @pytest.mark.parametrize("alpha_soil, alpha_block", [(0.0, 0.0), (0.3, 0.05), (1.0, 1.0)])
 def test_energy_budget_closes_without_friction(tmp_path, alpha_soil, alpha_block):
     """Frictionless: every term is measured (e_damp by damping/local), R must
     vanish, undamped and damped. The bed is only roughly settled (loose
-    criteria, it is still moving: the budget holds for any state)."""
+    criteria, it is still moving: the budget holds for any state). The drop
+    keeps the impact's step to the end (dt_fraction_sink=0): this checks the
+    accounting; what the sink's longer step adds is the next test's."""
     out = tmp_path / "frictionless"
     args = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=0.06", "mu_soil=0", "mu_block=0",
                        "mu_slab=0", f"alpha_soil={alpha_soil}", f"alpha_block={alpha_block}",
-                       "settle_v=0.5", "settle_f=0.5"]
+                       "settle_v=0.5", "settle_f=0.5", "dt_fraction_sink=0"]
     run_case(out, args, tmp_path / "beds")
     ts, _ = read_table(out / "raw" / "timeseries.txt")
-    e = ts["ke_block"] + ts["ke_soil"] + ts["pe_block"] + ts["pe_soil"] + ts["e_elastic"]
-    r = e[0] - e - ts["e_damp"]
-    e_in = ts["ke_block"][0] + (ts["pe_block"][0] - ts["pe_block"][-1]) + (ts["pe_soil"][0] - ts["pe_soil"][-1])
+    r, e_in = frictionless_residual(ts)
     # the contacts did store energy (3.6 % of e_in on the loose bed of these
     # criteria, where the soil itself sinks and adds its potential energy)
     assert ts["e_elastic"].max() > 0.02 * e_in
     if alpha_soil > 0:
         assert ts["e_damp"][-1] > 0.1 * e_in              # and the damping did dissipate
     assert np.abs(r).max() / e_in < 1e-3
+
+
+def test_the_sinks_step_costs_the_budget_what_docs_say(tmp_path):
+    """The sink's longer step (dt_fraction_sink, docs/scene.md "The sink")
+    is paid in the budget's closure: on a settled frictionless bed under the
+    default damping, where every term is measured, R grows with the step
+    (tiny bed to 2 s: 2.2e-4 of the energy put in at the impact's step to the
+    end, 5.6e-4 at 0.2, 1.0e-3 at 0.3; here 0.3 s). The default must stay
+    within the 2e-3 the docs promise, and the step must be what costs it."""
+    args = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=0.3", "mu_soil=0", "mu_block=0",
+                       "mu_slab=0", "vtk=0"]
+    worst = {}
+    for sink in ("0", "default"):
+        out = tmp_path / f"sink_{sink}"
+        run_case(out, args + ([f"dt_fraction_sink={sink}"] if sink != "default" else []), tmp_path / "beds")
+        meta = json.loads((out / "metadata.json").read_text())
+        assert (meta["sink"] is None) == (sink == "0"), meta["sink"]
+        ts, _ = read_table(out / "raw" / "timeseries.txt")
+        r, e_in = frictionless_residual(ts)
+        worst[sink] = np.abs(r).max() / e_in
+    assert worst["0"] < 1e-3, worst
+    assert worst["0"] < worst["default"] < 2e-3, worst

@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Stability at the extremes, full-size scene (issue 6; a benchmark, not a
 # test: 30 minutes of two cores here, 20 of them the frictionless bed that
-# gives up after settle_tmax).
+# gave up after settle_tmax; with alpha_settle_frictionless and
+# settle_v_frictionless it settles in about 5 to 6 minutes, docs/scene.md
+# "Friction 0").
 #
 #   tests/benchmarks/extremes/run.sh OUTDIR [-j JOBS]
 #
@@ -14,7 +16,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 repo=$(cd "$here/../../.." && pwd)
-[ $# -ge 1 ] || { sed -n '2,12p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+[ $# -ge 1 ] || { sed -n '2,14p' "${BASH_SOURCE[0]}" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 outdir=$1; shift
 jobs=2
 [ "${1:-}" = "-j" ] && jobs=$2
