@@ -40,6 +40,12 @@ def is_frictionless(parameters):
     if not mus:
         return False
     try:
+        # mu_soil_drop is the soil's coefficient during the drop when it is
+        # >= 0; its sentinel -1 stands for the bed's mu_soil (defaults.lmp)
+        if "mu_soil_drop" in mus:
+            drop = float(mus.pop("mu_soil_drop"))
+            if drop >= 0:
+                mus["mu_soil"] = drop
         return all(float(v) == 0.0 for v in mus.values())
     except (TypeError, ValueError):
         return False

@@ -83,6 +83,12 @@ def test_is_frictionless():
     assert not is_frictionless({"mu_soil": 0, "mu_block": 0.5})
     assert not is_frictionless({"mu_soil": 0, "mu_block": 0, "mu_wall": 0.3})
     assert not is_frictionless({"kn": 1e7})
+    # mu_soil_drop: -1 stands for the bed's mu_soil (every metadata.json has
+    # it), a value >= 0 is the soil's coefficient during the drop
+    assert is_frictionless({"mu_soil": 0, "mu_block": 0, "mu_slab": 0, "mu_soil_drop": -1})
+    assert not is_frictionless({"mu_soil": 0.7, "mu_block": 0, "mu_soil_drop": -1})
+    assert not is_frictionless({"mu_soil": 0, "mu_block": 0, "mu_soil_drop": 0.3})
+    assert is_frictionless({"mu_soil": 0.7, "mu_block": 0, "mu_soil_drop": 0})
 
 
 def test_rolling_work_is_booked_apart_from_friction(tmp_path):
