@@ -46,11 +46,15 @@ endforeach()
 
 # One pytest run as one CTest test, with the driver under test in
 # LIGGGHTS_PFC (the tests that run LIGGGHTS read it; the others ignore it).
+# A run in which a test skipped exits with 77 (support/skips_show.py), which
+# CTest reports as skipped: a skip never reads as passed.
 function(add_pytest name)
   add_test(NAME ${name}
     COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
-      ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider ${ARGN}
+      PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/support
+      ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider -p skips_show ${ARGN}
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
 endfunction()
 
 # Post-processing (pytest on synthetic run folders, seconds).
@@ -77,13 +81,18 @@ add_pytest(cluster.slurm ${PROJECT_SOURCE_DIR}/tests/cluster)
 set_tests_properties(cluster.slurm PROPERTIES LABELS cluster TIMEOUT 1200 COST 150)
 
 # Scene decks and run_case.sh on a tiny bed (LIGGGHTS runs, about a minute).
-# ROCKSHED_LONG=1 in the environment adds the full reference case.
 # The extremes (test_extremes.py, two minutes) run as their own test, so
 # that ctest -j2 runs them beside the rest of the scene tests.
 add_pytest(scene.pytest ${PROJECT_SOURCE_DIR}/tests/scene
-  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py)
+  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py
+  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_reference.py)
 add_pytest(scene.extremes ${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py)
 set_tests_properties(scene.pytest scene.extremes PROPERTIES LABELS scene TIMEOUT 1200)
+# The full reference case on 2 ranks (several minutes): skipped, and shown
+# as skipped, unless ROCKSHED_LONG=1 is in the environment:
+#   ROCKSHED_LONG=1 ctest --test-dir build -L long --output-on-failure
+add_pytest(scene.reference ${PROJECT_SOURCE_DIR}/tests/scene/test_reference.py)
+set_tests_properties(scene.reference PROPERTIES LABELS "scene;long" TIMEOUT 3600)
 # The long tests first, so that ctest -j2 on a fresh build (no timing data
 # yet) does not leave one of them running alone at the end.
 set_tests_properties(scene.extremes PROPERTIES COST 300)
