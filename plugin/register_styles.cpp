@@ -37,6 +37,8 @@
 #include "fix_progress.h"
 #include "fix_rolling_work.h"
 #include "fix_sample_hold.h"
+#include "force.h"
+#include "pair_gran_lean.h"
 
 namespace {
 
@@ -75,6 +77,12 @@ Fix *create_fix(LAMMPS *lmp, int narg, char **arg)
 }
 
 template <class T>
+LAMMPS_NS::Pair *create_pair(LAMMPS *lmp)
+{
+  return new T(lmp);
+}
+
+template <class T>
 Compute *create_compute(LAMMPS *lmp, int iarg, int narg, char **arg)
 {
   return new T(lmp, iarg, narg, arg);
@@ -95,4 +103,6 @@ void rockshed::register_styles(LAMMPS *lmp)
   std::map<std::string, ComputeCreator> &compute_map = *(lmp->modify->*member(ComputeMapTag()));
   compute_map["drop/probe"] = &create_compute<LAMMPS_NS::ComputeDropProbe>;
   compute_map["energy/budget"] = &create_compute<LAMMPS_NS::ComputeEnergyBudget>;
+  // Force's pair style map is public
+  (*lmp->force->pair_map)["gran/lean"] = &create_pair<LAMMPS_NS::PairGranLean>;
 }

@@ -15,8 +15,10 @@
 #   (b) LAMMPS: lmp -in in.drop.lammps on a data file written from the same
 #       bed by bed_to_data.py; its time is the whole process's wall time
 #       (/usr/bin/time).
-# In PAIRS interleaved pairs (a then b, one process at a time); prints both
-# times (wall, and CPU user time), the ratio ours / LAMMPS per pair and the
+# (c) ours again with LIGGGHTS' own kernel of pair_style gran (lean_pair=0,
+# the same forces bit for bit as the default pair_style gran/lean).
+# In PAIRS interleaved triples (a, b, c, one process at a time); prints the
+# times (wall, and CPU user time), the ratios ours / LAMMPS per triple and the
 # medians, and the block centre z at T_MAX of both codes (our time series,
 # LAMMPS' thermo), which shows the work is the same. Then a control, untimed:
 # our build with the decks' contact law on LAMMPS' data file
@@ -75,11 +77,11 @@ echo "   bed $bed_key: $bed_dir/bed_atoms.txt"
 "$py" "$here/bed_to_data.py" "$bed_dir/bed_atoms.txt" "$work/bed.data" | sed 's/^/   /'
 "$py" "$here/bed_to_data.py" "$bed_dir/bed_atoms.txt" "$work/bed4.data" --types 4 > /dev/null
 
-ours_run() {  # ours_run OUT: prints wall_time_drop_s, CPU user s, block z at t_max, end time
-  local out=$1
+ours_run() {  # ours_run OUT [ARGS]: prints wall_time_drop_s, CPU user s, block z at t_max, end time
+  local out=$1; shift
   rm -rf "$out"
   TIME_OUT="$out.time" LIGGGHTS_PFC="$timed" "$repo/scripts/run_case.sh" "$out" h=10 render=0 vtk=0 \
-    t_max="$t_max" out_dt="$out_dt" alpha_soil=0 alpha_block=0 dt="$dt" dt_fraction_sink=0 \
+    t_max="$t_max" out_dt="$out_dt" alpha_soil=0 alpha_block=0 dt="$dt" dt_fraction_sink=0 "$@" \
     > "$out.log" 2>&1 || { cat "$out.log" >&2; exit 1; }
   "$py" - "$out" "$(cut -d' ' -f2 "$out.time")" <<'EOF'
 import json, sys
@@ -121,20 +123,27 @@ print(wall, cpu, repr(last["v_bz"]), repr(last["Time"]), loop)
 EOF
 }
 
-echo "== $pairs interleaved pairs: (a) ours, (b) LAMMPS; t_max $t_max s, dt $dt s, out_dt $out_dt s"
-ratios=(); cratios=(); ours=(); peers=()
+echo "== $pairs interleaved triples: (a) ours, (b) LAMMPS, (c) ours with LIGGGHTS' own pair kernel (lean_pair=0); t_max $t_max s, dt $dt s, out_dt $out_dt s"
+ratios=(); cratios=(); sratios=(); scratios=(); ours=(); peers=(); stocks=()
 for p in $(seq "$pairs"); do
   # $(...), not < <(...): a failed run stops the benchmark (set -e)
   res=$(ours_run "$work/ours_$p"); read -r ow oc oz ot <<< "$res"
   res=$(lammps_run "$work/lammps_$p"); read -r lw lc lz lt ll <<< "$res"
+  res=$(ours_run "$work/stock_$p" lean_pair=0); read -r sw sc sz st <<< "$res"
   r=$(awk -v a="$ow" -v b="$lw" 'BEGIN{printf "%.3f", a/b}')
   rc=$(awk -v a="$oc" -v b="$lc" 'BEGIN{printf "%.3f", a/b}')
-  ratios+=("$r"); cratios+=("$rc"); ours+=("$ow"); peers+=("$lw")
-  echo "   pair $p: ours $ow s wall ($oc s CPU), LAMMPS $lw s wall ($lc s CPU; its loop $ll s); ours / LAMMPS $r (CPU $rc)"
-  echo "           block centre z at t = $ot s: ours $oz m; LAMMPS (t = $lt s) $lz m"
+  rs=$(awk -v a="$sw" -v b="$lw" 'BEGIN{printf "%.3f", a/b}')
+  rsc=$(awk -v a="$sc" -v b="$lc" 'BEGIN{printf "%.3f", a/b}')
+  ratios+=("$r"); cratios+=("$rc"); sratios+=("$rs"); scratios+=("$rsc"); ours+=("$ow"); peers+=("$lw"); stocks+=("$sw")
+  echo "   triple $p: ours $ow s wall ($oc s CPU), LAMMPS $lw s wall ($lc s CPU; its loop $ll s), ours with the stock kernel $sw s wall ($sc s CPU)"
+  echo "           ours / LAMMPS $r (CPU $rc); stock kernel / LAMMPS $rs (CPU $rsc)"
+  echo "           block centre z at t = $ot s: ours $oz m, with the stock kernel $sz m; LAMMPS (t = $lt s) $lz m"
+  [ "$oz" = "$sz" ] || echo "           NOTE: the two kernels' block z differ (they are meant to be bit-identical)"
 done
 med() { printf '%s\n' "$@" | "$py" -c "import statistics,sys; print(statistics.median(float(v) for v in sys.stdin))"; }
-echo "== medians over $pairs pairs: ours $(med "${ours[@]}") s, LAMMPS $(med "${peers[@]}") s; ours / LAMMPS $(med "${ratios[@]}") wall (per pair ${ratios[*]}), $(med "${cratios[@]}") CPU (per pair ${cratios[*]})"
+echo "== medians over $pairs triples: ours $(med "${ours[@]}") s, LAMMPS $(med "${peers[@]}") s, stock kernel $(med "${stocks[@]}") s"
+echo "   ours / LAMMPS $(med "${ratios[@]}") wall (per triple ${ratios[*]}), $(med "${cratios[@]}") CPU (per triple ${cratios[*]})"
+echo "   stock kernel / LAMMPS $(med "${sratios[@]}") wall (per triple ${sratios[*]}), $(med "${scratios[@]}") CPU (per triple ${scratios[*]})"
 echo "   (ours: wall_time_drop_s, the LIGGGHTS process of the drop; LAMMPS: the whole lmp process; a ratio above 1: ours slower)"
 
 # the control, untimed: our build and the decks' contact law from LAMMPS'

@@ -1,0 +1,294 @@
+/* ----------------------------------------------------------------------
+   pair gran/lean (docs/pair_gran_lean.md).
+
+   The kernel repeats the stock kernel's arithmetic for hooke/stiffness with
+   tangential history (LIGGGHTS 3.8: pair_gran_base.h, surface_model_default.h,
+   normal_model_hooke_stiffness.h, tangential_model_history.h) operation for
+   operation, so that a test can ask for bit-identical forces, torques and
+   shear histories (tests/scene/test_pair_gran_lean.py). Where the stock code
+   adds a zero (a structure reset to 0 and then added to), the zero is left
+   out: x + 0 = x and 1 * x = x exactly, for every x but the sign of a zero.
+------------------------------------------------------------------------- */
+
+#include "pair_gran_lean.h"
+
+#include <cmath>
+#include <cstring>
+
+#include "atom.h"
+#include "comm.h"
+#include "contact_model_constants.h"
+#include "fix_property_global.h"
+#include "force.h"
+#include "modify.h"
+#include "neigh_list.h"
+#include "neighbor.h"
+#include "style_error.h"
+#include "update.h"
+
+using namespace LAMMPS_NS;
+
+namespace {
+
+// The arguments of the model the lean kernel computes, and the options
+// whose value it assumes (their defaults). Any other word: the stock kernel.
+struct Word {
+  const char *key, *value;
+};
+const Word kLeanWords[] = {
+    {"model", "hooke/stiffness"}, {"tangential", "history"},     {"cohesion", "off"},
+    {"rolling_friction", "off"},  {"surface", "default"},        {"tangential_damping", "on"},
+    {"limitForce", "off"},        {"absolute_damping", "off"},
+};
+
+bool lean_word(const char *key, const char *value)
+{
+  for (const Word &w : kLeanWords)
+    if (strcmp(key, w.key) == 0) return strcmp(value, w.value) == 0;
+  return false;
+}
+
+}  // namespace
+
+PairGranLean::PairGranLean(LAMMPS *lmp) : PairGranProxy(lmp), lean_(false), ntp_(0) {}
+
+void PairGranLean::settings(int narg, char **arg)
+{
+  PairGranProxy::settings(narg, arg);  // parses and checks them, as pair_style gran does
+  // LIGGGHTS' contact-history fix finds the granular pair style by the exact
+  // name "gran" (FixContactHistory::init), so the style goes by that name
+  // once created; a restart file then names pair_style gran, which stock
+  // LIGGGHTS reads
+  if (strcmp(force->pair_style, "gran") != 0) {
+    delete[] force->pair_style;
+    force->pair_style = new char[5];
+    strcpy(force->pair_style, "gran");
+  }
+  args_reason_.clear();
+  bool model = false, tangential = false;
+  for (int k = 0; k < narg && args_reason_.empty(); k += 2) {
+    if (k + 1 == narg || !lean_word(arg[k], arg[k + 1])) {
+      args_reason_ = std::string("the model's words '") + arg[k] + (k + 1 < narg ? std::string(" ") + arg[k + 1] : "") + "'";
+    } else {
+      model = model || strcmp(arg[k], "model") == 0;
+      tangential = tangential || strcmp(arg[k], "tangential") == 0;
+    }
+  }
+  if (args_reason_.empty() && !(model && tangential))
+    args_reason_ = "no 'model hooke/stiffness tangential history'";
+}
+
+void PairGranLean::init_style()
+{
+  PairGranProxy::init_style();
+
+  // What holds for the whole run; what may change from step to step is
+  // checked at each call (lean_this_call).
+  run_reason_.clear();
+  if (!args_reason_.empty())
+    run_reason_.clear();  // the arguments say it already
+  else if (!is_history() || dnum_pair() != 3)
+    run_reason_ = "the model keeps other contact history than the 3 shear values (elastic or dissipated energy)";
+  else if (!atom->sphere_flag || !atom->rmass || atom->superquadric_flag || atom->shapetype_flag)
+    run_reason_ = "atoms that are not plain spheres with per-atom mass";
+  else if (force->cg_active())
+    run_reason_ = "coarse graining";
+  else if (modify->n_fixes_style("insert/stream/predefined") > 0)
+    run_reason_ = "fix insert/stream/predefined";
+  else if (modify->n_fixes_style("relax/contacts") > 0)
+    run_reason_ = "fix relax/contacts";
+
+  if (args_reason_.empty() && run_reason_.empty()) {
+    const int nt = atom->ntypes;
+    ntp_ = nt + 1;
+    const char *names[] = {"kn", "kt", "gamman", "gammat", "coefficientFriction"};
+    std::vector<double> *tables[] = {&kn_, &kt_, &gn_, &gt_, &mu_};
+    for (int p = 0; p < 5 && run_reason_.empty(); p++) {
+      Fix *fp = modify->find_fix_property(names[p], "property/global", "peratomtypepair", nt, nt, "pair gran/lean",
+                                          false);
+      if (!fp) {
+        run_reason_ = std::string("no fix property/global ") + names[p] + " peratomtypepair";
+        break;
+      }
+      FixPropertyGlobal *g = static_cast<FixPropertyGlobal *>(fp);
+      tables[p]->assign(ntp_ * ntp_, 0.0);
+      for (int i = 1; i <= nt; i++)
+        for (int j = 1; j <= nt; j++) (*tables[p])[i * ntp_ + j] = g->compute_array(i - 1, j - 1);
+    }
+    // the model converts its stiffnesses from pressure units at each
+    // contact; once per run gives the same quotients
+    for (size_t k = 0; k < kn_.size(); k++) {
+      kn_[k] /= force->nktv2p;
+      kt_[k] /= force->nktv2p;
+    }
+  }
+  const std::string why = stock_reason();
+  lean_ = why.empty();
+  const std::string line = lean_ ? "pair gran/lean: the lean kernel (hooke/stiffness, tangential history)"
+                                 : "pair gran/lean: the stock kernel of pair gran (" + why + ")";
+  if (line != said_ && comm->me == 0) {
+    if (screen) fprintf(screen, "%s\n", line.c_str());
+    if (logfile) fprintf(logfile, "%s\n", line.c_str());
+  }
+  said_ = line;
+}
+
+bool PairGranLean::lean_this_call(int eflag, int vflag, int addflag) const
+{
+  // energy and virial tallies, a pair/gran/local invocation, a setup with
+  // computeflag off, per-contact storage, rigid bodies, frozen atoms and
+  // a contact distance above the touch: the stock kernel does them
+  return lean_ && !eflag && !vflag && !(addflag && cpl()) && computeflag_ && !store_contact_forces_ &&
+         !store_contact_forces_stress_ && !store_multicontact_data_ && !fix_sum_normal_force_ && !fix_rigid &&
+         freeze_group_bit_ == 0 && neighbor->contactDistanceFactor == 1.0;
+}
+
+void PairGranLean::compute_force(int eflag, int vflag, int addflag)
+{
+  if (!lean_this_call(eflag, vflag, addflag)) {
+    PairGranProxy::compute_force(eflag, vflag, addflag);
+    return;
+  }
+  evflag = vflag_fdotr = 0;
+  lean_kernel();
+}
+
+void PairGranLean::lean_kernel()
+{
+  double **const x = atom->x;
+  double **const v = atom->v;
+  double **const f = atom->f;
+  double **const omega = atom->omega;
+  double **const torque = atom->torque;
+  const double *const radius = atom->radius;
+  const double *const rmass = atom->rmass;
+  const int *const type = atom->type;
+  const int nlocal = atom->nlocal;
+  const bool newton_pair = force->newton_pair;
+  const bool update_history = shearupdate_ != 0;
+  const double dt = update->dt;
+  const int dnum = this->dnum();
+
+  const int inum = list->inum;
+  const int *const ilist = list->ilist;
+  const int *const numneigh = list->numneigh;
+  int **const firstneigh = list->firstneigh;
+  int **const first_flag = listgranhistory ? listgranhistory->firstneigh : NULL;
+  double **const first_hist = listgranhistory ? listgranhistory->firstdouble : NULL;
+  const int touch = LIGGGHTS::ContactModels::CONTACT_NORMAL_MODEL |
+                    LIGGGHTS::ContactModels::CONTACT_TANGENTIAL_MODEL;
+
+  for (int ii = 0; ii < inum; ii++) {
+    const int i = ilist[ii];
+    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const double radi = radius[i];
+    const int itype = type[i];
+    int *const flags = first_flag ? first_flag[i] : NULL;
+    double *const hist = first_hist ? first_hist[i] : NULL;
+    const int *const jlist = firstneigh[i];
+    const int jnum = numneigh[i];
+
+    for (int jj = 0; jj < jnum; jj++) {
+      const int j = jlist[jj] & NEIGHMASK;
+      const double delx = xi - x[j][0];
+      const double dely = yi - x[j][1];
+      const double delz = zi - x[j][2];
+      const double rsq = delx * delx + dely * dely + delz * delz;
+      const double radj = radius[j];
+      const double radsum = radi + radj;
+      // not touching: the stock kernel does nothing either (with a contact
+      // distance factor of 1, its "close" branch is never taken)
+      if (!(rsq < radsum * radsum)) continue;
+
+      const double r = sqrt(rsq);
+      const double rinv = 1.0 / r;
+      const double enx = delx * rinv, eny = dely * rinv, enz = delz * rinv;
+      const double mi = rmass[i], mj = rmass[j];
+      const double meff = mi * mj / (mi + mj);
+      const int jtype = type[j];
+      const int tp = itype * ntp_ + jtype;
+
+      // kinematics (surface model "default")
+      const double vr1 = v[i][0] - v[j][0];
+      const double vr2 = v[i][1] - v[j][1];
+      const double vr3 = v[i][2] - v[j][2];
+      const double vn = vr1 * enx + vr2 * eny + vr3 * enz;
+      const double vt1 = vr1 - vn * enx;
+      const double vt2 = vr2 - vn * eny;
+      const double vt3 = vr3 - vn * enz;
+      const double deltan = radsum - r;
+      const double cri = radi - 0.5 * deltan;
+      const double crj = radj - 0.5 * deltan;
+      const double wr1 = (cri * omega[i][0] + crj * omega[j][0]) * rinv;
+      const double wr2 = (cri * omega[i][1] + crj * omega[j][1]) * rinv;
+      const double wr3 = (cri * omega[i][2] + crj * omega[j][2]) * rinv;
+      const double vtr1 = vt1 - (delz * wr2 - dely * wr3);
+      const double vtr2 = vt2 - (delx * wr3 - delz * wr1);
+      const double vtr3 = vt3 - (dely * wr1 - delx * wr2);
+
+      if (flags) flags[jj] |= touch;
+
+      // normal force (hooke/stiffness)
+      const double kt = kt_[tp];
+      const double Fn = -(meff * gn_[tp]) * vn + kn_[tp] * deltan;
+      const double Fn1 = Fn * enx, Fn2 = Fn * eny, Fn3 = Fn * enz;
+
+      // tangential force (history): shear displacement, Coulomb limit
+      double *const shear = &hist[dnum * jj];
+      if (update_history) {
+        shear[0] += vtr1 * dt;
+        shear[1] += vtr2 * dt;
+        shear[2] += vtr3 * dt;
+        const double rsht = shear[0] * enx + shear[1] * eny + shear[2] * enz;
+        shear[0] -= rsht * enx;
+        shear[1] -= rsht * eny;
+        shear[2] -= rsht * enz;
+      }
+      const double shrmag = sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
+      double Ft1 = -(kt * shear[0]);
+      double Ft2 = -(kt * shear[1]);
+      double Ft3 = -(kt * shear[2]);
+      const double Ft_shear = kt * shrmag;
+      const double Ft_friction = mu_[tp] * fabs(Fn);
+      if (Ft_shear > Ft_friction) {
+        if (shrmag != 0.0) {
+          const double ratio = Ft_friction / Ft_shear;
+          Ft1 *= ratio;
+          Ft2 *= ratio;
+          Ft3 *= ratio;
+          if (update_history) {
+            shear[0] = -Ft1 / kt;
+            shear[1] = -Ft2 / kt;
+            shear[2] = -Ft3 / kt;
+          }
+        } else {
+          Ft1 = Ft2 = Ft3 = 0.0;
+        }
+      } else {
+        const double gammat = meff * gt_[tp];
+        Ft1 -= gammat * vtr1;
+        Ft2 -= gammat * vtr2;
+        Ft3 -= gammat * vtr3;
+      }
+      const double tor1 = eny * Ft3 - enz * Ft2;
+      const double tor2 = enz * Ft1 - enx * Ft3;
+      const double tor3 = enx * Ft2 - eny * Ft1;
+
+      const double F1 = Fn1 + Ft1, F2 = Fn2 + Ft2, F3 = Fn3 + Ft3;
+      f[i][0] += F1;
+      f[i][1] += F2;
+      f[i][2] += F3;
+      torque[i][0] += -cri * tor1;
+      torque[i][1] += -cri * tor2;
+      torque[i][2] += -cri * tor3;
+      if (newton_pair || j < nlocal) {
+        f[j][0] += -F1;
+        f[j][1] += -F2;
+        f[j][2] += -F3;
+        torque[j][0] += -crj * tor1;
+        torque[j][1] += -crj * tor2;
+        torque[j][2] += -crj * tor3;
+      }
+    }
+  }
+}

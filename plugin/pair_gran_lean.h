@@ -1,0 +1,60 @@
+/* ----------------------------------------------------------------------
+   pair gran/lean: pair_style gran with a lean kernel for its most common
+   model, linear springs with shear history (model hooke/stiffness
+   tangential history, no cohesion, no rolling resistance). The same
+   arithmetic as the stock kernel, in the same order, so the same forces
+   bit for bit, without the stock kernel's per-pair bookkeeping (two force
+   structures reset and copied, a contact-data structure filled, hooks of
+   every sub-model). Everything else (arguments, contact history, restart,
+   compute pair/gran/local, energy tracking, any other model or option)
+   is the stock PairGranProxy's, and the stock kernel runs whenever the
+   lean one would not give the same result. For LIGGGHTS 3.8.
+
+   Drop-in compatible with an upstream source build (copy both files and
+   style_error.h into LIGGGHTS' src/). Manual page: docs/pair_gran_lean.md.
+------------------------------------------------------------------------- */
+
+#ifdef PAIR_CLASS
+
+PairStyle(gran/lean,PairGranLean)
+
+#else
+
+#ifndef LMP_PAIR_GRAN_LEAN_H
+#define LMP_PAIR_GRAN_LEAN_H
+
+#include <string>
+#include <vector>
+
+#include "pair_gran_proxy.h"
+
+namespace LAMMPS_NS {
+
+class PairGranLean : public PairGranProxy {
+ public:
+  PairGranLean(class LAMMPS *);
+  void settings(int, char **);
+  void init_style();
+
+  // why the lean kernel does not run in this run ("" = it runs)
+  std::string stock_reason() const { return args_reason_.empty() ? run_reason_ : args_reason_; }
+
+ protected:
+  void compute_force(int eflag, int vflag, int addflag);
+
+ private:
+  void lean_kernel();
+  bool lean_this_call(int eflag, int vflag, int addflag) const;
+
+  bool lean_;                // the lean kernel may run in this run
+  std::string args_reason_;  // why not, from the arguments ("" = they name its model)
+  std::string run_reason_;   // why not, from the set-up of the run
+  std::string said_;         // the last line said about it
+  int ntp_;                  // ntypes + 1: the tables below are [itype * ntp_ + jtype]
+  std::vector<double> kn_, kt_, gn_, gt_, mu_;
+};
+
+}  // namespace LAMMPS_NS
+
+#endif
+#endif
