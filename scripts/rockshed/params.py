@@ -474,3 +474,47 @@ def bed_key(values, liggghts_version="", params=None, inputs=INPUTS, plugin=PLUG
         h.update((Path(plugin) / rel).read_bytes())
     h.update(liggghts_version.encode())
     return h.hexdigest()[:20]
+
+
+# A sentinel: a value that stands for another parameter's value, as the
+# description in defaults.lmp says it ("0 = the bed's kn", "-1 = the bed's
+# mu_soil", "0 = dt_fraction"). Wherever a value is shown, compared or
+# tabulated (summary.csv, Table 2, the sweep figures), it is the value it
+# stands for (effective_values).
+_SENTINEL = re.compile(r"(?:^|[;(,]\s*)(-?\d+(?:\.\d+)?) = (?:the bed's )?(\w+)\b")
+
+
+def sentinels(params=None):
+    """{name: (sentinel value, name of the parameter it stands for)}, read from
+    the descriptions of defaults.lmp."""
+    params = params if params is not None else _defaults_cached()
+    out = {}
+    for name, p in params.items():
+        for m in _SENTINEL.finditer(p["description"]):
+            other = m.group(2)
+            if other in params and other != name and not choices(params[other]["range"]):
+                out[name] = (float(m.group(1)), other)
+                break
+    return out
+
+
+_CACHE = {}
+
+
+def _defaults_cached():
+    key = DEFAULTS.stat().st_mtime_ns if DEFAULTS.is_file() else None
+    if _CACHE.get("key") != key or "params" not in _CACHE:
+        _CACHE.update(key=key, params=read_defaults())
+    return _CACHE["params"]
+
+
+def effective_values(values, table=None):
+    """values with each sentinel replaced by the value it stands for (when
+    that value is there); everything else as it is."""
+    table = table if table is not None else sentinels()
+    out = dict(values)
+    for name, (off, other) in table.items():
+        v = values.get(name)
+        if isinstance(v, (int, float)) and not isinstance(v, bool) and v == off and other in values:
+            out[name] = values[other]
+    return out

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputFileError
+from .params import effective_values, sentinels
 from .readers import read_metadata, run_status
 from .summary import flatten, summarize
 
@@ -33,8 +34,16 @@ class CaseRecord:
     summary: object      # dict or None
 
     @property
-    def parameters(self):
+    def raw_parameters(self):
+        """The parameters as metadata.json records them (a sentinel as given)."""
         return (self.metadata or {}).get("parameters", {})
+
+    @property
+    def parameters(self):
+        """The parameters with each sentinel (kn_drop = 0, mu_soil_drop = -1,
+        ...) as the value it stands for (params.effective_values): what is
+        shown, compared and tabulated."""
+        return effective_values(self.raw_parameters)
 
     @property
     def seed(self):
@@ -194,10 +203,15 @@ def varied_parameters(records):
     say) cannot be told apart by the data, so they form one class, named by
     its first member in ORDER."""
     recs = done(records)
+    stands_for = sentinels()
     names = []
     for r in recs:
         for k, v in r.parameters.items():
             if k in SEED_KEYS or k in names or not _is_number(v):
+                continue
+            # a sentinel in every case is not a parameter of its own: it
+            # follows the one it stands for
+            if k in stands_for and all(x.raw_parameters.get(k) == stands_for[k][0] for x in recs):
                 continue
             names.append(k)
     varied = [k for k in names if len({r.parameters.get(k) for r in recs}) > 1

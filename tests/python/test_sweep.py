@@ -255,3 +255,37 @@ def test_peak_force_plot_draws_every_finished_case(tmp_path, monkeypatch):
         lines = [l for l in ax.get_lines() if l.get_label().startswith(f"simulated peak {what} force")]
         assert sum(len(l.get_xdata()) for l in lines) == expected, what
     assert sorted(x for l in ax.get_lines() if "block" in l.get_label() for x in l.get_xdata()) == [4, 4, 7, 10]
+
+
+@pytest.mark.parametrize("param,sentinel,base,given", [("mu_soil_drop", -1, ("mu_soil", 0.7), 0.3),
+                                                        ("kn_drop", 0, ("kn", 1e7), 2e7)])
+def test_sentinel_is_tabulated_as_the_value_it_stands_for(tmp_path, param, sentinel, base, given):
+    # issue 28, case 2: a sweep of mu_soil_drop -1 (the bed's 0.7) and 0.3 is a
+    # fall in friction, headed 0.3 -> 0.7 and compared as such, not "-1 -> 0.3"
+    for seed in (1, 2):
+        for value in (sentinel, given):
+            p = dict(BASE, ks=BASE["kn"] / 2, **{base[0]: base[1], param: value})
+            x = base[1] if value == sentinel else value
+            T = 0.04 * (1 + 0.1 * (x - base[1]) / base[1]) * (1 + 0.005 * seed)
+            synthetic.make_run(tmp_path / f"{param}{value:g}_s{seed}", synthetic.Impact(T=T, rest=0.005, params=p),
+                               seed=seed, slab_frames=False, sensors=False)
+    records = sweep.collect(tmp_path)
+    assert sweep.varied_parameters(records) == [[param]]
+    rows = table2.build(records)
+    row = next(r for r in rows if r["response"] == "penetration_first_stop_m")
+    assert (row["x_min"], row["x_max"]) == tuple(sorted((base[1], given)))
+    md = table2.markdown(rows)
+    lo, hi = sorted((base[1], given))
+    assert f"({param} {lo:g} → {hi:g})" in md
+    assert f"{sentinel:g} →" not in md
+    cols, trows = sweep.table_rows(records)
+    assert sorted({r[f"param.{param}"] for r in trows}) == sorted((base[1], given))
+
+
+def test_sentinel_everywhere_is_not_a_parameter_of_its_own(tmp_path):
+    # mu_soil varies, mu_soil_drop is -1 (the bed's) in every case: one class
+    for mu in (0.3, 0.7):
+        p = dict(BASE, ks=BASE["kn"] / 2, mu_soil=mu, mu_soil_drop=-1)
+        synthetic.make_run(tmp_path / f"mu{mu}", synthetic.Impact(T=0.04 * (1 + mu), rest=0.005, params=p),
+                           seed=1, slab_frames=False, sensors=False)
+    assert sweep.varied_parameters(sweep.collect(tmp_path)) == [["mu_soil"]]
