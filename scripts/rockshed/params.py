@@ -100,8 +100,24 @@ def read_defaults(path=DEFAULTS):
 # LIGGGHTS reads its seeds as C ints and wants primes above 10000; the bed
 # also uses the next prime above the seed (seed_psd), which must fit too.
 INT_MAX = 2**31 - 1
-SEED_MIN = 10007                       # the first prime above 10000
 SEED_MAX = 2147483629                  # the prime before INT_MAX (a prime): its next prime is INT_MAX
+# LIGGGHTS refuses two fixes with one seed, and the size-class templates of
+# bed.lmp and calibration.lmp have fixed seeds (10007 ... 10061): the seed
+# and the next prime above it start above the highest (template_seeds).
+_TEMPLATE_SEED = re.compile(r"^\s*fix\s+\S+\s+\S+\s+particletemplate/\S+\s+(\d+)")
+
+
+def template_seeds(inputs=INPUTS):
+    """The fixed seeds of the particle templates of the decks that draw spheres."""
+    seeds = set()
+    for deck in ("bed.lmp", "calibration.lmp"):
+        path = Path(inputs) / deck
+        if path.is_file():
+            for line in path.read_text().splitlines():
+                m = _TEMPLATE_SEED.match(line.split("#", 1)[0])
+                if m:
+                    seeds.add(int(m.group(1)))
+    return seeds
 
 
 def is_prime(n):
@@ -127,6 +143,10 @@ def next_prime(n):
     while not is_prime(k):
         k += 1
     return k
+
+
+# the first prime above 10000 and above every template seed
+SEED_MIN = next_prime(max(template_seeds() | {10000}))
 
 
 _TERM = re.compile(r"^(>=|<=|>|<)?\s*([-+0-9.eE]+)$")
@@ -159,7 +179,8 @@ def range_text(spec):
     """What a range of defaults.lmp allows, in words."""
     if spec == "prime":
         return (f"a prime number from {SEED_MIN} to {SEED_MAX} (LIGGGHTS takes primes above 10000 "
-                f"that fit a C int, and the size classes use the next prime above it)")
+                f"that fit a C int, the size classes use the next prime above it, and the seeds "
+                f"{', '.join(str(x) for x in sorted(template_seeds()))} of the size-class templates are taken)")
     if spec == "0|1":
         return "0 (off) or 1 (on)"
     if choices(spec):
@@ -518,3 +539,33 @@ def effective_values(values, table=None):
         if isinstance(v, (int, float)) and not isinstance(v, bool) and v == off and other in values:
             out[name] = values[other]
     return out
+
+
+# ---------------------------------------------------------------- what a measurement needs
+# A value in range of defaults.lmp can still make a measurement meaningless
+# (issue 28): a rest speed of the order of the impact speed ends the drop at
+# the impact, a rest time of one check takes a bounce's turning point for
+# rest. These bounds follow from what the measurement needs, in one place;
+# each message names the parameter and the allowed range.
+REST_V_FRACTION = 0.05   # rest_v at most this fraction of the impact speed v0
+MIN_REST_CHECKS = 4      # rest_time at least this many checks (check_dt)
+
+
+def measurement_errors(values, command="drop"):
+    """What makes the rest measurement of a drop meaningless, in words
+    (empty if nothing): rest_v against the impact speed, rest_time against
+    the interval of the checks."""
+    if command != "drop":
+        return []
+    v, errors = values, []
+    v0 = math.sqrt(2.0 * v["g"] * v["h"])
+    if v0 > 0 and v["rest_v"] > REST_V_FRACTION * v0:
+        errors.append(f"rest_v ({v['rest_v']:g} m/s) must be in (0, {REST_V_FRACTION * v0:.3g}] m/s, at most "
+                      f"{REST_V_FRACTION:g} v0 (the impact speed v0 = sqrt(2 g h) = {v0:.3g} m/s): a block "
+                      "slower than rest_v is taken for at rest, so a larger rest_v ends the drop during the "
+                      "impact")
+    if v["rest_time"] < MIN_REST_CHECKS * v["check_dt"]:
+        errors.append(f"rest_time ({v['rest_time']:g} s) must be in [{MIN_REST_CHECKS * v['check_dt']:g}, 100] s, "
+                      f"at least {MIN_REST_CHECKS} x check_dt ({v['check_dt']:g} s): rest is checked every "
+                      f"check_dt, and fewer checks take the turning point of a bounce for rest")
+    return errors

@@ -10,6 +10,8 @@ physics. What it does is set by the environment:
                 mpirun's daemons may), writes both pids to FAKE_PIDS, sleeps
   FAKE_DELAY    seconds to sleep before a bed is written (ok mode)
   FAKE_STAGE    only this deck (bed or drop) follows FAKE_MODE; the other is ok
+  FAKE_SLAB     the slab load bed.lmp reports for the settled bed (default
+                54.88 N of a weight of 54.9 N; nan: an unsettled bed)
 """
 
 import os
@@ -46,8 +48,8 @@ def main(argv):
             "ITEM: TIMESTEP\n100\nITEM: NUMBER OF ATOMS\n4\nITEM: BOX BOUNDS ff ff ff\n"
             "-0.4 0.4\n-0.4 0.4\n0 1\nITEM: ATOMS id type x y z radius mass\n"
             + "".join(" ".join(str(v) for v in r) + "\n" for r in rows))
-        (out / "bed_summary.txt").write_text("ROCKSHED-BED: particles 4 mass 5.6 weight 54.9 slab 54.8 "
-                                             "step 100 dt 1e-05\n")
+        (out / "bed_summary.txt").write_text("ROCKSHED-BED: particles 4 mass 5.6 weight 54.9 slab "
+                                             f"{os.environ.get('FAKE_SLAB', '54.88')} step 100 dt 1e-05\n")
         (out / "bed.restart").write_bytes(os.urandom(4096))
     else:
         (out / "drop_summary.txt").write_text("dt_s 1e-05\nout_every_steps 10\nreason t_max\n"

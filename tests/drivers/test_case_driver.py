@@ -161,6 +161,33 @@ def test_a_failed_bed_build_is_set_aside_and_recorded(tmp_path):
     assert not (out / "DONE").exists()
 
 
+def test_an_unsettled_bed_is_never_cached(tmp_path):
+    # issue 28, case 21: a bed whose slab load over weight is NaN (an empty or
+    # unweighed soil) was cached as settled and offered for reuse
+    out = tmp_path / "case"
+    p = start(tmp_path, out, slab="nan")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1, err
+    failed = (out / "FAILED").read_text()
+    assert failed.startswith("bed build failed: the slab load over the soil's weight is nan"), failed
+    assert "did not settle" in failed and "not cached" in failed
+    beds = tmp_path / "beds"
+    assert [d.name for d in beds.iterdir() if d.is_dir()] == ["failed"]
+    assert not list(beds.glob(".build.*"))
+    # nor one off its weight by more than settle_f
+    out2 = tmp_path / "case2"
+    p = start(tmp_path, out2, slab="40")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1 and "off 1 by more than settle_f = 0.001" in (out2 / "FAILED").read_text(), err
+    # and a cached bed.json recording a NaN load is not reused
+    bed = tmp_path / "KEY"
+    bed.mkdir()
+    (bed / "bed.restart").write_bytes(b"x" * 10)
+    (bed / "bed.json").write_text(json.dumps({"key": "KEY", "stats": {"particles": 4, "slab_load_over_weight": float("nan")},
+                                              "restart": {"bytes": 10, "sha256": bedcache.file_sha256(bed / "bed.restart")}}))
+    assert "not a number" in bedcache.check_bed(bed, "KEY")
+
+
 def test_a_failed_drop_names_liggghts_words_and_no_done(tmp_path):
     out = tmp_path / "case"
     p = start(tmp_path, out, mode="fail", stage="drop")

@@ -130,7 +130,7 @@ def test_foreign_file_is_refused_and_kept(tmp_path, env):
 
 def test_done_with_the_stand_in(tmp_path, env):
     out = tmp_path / "cal"
-    p = run([ONE, out, "mu_roll=0.25", "seed=10007"], dict(env, CAL_FIT_STRAIN="1e-4"))
+    p = run([ONE, out, "mu_roll=0.25", "seed=10067"], dict(env, CAL_FIT_STRAIN="1e-4"))
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith("calibration: E = 5 MPa") and "20 rows over 0.0001 axial strain" in p.stdout
     assert (out / "DONE").is_file() and not (out / "FAILED").exists()
@@ -144,7 +144,7 @@ def test_done_with_the_stand_in(tmp_path, env):
     assert argv[argv.index("-log") + 1] == str(out / "raw" / "log.calibration.lammps")
     given = {argv[i + 1]: argv[i + 2] for i, a in enumerate(argv) if a == "-var"}
     # the size classes are drawn with the next prime above seed, as for the bed
-    assert given["mu_roll"] == "0.25" and given["seed"] == "10007" and given["seed_psd"] == "10009"
+    assert given["mu_roll"] == "0.25" and given["seed"] == "10067" and given["seed_psd"] == "10069"
     assert (out / "raw" / "screen.calibration.txt").read_text().startswith("LIGGGHTS (Version")
     assert not list((out / "raw").glob("restart_forced_*"))
     # a calibration folder is taken again: the former run is replaced

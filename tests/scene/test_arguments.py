@@ -24,9 +24,9 @@ from rockshed import params as P
     ("slab_dt=1e-6", ["'slab_dt=1e-6'", ">= 1e-4"]),
     ("dt=1e-300", ["'dt=1e-300'", "0 or a number in [1e-8, 1e-3]"]),
     ("block_mass=1e-300", ["block density", "kg/m^3"]),
-    ("seed=4294967311", ["'seed=4294967311'", "from 10007 to 2147483629"]),
+    ("seed=4294967311", ["'seed=4294967311'", "from 10067 to 2147483629"]),
     ("seed=2147483647", ["'seed=2147483647'", "next prime"]),
-    ("seed=18446744073709551629", ["from 10007 to 2147483629"]),
+    ("seed=18446744073709551629", ["from 10067 to 2147483629"]),
     ("np=100000", ["'np=100000'", "cores"]),
     ("block_radius=5", ["block_radius (5 m) must be at most L/4"]),
     ("sensor_x0=5", ["every sensor lies off the slab"]),
@@ -36,6 +36,15 @@ from rockshed import params as P
     ("h", ["'h' is not NAME=VALUE"]),
     ("vtk=2", ["'vtk=2'", "0 (off) or 1 (on)"]),
     ("preset=quick", ["'preset=quick'", "unknown preset 'quick'", "reference", "fast"]),
+    # issue 28: values that make a measurement meaningless are bounded by what
+    # it needs (cases 3, 4, 21) and the seeds clash with no fixed seed (22)
+    ("rest_v=1e300", ["'rest_v=1e300'", "rest_v must be a number > 0 and <= 0.05"]),
+    ("rest_time=1e-300", ["'rest_time=1e-300'", "rest_time must be a number >= 1e-4 and <= 100"]),
+    ("rest_time=1e-3", ["rest_time (0.001 s) must be in [0.002, 100] s", "check_dt"]),
+    ("settle_v=1e300", ["'settle_v=1e300'", "settle_v must be a number > 0 and <= 0.5"]),
+    ("settle_f=1e300", ["'settle_f=1e300'", "settle_f must be a number > 0 and <= 0.5"]),
+    ("seed=10007", ["'seed=10007'", "from 10067 to 2147483629", "size-class templates"]),
+    ("seed=10061", ["'seed=10061'", "from 10067"]),
 ])
 def test_refused_before_anything_runs(tmp_path, arg, words):
     out = tmp_path / "case"
@@ -212,3 +221,25 @@ def test_bad_preset_file_is_refused(tmp_path):
     f.write_text("fast L=-1\n")
     with pytest.raises(P.ParameterError, match="L must be a number >= 0.2"):
         P.parse_assignments(["preset=fast"], presets=P.read_presets(f))
+
+
+def test_rest_speed_is_small_against_the_impact_speed():
+    # issue 28, case 3: a rest speed of the order of v0 ends the drop at the impact
+    p = subprocess.run([str(RUN_CASE), "--check", "h=0.01", "rest_v=0.05"], capture_output=True, text=True)
+    assert p.returncode == 2, p.stdout
+    assert "rest_v (0.05 m/s) must be in (0, 0.0221] m/s" in p.stderr and "impact speed" in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr
+    ok = subprocess.run([str(RUN_CASE), "--check", "h=0.01", "rest_v=0.02"], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+
+
+def test_no_seed_clashes_with_a_fixed_seed_of_the_decks():
+    # issue 28, case 22: seed=10007 or 10061 (then the documented minimum)
+    # passed --check and the bed build failed on the templates' seeds
+    fixed = P.template_seeds()
+    assert {10007, 10009, 10037, 10039, 10061} <= fixed
+    assert P.SEED_MIN > max(fixed) and P.is_prime(P.SEED_MIN)
+    for seed in (P.SEED_MIN, P.next_prime(P.SEED_MIN)):
+        assert seed not in fixed and P.next_prime(seed) not in fixed
+    ok = subprocess.run([str(RUN_CASE), "--check", f"seed={P.SEED_MIN}"], capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr

@@ -33,6 +33,10 @@ def cache_folder():
     return Path(os.environ.get("ROCKSHED_BED_CACHE") or REPO_ROOT / "cache" / "beds")
 
 
+class BedNotSettled(ValueError):
+    """A bed whose statistics are not those of a settled bed (unsettled)."""
+
+
 class BedFailed(Exception):
     """The bed could not be built (the message says why; .log: its screen)."""
 
@@ -68,6 +72,9 @@ def check_bed(bed, key):
         return "bed.json has no bed statistics"
     if info.get("key") != key:
         return f"bed.json is for key {info.get('key')!r}, not {key}"
+    why = unsettled(info["stats"])
+    if why:
+        return why
     rec = info.get("restart")
     if not isinstance(rec, dict) or "sha256" not in rec or "bytes" not in rec:
         return "bed.json records no checksum of bed.restart (a bed cached by an older version)"
@@ -76,6 +83,25 @@ def check_bed(bed, key):
         return f"bed.restart has {size} bytes, bed.json recorded {rec['bytes']} (truncated?)"
     if file_sha256(restart) != rec["sha256"]:
         return "bed.restart does not match the checksum recorded in bed.json"
+    return None
+
+
+def unsettled(stats, values=None):
+    """Why the statistics STATS of a built bed are not those of a settled
+    bed (None if they are): no spheres, a slab load over weight that is not
+    a number (an empty or unweighed soil group), or, given the case's
+    VALUES, one outside settle_f. A bed that is not settled is never cached."""
+    n = stats.get("particles")
+    if not isinstance(n, int) or n < 1:
+        return f"the bed holds no spheres (particles {n!r}): it did not settle"
+    ratio = stats.get("slab_load_over_weight")
+    if "slab_load_over_weight" in stats or values is not None:
+        if not isinstance(ratio, (int, float)) or not np.isfinite(ratio):
+            return (f"the slab load over the soil's weight is {ratio!r}, not a number: the bed did not "
+                    "settle (settle_v / settle_f)")
+        if values is not None and abs(ratio - 1.0) > values["settle_f"] * (1 + 1e-6) + 1e-12:
+            return (f"the slab load over the soil's weight is {ratio:.6g}, off 1 by more than settle_f = "
+                    f"{values['settle_f']:g}: the bed did not settle")
     return None
 
 
@@ -109,6 +135,8 @@ def number(text):
         v = float(text)
     except (TypeError, ValueError):
         return text
+    if not np.isfinite(v):
+        return v
     return int(v) if v == int(v) and abs(v) < 2**53 and "." not in text and "e" not in text.lower() else v
 
 
@@ -181,8 +209,14 @@ def write_bed_json(folder, key, values, ranks, wall_time, lig_version):
           if tok[i] in ("particles", "mass", "weight", "slab", "step", "dt")}
     stats["weight_N"] = kv.get("weight")
     stats["slab_load_at_rest_N"] = kv.get("slab")
-    if isinstance(kv.get("weight"), float) and isinstance(kv.get("slab"), float):
-        stats["slab_load_over_weight"] = kv["slab"] / kv["weight"]
+    weight, slab = (kv.get(k) for k in ("weight", "slab"))
+    if all(isinstance(x, (int, float)) for x in (weight, slab)):
+        stats["slab_load_over_weight"] = slab / weight if weight else float("nan")
+    else:
+        stats["slab_load_over_weight"] = float("nan")
+    why = unsettled(stats, values)
+    if why:
+        raise BedNotSettled(why)
     stats["dt_s"] = kv.get("dt")
     bed = {
         "key": key,
@@ -281,6 +315,10 @@ class SettledBed:
         try:
             line = write_bed_json(tmp, self.key, self.values, self.ranks, round(self.wall_time, 3),
                                   self.lig_version)
+        except BedNotSettled as e:
+            aside = _set_aside(self.cache, self.key, tmp)
+            self.building = None
+            raise BedFailed(f"bed build failed: {e}; not cached (moved to {aside})", aside / "screen.bed.txt")
         except (OSError, ValueError, KeyError, IndexError, StopIteration) as e:
             raise BedFailed(f"bed statistics failed ({tmp}: {e})")
         self.say(line)

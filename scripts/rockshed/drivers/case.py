@@ -98,6 +98,7 @@ class Setup:
         self.assignments = P.parse_assignments(words)
         self.values = P.case_parameters(self.assignments)
         errors, self.warnings = P.check_together(self.values, self.assignments, command)
+        errors += P.measurement_errors(self.values, command)
         if errors:
             raise P.ParameterError("\n".join(errors))
         self.words = list(words)
