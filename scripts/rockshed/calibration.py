@@ -31,6 +31,7 @@ Writes RUNDIR/calibration.json and prints a one-line result.
 
 import argparse
 import json
+import re
 import sys
 from pathlib import Path
 
@@ -123,17 +124,53 @@ def friction_angles(t, ez):
     return out
 
 
+# A case names a folder and OUTDIR/<case>.log and .args beside it: a plain
+# name inside OUTDIR, never a path, nor a file of the table itself.
+CASE_NAME = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+=-]*$")
+CASE_NAME_MAX = 100
+TABLE_FILES = ("calibration_table.md", "calibration_table.csv", "provenance.json")
+CASE_SUFFIXES = (".log", ".args")
+
+
+def case_name_problem(name):
+    """Why NAME cannot be a case of a calibration table (None if it can)."""
+    if not CASE_NAME.match(name):
+        return (f"case name '{name[:60]}' may hold only letters, digits and _ . + = - and must start with a "
+                "letter, a digit or _ (it names a folder inside OUTDIR)")
+    if len(name) > CASE_NAME_MAX:
+        return f"case name '{name[:40]}...' has {len(name)} characters, at most {CASE_NAME_MAX}"
+    if name in TABLE_FILES:
+        return (f"case name '{name}' is a file of the table itself ({', '.join(TABLE_FILES)}); "
+                "choose another")
+    if name.endswith(CASE_SUFFIXES):
+        return (f"case name '{name}' ends like the log or the arguments of another case "
+                f"({', '.join(CASE_SUFFIXES)}); choose another")
+    return None
+
+
 def read_rows(table):
     """[(case, [NAME=VALUE, ...])] of a calibration table (format: the head
     of inputs/calibration/cushion.txt); the common line's assignments come
-    first, so that a row's own win."""
+    first, so that a row's own win. At most one common line, before the
+    header (it applies to every row); a case name is a plain folder name
+    (case_name_problem). ValueError names the line."""
     common, names, rows = [], None, []
+    common_line = None
     for lineno, raw in enumerate(Path(table).read_text().splitlines(), 1):
         f = raw.split("#", 1)[0].split()
         if not f:
             continue
         if f[0] == "common":
-            common = f[1:]
+            if common_line is not None:
+                raise ValueError(f"{table}:{lineno}: a second 'common' line (the first is line {common_line}); "
+                                 "give every common parameter on one line")
+            if names is not None:
+                raise ValueError(f"{table}:{lineno}: the 'common' line must come before the header 'case "
+                                 "NAME ...' (it applies to every row)")
+            common, common_line = f[1:], lineno
+            bad = [a for a in common if "=" not in a]
+            if bad:
+                raise ValueError(f"{table}:{lineno}: '{bad[0]}' on the 'common' line is not NAME=VALUE")
         elif names is None:
             if f[0] != "case":
                 raise ValueError(f"{table}:{lineno}: expected the header 'case NAME ...', got '{raw.strip()}'")
@@ -141,10 +178,26 @@ def read_rows(table):
         else:
             if len(f) != len(names) + 1:
                 raise ValueError(f"{table}:{lineno}: {len(f)} fields, the header has {len(names) + 1}")
+            why = case_name_problem(f[0])
+            if why:
+                raise ValueError(f"{table}:{lineno}: {why}")
             rows.append((f[0], common + [f"{n}={v}" for n, v in zip(names, f[1:])]))
-    if len({c for c, _ in rows}) != len(rows):
-        raise ValueError(f"{table}: a case name appears twice")
+    seen = {}
+    for c, _ in rows:
+        seen[c] = seen.get(c, 0) + 1
+    twice = [c for c, n in seen.items() if n > 1]
+    if twice:
+        raise ValueError(f"{table}: case name '{twice[0]}' appears twice")
     return rows
+
+
+def common_parameters(table):
+    """The assignments of the table's common line (read_rows' rule)."""
+    for raw in Path(table).read_text().splitlines():
+        f = raw.split("#", 1)[0].split()
+        if f and f[0] == "common":
+            return f[1:]
+    return []
 
 
 TABLE_COLUMNS = [  # (heading, key of calibration.json or of the row, format)
@@ -190,7 +243,7 @@ def table(table_path, outdir, prog="calibration.py"):
     lines = ["| " + " | ".join(h for h, _, _ in TABLE_COLUMNS) + " |",
              "|" + "---|" * len(TABLE_COLUMNS)]
     lines += ["| " + " | ".join(fmt(r, k, f) for _, k, f in TABLE_COLUMNS) + " |" for r in out]
-    common = next((l.split()[1:] for l in Path(table_path).read_text().splitlines() if l.startswith("common")), [])
+    common = common_parameters(table_path)
     lines += ["", f"Tests of `{Path(table_path).name}` (common parameters: {' '.join(common) or 'none'}), "
               f"{commit}, LIGGGHTS {version or 'version unknown'}."]
     if missing:

@@ -272,3 +272,34 @@ def test_table_signal_stops_every_test(tmp_path, env, sig, name, status):
         assert (out / case / "FAILED").read_text().startswith(f"interrupted ({name})")
     assert not [p for p in pids if alive(p)], "a process of a test was left running"
     assert not (out / "calibration_table.md").exists()
+
+
+@pytest.mark.parametrize("text, words", [
+    # issue 28, case 5: a second common line silently replaced the first
+    ("common cal_size=0.6\ncommon mu_roll=0.1\ncase mu_roll\na 0\n",
+     ["t.txt:2: a second 'common' line (the first is line 1)"]),
+    # case 6: a common line after a row did not apply to the rows above it
+    ("case mu_roll\na 0\ncommon cal_size=0.6\nb 0.1\n",
+     ["t.txt:3: the 'common' line must come before the header"]),
+    # case 7: a case name that is a path wrote outside OUTDIR
+    ("case mu_roll\n../victim 0\n", ["t.txt:2: case name '../victim' may hold only", "inside OUTDIR"]),
+    (".hidden_is_not_a_case_either", None),
+    # case 10: a case named as the table's own file
+    ("case mu_roll\ncalibration_table.md 0\n", ["t.txt:2: case name 'calibration_table.md' is a file of the table"]),
+    ("case mu_roll\na.log 0\n", ["case name 'a.log' ends like the log"]),
+])
+def test_table_layout_and_case_names_refused_before_anything_runs(tmp_path, env, text, words):
+    if words is None:
+        text, words = "case mu_roll\n.x 0\n", ["case name '.x' may hold only"]
+    t = tmp_path / "t.txt"
+    t.write_text(text)
+    victim = tmp_path / "victim.log"
+    victim.write_text("mine\n")
+    out = tmp_path / "out"
+    p = run([TABLE, t, out], env)
+    assert p.returncode == 2, p.stdout + p.stderr
+    for w in words:
+        assert w in p.stderr, p.stderr
+    assert "Traceback" not in p.stderr
+    assert not out.exists() and victim.read_text() == "mine\n"
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["liggghts-standin", "pids", "t.txt", "victim.log"]
