@@ -129,12 +129,21 @@ def cmd_check_experiments(args):
 
 def cmd_reference(args):
     """Store a run's summary as a regression reference with its provenance."""
+    from .readers import run_status
     rundir = Path(args.rundir)
+    if not rundir.is_dir():
+        raise InputFileError(rundir, "not a directory")
+    # a reference is a finished case: one that holds FAILED or no DONE would
+    # make every later comparison against numbers of a case cut short
+    status, reason = run_status(rundir)
+    if status != "done":
+        raise InputFileError(rundir, f"not a finished case ({status}: {reason}); a reference must hold DONE "
+                             "and no FAILED: run the case to its end first")
     src = rundir / "summary.json"
     if not src.is_file():
         summarize(rundir, args.energy_tol)
     dest = Path(args.dest) if args.dest else paths.RESULTS_REF_DIR / args.name
-    dest.mkdir(parents=True, exist_ok=True)
+    _destination_folder(dest)
     (dest / "summary.json").write_text(_portable(src.read_text(), rundir, "RUNDIR"))
     summary = json.loads(src.read_text())
     meta = json.loads((rundir / "metadata.json").read_text())
@@ -224,6 +233,17 @@ def cmd_sweep_cases(args):
     return 0
 
 
+def _destination_folder(dest):
+    """DEST made a folder (with its parents), or InputFileError naming it."""
+    if dest.exists() and not dest.is_dir():
+        raise InputFileError(dest, "exists and is not a folder (--dest must name a folder, new or one to "
+                             "update); nothing was written")
+    try:
+        dest.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputFileError(dest, f"cannot create the folder ({e.strerror})") from None
+
+
 def _portable(text, folder, name):
     """Text of a stored result without the paths of the machine it ran on:
     the repository's own paths relative to its root, the run or sweep folder
@@ -244,7 +264,7 @@ def cmd_reference_sweep(args):
         if not (outdir / name).is_file():
             raise InputFileError(outdir / name, "missing: is this a folder written by scripts/sweep.sh?")
     dest = Path(args.dest) if args.dest else paths.RESULTS_REF_DIR / "sweeps" / args.name
-    dest.mkdir(parents=True, exist_ok=True)
+    _destination_folder(dest)
     for name in ("summary.csv", "table.txt", "table2.md", "table2.csv", "sweep.log"):
         if (outdir / name).is_file():
             (dest / name).write_text(_portable((outdir / name).read_text(), outdir, "OUTDIR"))
@@ -425,6 +445,11 @@ def main(argv=None):
         return args.func(args)
     except InputFileError as e:
         print(f"rockshed-post: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        # a full disk, a read-only or vanished folder: said as such, in one line
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"rockshed-post: error: {where}{e.strerror or e}", file=sys.stderr)
         return 2
     except UnicodeDecodeError as e:
         print(f"rockshed-post: error: a file is not UTF-8 text (byte 0x{e.object[e.start]:02x} at "

@@ -61,12 +61,30 @@ def _mm(v):
     return "-" if v is None else f"{v * 1e3:.0f} mm"
 
 
+# The numbers of a stored summary that the reference block computes with.
+REFERENCE_NUMBERS = ("dt_s", "static_slab_force_N", "soil_weight_N", "peak_block_acceleration_m_s2",
+                     "gravity_m_s2", "energy_input_J", "energy_dissipated_damping_J",
+                     "energy_dissipated_friction_J", "wall_time_s")
+
+
 def _reference(src):
     sj, pj = src / "summary.json", src / "provenance.json"
     for p in (sj, pj):
         if not p.is_file():
             raise InputFileError(p, "file not found")
     s, prov = json.loads(sj.read_text()), json.loads(pj.read_text())
+    for p, d in ((sj, s), (pj, prov)):
+        if not isinstance(d, dict):
+            raise InputFileError(p, "not a JSON object")
+    number = lambda k: isinstance(s.get(k), (int, float)) and not isinstance(s.get(k), bool)  # noqa: E731
+    needed = [k for k in REFERENCE_NUMBERS if not number(k)]
+    needed += [] if number("rest_time_s" if s.get("came_to_rest") else "end_time_s") else \
+        ["rest_time_s" if s.get("came_to_rest") else "end_time_s"]
+    if needed:
+        raise InputFileError(sj, "not the summary of a finished case: no number for " + ", ".join(needed)
+                             + " (store it again with scripts/rockshed-post reference)")
+    if s["soil_weight_N"] == 0 or s["gravity_m_s2"] == 0:
+        raise InputFileError(sj, "soil_weight_N and gravity_m_s2 must not be 0")
     g = s.get
     rest = (f"at rest at {g('rest_time_s'):.2f} s" if g("came_to_rest") else
             f"not at rest at t_max (ended at {g('end_time_s'):.2f} s)")

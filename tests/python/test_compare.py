@@ -124,3 +124,29 @@ def test_reference_command_writes_provenance(pair, tmp_path):
     assert prov["run_command"].startswith("synthetic make_run")
     assert prov["postprocessing_versions"]["numpy"]
     assert json.loads((dest / "summary.json").read_text()) == json.loads((d / "summary.json").read_text())
+
+
+@pytest.mark.parametrize("marker", ["FAILED", "no DONE"])
+def test_reference_of_an_unfinished_case_is_refused(pair, tmp_path, capsys, marker):
+    # issue 28, case 13: a case that holds FAILED was stored with exit 0
+    d, _, _ = pair
+    if marker == "FAILED":
+        (d / "FAILED").write_text("interrupted (SIGTERM) while running the drop\n")
+    else:
+        (d / "DONE").unlink()
+    dest = tmp_path / "newref"
+    assert main(["reference", str(d), "x", "--dest", str(dest)]) == 2
+    err = capsys.readouterr().err
+    assert f"rockshed-post: error: {d}: not a finished case" in err, err
+    assert not dest.exists()
+
+
+def test_reference_to_an_existing_file_is_refused_in_one_line(pair, tmp_path, capsys):
+    # issue 28, case 14: --dest EXISTING_FILE gave a FileExistsError traceback
+    d, _, _ = pair
+    dest = tmp_path / "afile"
+    dest.write_text("mine\n")
+    assert main(["reference", str(d), "x", "--dest", str(dest)]) == 2
+    err = capsys.readouterr().err
+    assert f"rockshed-post: error: {dest}: exists and is not a folder" in err and "Traceback" not in err, err
+    assert dest.read_text() == "mine\n"

@@ -86,3 +86,24 @@ def test_stored_results_carry_no_path_of_the_machine():
     out = _portable(text, "/scratch/u/study/d", "OUTDIR")
     assert out == ("# command: scripts/sweep.sh inputs/sweeps/d.txt OUTDIR -j 2\n"
                    "scripts/run_case.sh OUTDIR/a_s1 h=1\n")
+
+
+def test_docs_check_on_a_summary_missing_its_keys_names_them(tmp_path, monkeypatch, capsys):
+    # issue 28, case 16: docs --check with a stored summary missing its keys
+    # gave a TypeError traceback
+    from rockshed import paths
+    from rockshed.cli import main
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "README.md").write_text("readme\n")
+    (tmp_path / "docs" / "page.md").write_text(
+        "<!-- generated from results-ref/ref (reference): scripts/rockshed-post docs -->\n"
+        "old\n<!-- end generated -->\n")
+    src = tmp_path / "results-ref" / "ref"
+    src.mkdir(parents=True)
+    (src / "summary.json").write_text(json.dumps({"seed": 1, "came_to_rest": False}))
+    (src / "provenance.json").write_text(json.dumps({"run_command": "x"}))
+    monkeypatch.setattr(paths, "REPO_ROOT", tmp_path)
+    assert main(["docs", "--check"]) == 2
+    err = capsys.readouterr().err
+    assert f"rockshed-post: error: {src / 'summary.json'}: not the summary of a finished case" in err, err
+    assert "dt_s" in err and "end_time_s" in err and "Traceback" not in err
