@@ -313,3 +313,49 @@ def test_rockshed_run_lists_its_commands_and_refuses_others():
     assert all(f"  {c} " in p.stdout for c in COMMANDS), p.stdout
     p = subprocess.run([str(run), "bogus"], capture_output=True, text=True)
     assert p.returncode == 2 and "unknown command 'bogus'" in p.stderr
+
+
+def test_a_users_raw_figures_and_summary_are_not_emptied(tmp_path):
+    # issue 28, case 23: an OUTDIR holding only a user's raw/, figures/ and
+    # summary.json was emptied without a word, and the case ran
+    out = tmp_path / "case"
+    for d in ("raw", "figures"):
+        (out / d).mkdir(parents=True)
+        (out / d / "mine.txt").write_text("mine\n")
+    (out / "summary.json").write_text("{\"mine\": 1}\n")
+    p = start(tmp_path, out)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 2, err
+    assert "holds raw summary.json figures but no trace of a case of run_case.sh" in err, err
+    assert "nothing was deleted" in err and "Traceback" not in err
+    assert sorted(str(x.relative_to(out)) for x in out.rglob("*")) == [
+        "figures", "figures/mine.txt", "raw", "raw/mine.txt", "summary.json"]
+    assert not (tmp_path / "beds").exists()
+
+
+def test_an_interrupted_cases_own_files_are_taken_again(tmp_path):
+    # issue 28, case 20: after an interrupt in the post-processing or the
+    # render, the same command runs the case again (processed/ is its own)
+    out = tmp_path / "case"
+    p = start(tmp_path, out, mode="fail", stage="drop")
+    p.communicate(timeout=60)
+    assert (out / "FAILED").is_file() and (out / "raw" / ".run_case").is_file()
+    for d in ("processed", "figures"):
+        (out / d).mkdir(exist_ok=True)
+        (out / d / "x.txt").write_text("written by the case\n")
+    (out / "post.log").write_text("")
+    (out / "summary.json").write_text("{}")
+    # (the stand-in writes no time series: the case runs up to its post-processing)
+    ran = "post-processing failed"
+    p = start(tmp_path, out)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1 and ran in (out / "FAILED").read_text(), err
+    assert not (out / "processed" / "x.txt").exists() and not (out / "figures" / "x.txt").exists()
+    # and the folder of a case of an older version (no marker, its drop's screen)
+    old = tmp_path / "old"
+    (old / "raw").mkdir(parents=True)
+    (old / "raw" / "screen.drop.txt").write_text("LIGGGHTS\n")
+    (old / "figures").mkdir()
+    p = start(tmp_path, old)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1 and ran in (old / "FAILED").read_text(), err

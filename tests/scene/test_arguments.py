@@ -125,7 +125,7 @@ def test_a_folder_that_is_not_a_case_is_kept(tmp_path):
     (d / "figures").mkdir(parents=True)
     (d / "figures" / "a.png").write_text("x")
     p = run_case(d, ["h=4", "t_max=0.02"], tmp_path / "beds", check=False)
-    assert p.returncode == 2 and "did not write (figures)" in p.stderr, p.stderr
+    assert p.returncode == 2 and "holds figures but no trace of a case" in p.stderr, p.stderr
     assert (d / "figures" / "a.png").read_text() == "x"
     (d / "summary.json").write_text("{}")
     (d / "notes.txt").write_text("mine")

@@ -76,6 +76,19 @@ OURS = {"raw", "FAILED", "metadata.json", "summary.json", "processed", "figures"
         "render.err", "sweep_row.txt", "report.md", "report.html"}
 # What a new run of the case replaces.
 REPLACED = ("raw", "FAILED", "metadata.json", "summary.json", "processed", "figures", "post.log")
+# The first file a case writes (raw/ is made and this put in it before
+# anything else), so that a folder is known for a case's own: REPLACED is
+# deleted only beside FAILED, metadata.json or a raw/ holding one of TRACES
+# (the marker, or the drop's screen and log of a case of an older version).
+MARKER = ".run_case"
+TRACES = (MARKER, "screen.drop.txt", "log.drop.lammps")
+
+
+def case_trace(out):
+    """Whether OUT holds a trace that only run_case.sh writes."""
+    out = Path(out)
+    return ((out / "FAILED").is_file() or (out / "metadata.json").is_file()
+            or any((out / "raw" / n).exists() for n in TRACES))
 
 
 def say(text):
@@ -164,12 +177,16 @@ def take_folder(outdir):
         raise Refused(f"{outdir} already holds a finished case (DONE); remove the folder to run it again")
     if out.is_dir():
         foreign = foreign_entries(out, OURS)
-        # figures/ alone is not a trace of a case: a case writes raw/ first
-        if (out / "figures").exists() and not any((out / n).exists() for n in ("raw", "FAILED", "metadata.json")):
-            foreign.append("figures")
         if foreign:
             raise Refused(f"the output folder {outdir} holds files that run_case.sh did not write "
                           f"({' '.join(foreign[:5])}); give a new or empty folder (nothing was deleted)")
+        # names of ours without a trace of a case (a user's raw/, figures/,
+        # summary.json): not ours to delete
+        present = [n for n in REPLACED if (out / n).exists() or (out / n).is_symlink()]
+        if present and not case_trace(out):
+            raise Refused(f"the output folder {outdir} holds {' '.join(present[:5])} but no trace of a case of "
+                          f"run_case.sh (FAILED, metadata.json or raw/{MARKER}), so they are not its to replace; "
+                          "give a new or empty folder (nothing was deleted)")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
@@ -181,7 +198,13 @@ def take_folder(outdir):
         probe.unlink()
     except OSError:
         raise Refused(f"the output folder {out} is not writable") from None
-    return out, claim(out, REPLACED, "run_case.sh")
+    lock = claim(out, REPLACED, "run_case.sh")
+    try:
+        (out / "raw" / MARKER).write_text("raw/ and its folder are those of a case of scripts/run_case.sh\n")
+    except OSError as e:
+        lock.release()
+        raise Refused(f"cannot write into the output folder {out} ({e.strerror})") from None
+    return out, lock
 
 
 # ---------------------------------------------------------------- 4. the drop
