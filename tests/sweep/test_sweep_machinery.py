@@ -209,3 +209,16 @@ def test_help_has_no_side_effects(tmp_path):
                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, universal_newlines=True)
             assert r.returncode == 0 and r.stdout.startswith("usage:") and "Example" in r.stdout, (script, word)
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_case_cut_short_after_its_row_file_is_resumed(tmp_path):
+    # issue 28, case 19: a sweep on a full disk left a case folder holding only
+    # an empty sweep_row.txt; once space was freed the resume refused it
+    table = write(tmp_path / "table.txt", "case h\nfirst 1\n")
+    out = tmp_path / "out"
+    (out / "first").mkdir(parents=True)
+    write(out / "table.txt", "case h\nfirst 1\n")
+    write(out / "first" / "sweep_row.txt", "")
+    r = sweep(table, out)
+    assert r.returncode == 0, r.stdout
+    assert (out / "first" / "DONE").exists()

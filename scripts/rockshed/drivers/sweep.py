@@ -99,7 +99,7 @@ per task (scripts/cluster/sweep_array.sbatch).
   skipped. One that ran with other parameters (the row was edited) is said
   and run again. Any other folder of the case (an interrupted or failed run)
   is removed and the case run again.
-- A folder that does not look like a case folder (no run_case.log, raw/,
+- A folder that does not look like a case folder (no sweep_row.txt, run_case.log, raw/,
   FAILED or metadata.json) is never removed: the case is refused.
 - Two calls on the same case at once: the second is refused.
 - On failure the folder holds FAILED, whose first line is the reason.
@@ -111,7 +111,7 @@ Time: one case (README.md: about half a minute per reference drop, plus about
 2 minutes when its soil's bed is built first).
 Exit status: 0 done or skipped, 1 the case failed, 2 refused.
 """
-CASE_MARKS = ("run_case.log", "raw", "FAILED", "metadata.json")   # what makes a folder a case's
+CASE_MARKS = ("run_case.log", "raw", "FAILED", "metadata.json", "sweep_row.txt")   # what makes a folder a case's (sweep_row.txt: written first)
 EXIT_CASE_INTERRUPTED = 143     # sweep_case.sh's trap said 143 for INT, TERM and HUP alike
 
 
