@@ -359,3 +359,16 @@ def test_an_interrupted_cases_own_files_are_taken_again(tmp_path):
     p = start(tmp_path, old)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 1 and ran in (old / "FAILED").read_text(), err
+
+
+def test_a_launcher_of_ones_own_is_never_oversubscribed(monkeypatch):
+    # issue 28, case 1: with ROCKSHED_MPIRUN="mpirun --hostfile h" (one slot)
+    # np=3 ran on 3 ranks: --oversubscribe was added beyond the local cores
+    many = (os.cpu_count() or 1) + 1
+    monkeypatch.setenv("ROCKSHED_MPIRUN", "mpirun --hostfile h")
+    cmd = process.liggghts_command(many)
+    assert cmd[:3] == ["mpirun", "--hostfile", "h"] and "--oversubscribe" not in cmd
+    assert cmd[-3:-1] == ["-np", str(many)]
+    monkeypatch.delenv("ROCKSHED_MPIRUN")
+    assert "--oversubscribe" in process.liggghts_command(many)
+    assert "--oversubscribe" not in process.liggghts_command(1) and process.liggghts_command(1)[0] != "mpirun"

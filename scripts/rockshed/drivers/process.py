@@ -93,9 +93,13 @@ def liggghts_command(ranks):
     exe = liggghts_executable()
     if ranks <= 1:
         return [exe]
-    launcher = os.environ.get("ROCKSHED_MPIRUN", "mpirun").split()
+    own = os.environ.get("ROCKSHED_MPIRUN", "").split()
+    launcher = own or ["mpirun"]
     extra = ["--allow-run-as-root"] if os.geteuid() == 0 else []
-    if ranks > (os.cpu_count() or 1):
+    # beyond this machine's cores on the default launcher only: a launcher of
+    # one's own (a hostfile) says itself where the ranks go, and its slots
+    # must bound them (np=3 on a hostfile of one slot is refused by mpirun)
+    if not own and ranks > (os.cpu_count() or 1):
         extra.append("--oversubscribe")
     return launcher + extra + ["-np", str(ranks), exe]
 
