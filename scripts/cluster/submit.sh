@@ -75,7 +75,12 @@ tag="rockshed-sweep:$outdir"
 
 # 2. Not twice at once: two tasks of one case would remove each other's folder.
 if command -v "$squeue_cmd" > /dev/null; then
-  busy=$("$squeue_cmd" -h -u "$(id -un)" -o '%i %k' 2>/dev/null | awk -v t="$tag" '
+  # squeue fails when no Slurm controller answers: said, not a silent exit 1
+  if ! queue=$("$squeue_cmd" -h -u "$(id -un)" -o '%i %k' 2>&1); then
+    echo "submit.sh: '$squeue_cmd' cannot list the queue: ${queue:-no message}" >&2
+    die "no Slurm controller answers (is slurmctld running and this a Slurm login node?); nothing was submitted"
+  fi
+  busy=$(printf '%s\n' "$queue" | awk -v t="$tag" '
     { id = $1; $1 = ""; sub(/^ /, ""); if ($0 == t) printf "%s%s", (n++ ? " " : ""), id }')
   if [ -n "$busy" ]; then
     die "a sweep into $outdir is still queued or running (jobs $busy): wait for it, or scancel it, then submit again"

@@ -53,3 +53,21 @@ def test_help_exits_0_and_submits_nothing(tmp_path):
         r = subprocess.run([str(SUBMIT), word], env=env, capture_output=True, text=True, timeout=60)
         assert r.returncode == 0 and "submit.sh" in r.stdout and not r.stderr, (word, r.stdout, r.stderr)
     assert not log.exists()
+
+
+def test_no_slurm_controller_is_said(tmp_path):
+    # issue 28, case 12: with no Slurm controller, squeue failed under set -e
+    # and pipefail: exit 1 and no message
+    table = tmp_path / "t.txt"
+    table.write_text("case h\na 1\n")
+    fake, log = _fake_sbatch(tmp_path)
+    squeue = tmp_path / "squeue"
+    squeue.write_text("#!/bin/sh\necho 'slurm_load_jobs error: Unable to contact slurm controller "
+                      "(connect failure)' >&2\nexit 1\n")
+    squeue.chmod(0o755)
+    env = dict(os.environ, SBATCH=str(fake), SQUEUE=str(squeue))
+    r = subprocess.run([str(SUBMIT), str(table), str(tmp_path / "out")], env=env, capture_output=True,
+                       text=True, timeout=120)
+    assert r.returncode == 2, r.stdout + r.stderr
+    assert "Unable to contact slurm controller" in r.stderr and "no Slurm controller answers" in r.stderr, r.stderr
+    assert "nothing was submitted" in r.stderr and not log.exists()
