@@ -275,8 +275,16 @@ def cmd_reference_sweep(args):
             "command": meta.get("command"), "git_commit": meta.get("git_commit"),
             "liggghts_version": meta.get("liggghts_version"), "np": meta.get("np"),
             "wall_time_s": meta.get("wall_time_s"), "done": (meta_path.parent / "DONE").exists()}
+    from .sweeptable import read_table
+    # a case of the table that is not done (never started, failed, cut short)
+    # is said and recorded, not left out without a word
+    not_done = [c.name for c in read_table(outdir / "table.txt") if not (outdir / c.name / "DONE").is_file()]
+    if not_done:
+        print(f"rockshed-post: warning: {len(not_done)} case(s) of {outdir / 'table.txt'} not done (recorded in "
+              f"provenance.json, cases_not_done): {' '.join(not_done)}", file=sys.stderr)
     log = (outdir / "sweep.log").read_text().splitlines()
     prov = {
+        "cases_not_done": not_done,
         "sweep_command": next((l[len("# command: "):] for l in log if l.startswith("# command: ")), None),
         "sweep_git_commit": next((l[len("# commit: "):] for l in log if l.startswith("# commit: ")), None),
         "postprocessing_git_commit": paths.git_commit(),

@@ -90,7 +90,26 @@ def collect(outdir, recompute=False, energy_tolerance=None):
         except Exception as e:  # noqa: BLE001 - one bad case must not block the others' tables
             status, reason = "error", f"{p}: post-processing failed ({type(e).__name__}: {e})"
         records.append(CaseRecord(p.name, p, status, reason, meta, summ))
-    return records
+    return records + not_started(outdir, {r.name for r in records})
+
+
+NOT_STARTED = "not started"
+
+
+def not_started(outdir, present):
+    """A record per case of OUTDIR/table.txt (the sweep's copy of its table)
+    that has no folder: a half-finished sweep's tables and reports list it,
+    instead of leaving it out without a word."""
+    from .sweeptable import read_table
+    table = Path(outdir) / "table.txt"
+    if not table.is_file():
+        return []
+    try:
+        cases = read_table(table)
+    except InputFileError:
+        return []
+    return [CaseRecord(c.name, Path(outdir) / c.name, NOT_STARTED, "no folder: the case of table.txt never started",
+                       None, None) for c in cases if c.name not in present]
 
 
 def _is_number(v):

@@ -289,3 +289,27 @@ def test_sentinel_everywhere_is_not_a_parameter_of_its_own(tmp_path):
         synthetic.make_run(tmp_path / f"mu{mu}", synthetic.Impact(T=0.04 * (1 + mu), rest=0.005, params=p),
                            seed=1, slab_frames=False, sensors=False)
     assert sweep.varied_parameters(sweep.collect(tmp_path)) == [["mu_soil"]]
+
+
+def test_a_case_of_the_table_that_never_started_is_listed(tmp_path, capsys):
+    # issue 28, case 15: reference-sweep and report of a half-finished sweep
+    # left out, without a word, a case of the table that never started
+    from rockshed.cli import main
+    out = tmp_path / "sweep"
+    out.mkdir()
+    (out / "table.txt").write_text("case kn\nlow 5e6\nhigh 2e7\nnever 4e7\n")
+    case(out, "low", 1, kn=5e6)
+    case(out, "high", 1, kn=2e7)
+    (out / "sweep.log").write_text("# command: sweep.sh t OUTDIR\n")
+    records = sweep.collect(out)
+    assert [(r.name, r.status) for r in records][-1] == ("never", "not started")
+    assert main(["sweep", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert "rockshed-post: never: not started: no folder: the case of table.txt never started" in err, err
+    assert "never,not started," in (out / "summary.csv").read_text()
+    dest = tmp_path / "ref"
+    assert main(["reference-sweep", str(out), "x", "--dest", str(dest)]) == 0
+    err = capsys.readouterr().err
+    assert "1 case(s) of" in err and "not done" in err and "never" in err, err
+    import json
+    assert json.loads((dest / "provenance.json").read_text())["cases_not_done"] == ["never"]
