@@ -103,4 +103,6 @@ def test_a_finished_case_holds_only_what_run_case_calls_its_own(tiny, tmp_path):
     assert unknown == [], unknown
     out, lock = C.take_folder(again)
     lock.release()
-    assert sorted(p.name for p in out.iterdir()) == ["raw"] and not any((out / "raw").iterdir())
+    # a fresh raw/ with only the marker a case writes first (its folder is then known for a case's)
+    assert sorted(p.name for p in out.iterdir()) == ["raw"]
+    assert [p.name for p in (out / "raw").iterdir()] == [C.MARKER]
