@@ -129,12 +129,21 @@ def cmd_check_experiments(args):
 
 def cmd_reference(args):
     """Store a run's summary as a regression reference with its provenance."""
+    from .readers import run_status
     rundir = Path(args.rundir)
+    if not rundir.is_dir():
+        raise InputFileError(rundir, "not a directory")
+    # a reference is a finished case: one that holds FAILED or no DONE would
+    # make every later comparison against numbers of a case cut short
+    status, reason = run_status(rundir)
+    if status != "done":
+        raise InputFileError(rundir, f"not a finished case ({status}: {reason}); a reference must hold DONE "
+                             "and no FAILED: run the case to its end first")
     src = rundir / "summary.json"
     if not src.is_file():
         summarize(rundir, args.energy_tol)
     dest = Path(args.dest) if args.dest else paths.RESULTS_REF_DIR / args.name
-    dest.mkdir(parents=True, exist_ok=True)
+    _destination_folder(dest)
     (dest / "summary.json").write_text(_portable(src.read_text(), rundir, "RUNDIR"))
     summary = json.loads(src.read_text())
     meta = json.loads((rundir / "metadata.json").read_text())
@@ -224,6 +233,17 @@ def cmd_sweep_cases(args):
     return 0
 
 
+def _destination_folder(dest):
+    """DEST made a folder (with its parents), or InputFileError naming it."""
+    if dest.exists() and not dest.is_dir():
+        raise InputFileError(dest, "exists and is not a folder (--dest must name a folder, new or one to "
+                             "update); nothing was written")
+    try:
+        dest.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise InputFileError(dest, f"cannot create the folder ({e.strerror})") from None
+
+
 def _portable(text, folder, name):
     """Text of a stored result without the paths of the machine it ran on:
     the repository's own paths relative to its root, the run or sweep folder
@@ -244,7 +264,7 @@ def cmd_reference_sweep(args):
         if not (outdir / name).is_file():
             raise InputFileError(outdir / name, "missing: is this a folder written by scripts/sweep.sh?")
     dest = Path(args.dest) if args.dest else paths.RESULTS_REF_DIR / "sweeps" / args.name
-    dest.mkdir(parents=True, exist_ok=True)
+    _destination_folder(dest)
     for name in ("summary.csv", "table.txt", "table2.md", "table2.csv", "sweep.log"):
         if (outdir / name).is_file():
             (dest / name).write_text(_portable((outdir / name).read_text(), outdir, "OUTDIR"))
@@ -255,8 +275,16 @@ def cmd_reference_sweep(args):
             "command": meta.get("command"), "git_commit": meta.get("git_commit"),
             "liggghts_version": meta.get("liggghts_version"), "np": meta.get("np"),
             "wall_time_s": meta.get("wall_time_s"), "done": (meta_path.parent / "DONE").exists()}
+    from .sweeptable import read_table
+    # a case of the table that is not done (never started, failed, cut short)
+    # is said and recorded, not left out without a word
+    not_done = [c.name for c in read_table(outdir / "table.txt") if not (outdir / c.name / "DONE").is_file()]
+    if not_done:
+        print(f"rockshed-post: warning: {len(not_done)} case(s) of {outdir / 'table.txt'} not done (recorded in "
+              f"provenance.json, cases_not_done): {' '.join(not_done)}", file=sys.stderr)
     log = (outdir / "sweep.log").read_text().splitlines()
     prov = {
+        "cases_not_done": not_done,
         "sweep_command": next((l[len("# command: "):] for l in log if l.startswith("# command: ")), None),
         "sweep_git_commit": next((l[len("# commit: "):] for l in log if l.startswith("# commit: ")), None),
         "postprocessing_git_commit": paths.git_commit(),
@@ -425,6 +453,11 @@ def main(argv=None):
         return args.func(args)
     except InputFileError as e:
         print(f"rockshed-post: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        # a full disk, a read-only or vanished folder: said as such, in one line
+        where = f"{e.filename}: " if e.filename else ""
+        print(f"rockshed-post: error: {where}{e.strerror or e}", file=sys.stderr)
         return 2
     except UnicodeDecodeError as e:
         print(f"rockshed-post: error: a file is not UTF-8 text (byte 0x{e.object[e.start]:02x} at "

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputFileError
+from .params import effective_values, sentinels
 from .readers import read_metadata, run_status
 from .summary import flatten, summarize
 
@@ -33,8 +34,16 @@ class CaseRecord:
     summary: object      # dict or None
 
     @property
-    def parameters(self):
+    def raw_parameters(self):
+        """The parameters as metadata.json records them (a sentinel as given)."""
         return (self.metadata or {}).get("parameters", {})
+
+    @property
+    def parameters(self):
+        """The parameters with each sentinel (kn_drop = 0, mu_soil_drop = -1,
+        ...) as the value it stands for (params.effective_values): what is
+        shown, compared and tabulated."""
+        return effective_values(self.raw_parameters)
 
     @property
     def seed(self):
@@ -81,7 +90,26 @@ def collect(outdir, recompute=False, energy_tolerance=None):
         except Exception as e:  # noqa: BLE001 - one bad case must not block the others' tables
             status, reason = "error", f"{p}: post-processing failed ({type(e).__name__}: {e})"
         records.append(CaseRecord(p.name, p, status, reason, meta, summ))
-    return records
+    return records + not_started(outdir, {r.name for r in records})
+
+
+NOT_STARTED = "not started"
+
+
+def not_started(outdir, present):
+    """A record per case of OUTDIR/table.txt (the sweep's copy of its table)
+    that has no folder: a half-finished sweep's tables and reports list it,
+    instead of leaving it out without a word."""
+    from .sweeptable import read_table
+    table = Path(outdir) / "table.txt"
+    if not table.is_file():
+        return []
+    try:
+        cases = read_table(table)
+    except InputFileError:
+        return []
+    return [CaseRecord(c.name, Path(outdir) / c.name, NOT_STARTED, "no folder: the case of table.txt never started",
+                       None, None) for c in cases if c.name not in present]
 
 
 def _is_number(v):
@@ -194,10 +222,15 @@ def varied_parameters(records):
     say) cannot be told apart by the data, so they form one class, named by
     its first member in ORDER."""
     recs = done(records)
+    stands_for = sentinels()
     names = []
     for r in recs:
         for k, v in r.parameters.items():
             if k in SEED_KEYS or k in names or not _is_number(v):
+                continue
+            # a sentinel in every case is not a parameter of its own: it
+            # follows the one it stands for
+            if k in stands_for and all(x.raw_parameters.get(k) == stands_for[k][0] for x in recs):
                 continue
             names.append(k)
     varied = [k for k in names if len({r.parameters.get(k) for r in recs}) > 1

@@ -161,6 +161,33 @@ def test_a_failed_bed_build_is_set_aside_and_recorded(tmp_path):
     assert not (out / "DONE").exists()
 
 
+def test_an_unsettled_bed_is_never_cached(tmp_path):
+    # issue 28, case 21: a bed whose slab load over weight is NaN (an empty or
+    # unweighed soil) was cached as settled and offered for reuse
+    out = tmp_path / "case"
+    p = start(tmp_path, out, slab="nan")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1, err
+    failed = (out / "FAILED").read_text()
+    assert failed.startswith("bed build failed: the slab load over the soil's weight is nan"), failed
+    assert "did not settle" in failed and "not cached" in failed
+    beds = tmp_path / "beds"
+    assert [d.name for d in beds.iterdir() if d.is_dir()] == ["failed"]
+    assert not list(beds.glob(".build.*"))
+    # nor one off its weight by more than settle_f
+    out2 = tmp_path / "case2"
+    p = start(tmp_path, out2, slab="40")
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1 and "off 1 by more than settle_f = 0.001" in (out2 / "FAILED").read_text(), err
+    # and a cached bed.json recording a NaN load is not reused
+    bed = tmp_path / "KEY"
+    bed.mkdir()
+    (bed / "bed.restart").write_bytes(b"x" * 10)
+    (bed / "bed.json").write_text(json.dumps({"key": "KEY", "stats": {"particles": 4, "slab_load_over_weight": float("nan")},
+                                              "restart": {"bytes": 10, "sha256": bedcache.file_sha256(bed / "bed.restart")}}))
+    assert "not a number" in bedcache.check_bed(bed, "KEY")
+
+
 def test_a_failed_drop_names_liggghts_words_and_no_done(tmp_path):
     out = tmp_path / "case"
     p = start(tmp_path, out, mode="fail", stage="drop")
@@ -286,3 +313,62 @@ def test_rockshed_run_lists_its_commands_and_refuses_others():
     assert all(f"  {c} " in p.stdout for c in COMMANDS), p.stdout
     p = subprocess.run([str(run), "bogus"], capture_output=True, text=True)
     assert p.returncode == 2 and "unknown command 'bogus'" in p.stderr
+
+
+def test_a_users_raw_figures_and_summary_are_not_emptied(tmp_path):
+    # issue 28, case 23: an OUTDIR holding only a user's raw/, figures/ and
+    # summary.json was emptied without a word, and the case ran
+    out = tmp_path / "case"
+    for d in ("raw", "figures"):
+        (out / d).mkdir(parents=True)
+        (out / d / "mine.txt").write_text("mine\n")
+    (out / "summary.json").write_text("{\"mine\": 1}\n")
+    p = start(tmp_path, out)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 2, err
+    assert "holds raw summary.json figures but no trace of a case of run_case.sh" in err, err
+    assert "nothing was deleted" in err and "Traceback" not in err
+    assert sorted(str(x.relative_to(out)) for x in out.rglob("*")) == [
+        "figures", "figures/mine.txt", "raw", "raw/mine.txt", "summary.json"]
+    assert not (tmp_path / "beds").exists()
+
+
+def test_an_interrupted_cases_own_files_are_taken_again(tmp_path):
+    # issue 28, case 20: after an interrupt in the post-processing or the
+    # render, the same command runs the case again (processed/ is its own)
+    out = tmp_path / "case"
+    p = start(tmp_path, out, mode="fail", stage="drop")
+    p.communicate(timeout=60)
+    assert (out / "FAILED").is_file() and (out / "raw" / ".run_case").is_file()
+    for d in ("processed", "figures"):
+        (out / d).mkdir(exist_ok=True)
+        (out / d / "x.txt").write_text("written by the case\n")
+    (out / "post.log").write_text("")
+    (out / "summary.json").write_text("{}")
+    # (the stand-in writes no time series: the case runs up to its post-processing)
+    ran = "post-processing failed"
+    p = start(tmp_path, out)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1 and ran in (out / "FAILED").read_text(), err
+    assert not (out / "processed" / "x.txt").exists() and not (out / "figures" / "x.txt").exists()
+    # and the folder of a case of an older version (no marker, its drop's screen)
+    old = tmp_path / "old"
+    (old / "raw").mkdir(parents=True)
+    (old / "raw" / "screen.drop.txt").write_text("LIGGGHTS\n")
+    (old / "figures").mkdir()
+    p = start(tmp_path, old)
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == 1 and ran in (old / "FAILED").read_text(), err
+
+
+def test_a_launcher_of_ones_own_is_never_oversubscribed(monkeypatch):
+    # issue 28, case 1: with ROCKSHED_MPIRUN="mpirun --hostfile h" (one slot)
+    # np=3 ran on 3 ranks: --oversubscribe was added beyond the local cores
+    many = (os.cpu_count() or 1) + 1
+    monkeypatch.setenv("ROCKSHED_MPIRUN", "mpirun --hostfile h")
+    cmd = process.liggghts_command(many)
+    assert cmd[:3] == ["mpirun", "--hostfile", "h"] and "--oversubscribe" not in cmd
+    assert cmd[-3:-1] == ["-np", str(many)]
+    monkeypatch.delenv("ROCKSHED_MPIRUN")
+    assert "--oversubscribe" in process.liggghts_command(many)
+    assert "--oversubscribe" not in process.liggghts_command(1) and process.liggghts_command(1)[0] != "mpirun"
