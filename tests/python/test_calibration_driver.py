@@ -254,13 +254,31 @@ def test_table_bad_row_refused_before_anything_runs(tmp_path, env):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("sig, name, status", SIGNALS[:2])
-def test_table_signal_stops_every_test(tmp_path, env, sig, name, status):
+def processes_under(folder):
+    """Every live process whose command line names FOLDER (a test's driver,
+    its stand-in LIGGGHTS), however far from this one in the tree."""
+    found = []
+    for e in os.listdir("/proc"):
+        if e.isdigit() and int(e) != os.getpid():
+            try:
+                line = Path(f"/proc/{e}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            except OSError:
+                continue
+            if str(folder) in line and alive(int(e)):
+                found.append((int(e), line))
+    return found
+
+
+# issue 28, case 8: a kill -TERM of run_calibrations.sh left run_calibration.sh
+# and LIGGGHTS running, orphaned (the shell table of before the Python drivers)
+@pytest.mark.parametrize("sig, name, status", SIGNALS)
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_table_signal_stops_every_test(tmp_path, env, sig, name, status, jobs):
     t, out = _table(tmp_path), tmp_path / "out"
-    proc = subprocess.Popen([str(TABLE), str(t), str(out), "-j", "2"], env=dict(env, STANDIN_MODE="sleep"),
+    proc = subprocess.Popen([str(TABLE), str(t), str(out), "-j", jobs], env=dict(env, STANDIN_MODE="sleep"),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        pids = wait_for_pids(tmp_path / "pids", 2)
+        pids = wait_for_pids(tmp_path / "pids", int(jobs))
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=30)
     finally:
@@ -268,10 +286,59 @@ def test_table_signal_stops_every_test(tmp_path, env, sig, name, status):
             proc.kill()
     assert proc.returncode == status, err
     assert f"interrupted ({name})" in err
-    for case in ("a", "b"):
+    started = ("a", "b")[:int(jobs)]
+    for case in started:
         assert (out / case / "FAILED").read_text().startswith(f"interrupted ({name})")
     assert not [p for p in pids if alive(p)], "a process of a test was left running"
+    assert not processes_under(out), "a run_calibration.sh or LIGGGHTS of the table was left running"
+    if jobs == "1":
+        assert not (out / "b").exists(), "a row after the interrupt was started"
     assert not (out / "calibration_table.md").exists()
+
+
+def test_two_tables_on_one_outdir(tmp_path, env):
+    """Issue 28, case 9: a second run_calibrations.sh on the OUTDIR of one
+    that runs is refused, naming the first (its command and pid), before it
+    writes anything; the first goes on undisturbed."""
+    t, out = _table(tmp_path), tmp_path / "out"
+    first = subprocess.Popen([str(TABLE), str(t), str(out)], env=dict(env, STANDIN_MODE="sleep"),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        pids = wait_for_pids(tmp_path / "pids", 1)
+        log, args = (out / "a.log").read_bytes(), (out / "a.args").read_text()
+        t2 = tmp_path / "t2.txt"
+        t2.write_text("case mu_roll\na 0.3\n")
+        second = run([TABLE, t2, out], env)
+        assert second.returncode == 2, second.stdout + second.stderr
+        assert (f"run_calibrations.sh: another run_calibrations.sh is running in {out} "
+                f"(pid {first.pid}: run_calibrations.sh {t} {out})") in second.stderr, second.stderr
+        assert (out / "a.log").read_bytes() == log and (out / "a.args").read_text() == args
+        assert all(alive(p) for p in pids) and first.poll() is None
+    finally:
+        first.send_signal(signal.SIGTERM)
+        first.communicate(timeout=30)
+    assert first.returncode == 143
+    # the lock goes with its holder: the same command may run at once
+    p = run([TABLE, t, out], env)
+    assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_table_outdir_held_by_another_command(tmp_path, env):
+    """The lock is that of every command with an OUTDIR (an flock on the
+    folder): held by any other process, the table is refused naming it."""
+    sys.path.insert(0, str(REPO / "scripts"))
+    from rockshed.drivers.folders import Lock
+    out = tmp_path / "out"
+    out.mkdir()
+    held = Lock(out, folder=True)
+    assert held.try_acquire()
+    try:
+        p = run([TABLE, _table(tmp_path), out], env)
+    finally:
+        held.release()
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert f"another command holds the lock of {out} (pid {os.getpid()}: " in p.stderr, p.stderr
+    assert not list(out.iterdir())
 
 
 @pytest.mark.parametrize("text, words", [

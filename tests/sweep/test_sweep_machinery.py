@@ -134,7 +134,7 @@ def test_one_sweep_at_a_time_in_an_outdir(tmp_path):
             time.sleep(0.1)
         second = sweep(table, out)
         assert second.returncode == 2, second.stdout
-        assert "another sweep is running in" in second.stdout
+        assert "another sweep.sh is running in" in second.stdout and f"(pid {first.pid}: sweep.sh " in second.stdout, second.stdout
         assert (out / "slow" / "run_case.log").exists() and first.poll() is None
     finally:
         os.killpg(first.pid, signal.SIGTERM)

@@ -31,7 +31,7 @@ from .. import params as P
 from ..paths import REPO_ROOT, git_commit, git_dirty
 from . import process
 from .case import check_arguments
-from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, make_folder
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, lock_folder, make_folder
 from .folders import now_utc, unsafe_for_liggghts, write_done, write_failed
 
 PROG = "run_calibration.sh"
@@ -392,9 +392,18 @@ def main_table(argv):
             Path(outdir).mkdir(parents=True, exist_ok=True)
         except OSError as e:
             raise Refused(f"cannot create '{outdir}' ({e.strerror})") from None
+        # one command at a time in OUTDIR (issue 28, case 9: two tables on one
+        # OUTDIR ran the same tests into the same folders), held to the end
+        lock = lock_folder(outdir, TABLE_PROG)
     except Refused as e:
         return refuse(e, TABLE_PROG)
+    try:
+        return _run_table(table, outdir, jobs, rows, command)
+    finally:
+        lock.release()
 
+
+def _run_table(table, outdir, jobs, rows, command):
     process.catch_signals()
     try:
         ok = run_rows(rows, outdir, jobs)

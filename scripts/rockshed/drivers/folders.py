@@ -3,7 +3,8 @@
 
 - a folder is filled only when it is new, empty, or holds nothing but what
   the same command writes; anything else is refused and never deleted;
-- one driver at a time in a folder (an flock on a file or on the folder);
+- one driver at a time in a folder: an flock on the folder itself
+  (lock_folder), the same for every command with an OUTDIR;
 - a run ends with DONE (written last) or FAILED (first line: the reason).
 """
 
@@ -79,9 +80,7 @@ def claim(folder, replaced, who):
     """Lock FOLDER for one WHO (a command's name) at a time, then clear what
     a former run left (REPLACED) and make a fresh raw/; the Lock. Refused
     when another WHO holds the folder: it would delete that one's raw/."""
-    lock = Lock(folder, folder=True)
-    if not lock.try_acquire():
-        raise Refused(f"another {who} is running in {folder}; wait for it or choose another folder")
+    lock = lock_folder(folder, who)
     try:
         for name in replaced:
             remove_entry(Path(folder) / name)
@@ -90,6 +89,62 @@ def claim(folder, replaced, who):
         lock.release()
         raise Refused(f"cannot clear the output folder {folder} of its former run ({e})") from None
     return lock
+
+
+# the shell command of each rockshed-run command (drivers/main.py), to name a lock's holder
+SHELL_NAMES = {"case": "run_case.sh", "calibration": "run_calibration.sh",
+               "calibrations": "run_calibrations.sh", "sweep": "sweep.sh", "sweep-case": "sweep_case.sh",
+               "study": "run_study.sh", "render": "render_case.sh"}
+
+
+def lock_folder(folder, who, remedy="wait for it to end or choose another folder"):
+    """The lock every command with an OUTDIR takes: an flock on the folder
+    itself (run_case.sh, run_calibration.sh, run_calibrations.sh, sweep.sh),
+    so that no two commands, alike or not, fill one folder at once. Refused
+    naming the holder (its command and pid) when another holds it."""
+    try:
+        lock = Lock(folder, folder=True)
+    except OSError as e:
+        raise Refused(f"cannot open the output folder {folder} to lock it ({e.strerror})") from None
+    if lock.try_acquire():
+        return lock
+    lock.release()
+    pid, command = lock_holder(folder)
+    held = f" (pid {pid}: {command})" if command else (f" (pid {pid})" if pid else "")
+    if command and command.split()[0] == who:
+        raise Refused(f"another {who} is running in {folder}{held}; {remedy}")
+    raise Refused(f"another command holds the lock of {folder}{held}; {remedy}")
+
+
+def lock_holder(path):
+    """(pid, command) of the process that holds an flock on PATH, from
+    /proc/locks (Linux); a rockshed-run command is named by its shell
+    command. (None, None) when it cannot be told."""
+    try:
+        st = os.stat(path)
+        with open("/proc/locks") as fh:
+            lines = fh.read().splitlines()
+    except OSError:
+        return None, None
+    ident = f"{os.major(st.st_dev):02x}:{os.minor(st.st_dev):02x}:{st.st_ino}"
+    pid = None
+    for line in lines:
+        f = line.split()
+        # "1: FLOCK  ADVISORY  WRITE 30374 fe:00:11060630 0 EOF"; a waiter's line has "->"
+        if len(f) >= 6 and f[1] == "FLOCK" and (f[5] == ident or f[5].endswith(f":{st.st_ino}")):
+            pid = int(f[4])
+            if f[5] == ident:
+                break
+    if pid is None:
+        return None, None
+    try:
+        argv = Path(f"/proc/{pid}/cmdline").read_bytes().decode(errors="replace").split("\0")[:-1]
+    except OSError:
+        return pid, None
+    for i, a in enumerate(argv[:-1]):
+        if os.path.basename(a) == "rockshed-run" and argv[i + 1] in SHELL_NAMES:
+            return pid, " ".join([SHELL_NAMES[argv[i + 1]]] + argv[i + 2:])
+    return pid, " ".join(argv) or None
 
 
 def make_folder(path, what="the output folder"):

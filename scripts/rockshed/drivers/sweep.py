@@ -29,7 +29,7 @@ from pathlib import Path
 from ..errors import InputFileError
 from ..paths import REPO_ROOT, git_commit
 from . import process
-from .folders import UNSAFE_TEXT, Lock, Refused, now_utc, remove_entry, unsafe_for_liggghts
+from .folders import UNSAFE_TEXT, Lock, Refused, lock_folder, now_utc, remove_entry, unsafe_for_liggghts
 
 SCRIPTS = REPO_ROOT / "scripts"
 ROCKSHED_RUN = SCRIPTS / "rockshed-run"
@@ -498,12 +498,11 @@ class Sweep:
             return 0
 
         out = self.take_outdir(outdir)
-        lock = open_lock(out / ".sweep.lock")
+        # the lock of every command with an OUTDIR (folders.lock_folder): a
+        # second sweep (a "resume" while the first still runs) would remove
+        # the first one's running cases
+        lock = lock_folder(out, "sweep.sh", "wait for it to end (or stop it) before resuming")
         try:
-            if not lock.try_acquire():
-                # a second sweep (a "resume" while the first still runs) would
-                # remove the first one's running cases
-                raise Refused(f"another sweep is running in {out}; wait for it to end (or stop it) before resuming")
             return self.run(table, out, cases, int(jobs), np_)
         finally:
             lock.release()
@@ -634,13 +633,6 @@ class Sweep:
         with open(log, "a") as fh:
             fh.write(f"# sweep interrupted after {int(time.time() - start)} s\n")
         return EXIT_SWEEP_INTERRUPTED
-
-
-def open_lock(path):
-    try:
-        return Lock(path)
-    except OSError:
-        raise Refused(f"cannot write the lock {path}") from None
 
 
 def post_sweep(out, log):
