@@ -45,25 +45,61 @@ TARGET_NU = 0.27
 
 def read(path):
     lines = Path(path).read_text().splitlines()
-    header = [l for l in lines if l.startswith("#")][-1][1:].split()
-    names = [h.split("[")[0] for h in header]
-    data = np.array([[float(t) for t in l.split()] for l in lines if l.strip() and not l.startswith("#")])
+    heads = [l for l in lines if l.startswith("#")]
+    if not heads:
+        raise ValueError(f"{path} has no header line (# time[s] ...)")
+    names = [h.split("[")[0] for h in heads[-1][1:].split()]
+    try:
+        data = np.array([[float(t) for t in l.split()] for l in lines if l.strip() and not l.startswith("#")])
+    except ValueError:
+        raise ValueError(f"{path} holds a row that is not numbers") from None
+    if data.ndim != 2 or len(data) == 0:
+        raise ValueError(f"{path} has no rows: the axial loading wrote none (a row every 20 steps); "
+                         "see raw/screen.calibration.txt")
+    if data.shape[1] != len(names):
+        raise ValueError(f"{path}: rows of {data.shape[1]} columns under a header of {len(names)}")
     return {n: data[:, i] for i, n in enumerate(names)}
+
+
+# How the fit window is set: the CLI's option; the drivers say their own
+# (run_calibration.sh takes it from the environment: CAL_FIT_STRAIN).
+WINDOW_OPTION = "--fit-strain {}"
+MIN_FIT_ROWS = 3
+
+
+def too_few_rows(rows, fit_strain, ez, rate=None, window=WINDOW_OPTION):
+    """Why the fit window holds too few rows, and what to set: a slower
+    loading (cal_rate, to the rate that puts MIN_FIT_ROWS rows in the
+    window), or a wider window (WINDOW, a format of the setting's name)."""
+    text = (f"only {rows} rows within the fit window of {fit_strain:g} axial strain "
+            f"(at least {MIN_FIT_ROWS} are needed)")
+    loaded = np.sort(ez[ez > 0])
+    if len(loaded) < MIN_FIT_ROWS:
+        return (f"{text}: the axial loading wrote {len(loaded)} rows in all (a row every 20 steps), to an axial "
+                f"strain of {float(ez.max()):.3g}; lower cal_rate or cal_dt_fraction, or raise cal_strain")
+    needed = float(loaded[MIN_FIT_ROWS - 1])          # the window that holds MIN_FIT_ROWS rows
+    factor = needed / fit_strain
+    slower = f"lower cal_rate {factor:.3g}-fold" + (f" (cal_rate <= {rate / factor:.3g} 1/s)" if rate else "")
+    return (f"{text}: a row every {needed / MIN_FIT_ROWS:.3g} of axial strain (20 steps of the loading); "
+            f"{slower} or cal_dt_fraction, or widen the window to {window.format(f'{needed * 1.01:.3g}')} "
+            "(the initial tangent then becomes a secant over that strain)")
 
 
 def through_origin(x, y):
     return float(np.dot(x, y) / np.dot(x, x))
 
 
-def analyse(t, fit_strain):
+def analyse(t, fit_strain, rate=None, window=WINDOW_OPTION):
     d = {k: v - v[0] for k, v in t.items()}
     ez = -d["eps_z"]                                   # axial shortening > 0
     q = d["sigma_z"] - 0.5 * (d["sigma_x"] + d["sigma_y"])
     elat = 0.5 * (d["eps_x"] + d["eps_y"])
+    if not fit_strain > 0:
+        raise ValueError(f"the fit window must be an axial strain > 0, got {fit_strain:g} "
+                         f"({window.format(fit_strain)})")
     m = (ez > 0) & (ez <= fit_strain * (1 + 1e-9))
-    if m.sum() < 3:
-        raise ValueError(f"only {int(m.sum())} rows within the fit strain {fit_strain:g}; "
-                         "lower cal_rate or raise --fit-strain")
+    if m.sum() < MIN_FIT_ROWS:
+        raise ValueError(too_few_rows(int(m.sum()), fit_strain, ez, rate, window))
     E = through_origin(ez[m], q[m])
     nu = through_origin(ez[m], elat[m])
     # Hooke on every axis: -d eps_i = (d sig_i - nu (d sig_j + d sig_k)) / E
@@ -259,15 +295,16 @@ def table(table_path, outdir, prog="calibration.py"):
     return 1 if missing else 0
 
 
-def fit_run(rundir, fit_strain, rate, p0, inertial, particles, size=None):
+def fit_run(rundir, fit_strain, rate, p0, inertial, particles, size=None, window=WINDOW_OPTION):
     """The fit of the triaxial test in RUNDIR (RUNDIR/raw/calibration.txt)
     into RUNDIR/calibration.json; the result lines to print. RATE, P0,
     INERTIAL, PARTICLES are recorded as given (the driver reads them from
     the screen output and the parameters). SIZE is accepted for the CLI's
-    --size but not recorded: calibration.json never held it."""
+    --size but not recorded: calibration.json never held it. WINDOW: how
+    the user sets the fit window, for the message of a window too narrow."""
     run = Path(rundir)
     t = read(run / "raw" / "calibration.txt")
-    res = analyse(t, fit_strain)
+    res = analyse(t, fit_strain, rate, window)
     res.update({
         "strain_rate_1_s": rate,
         "confining_stress_Pa": p0,

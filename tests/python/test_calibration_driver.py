@@ -6,6 +6,7 @@ folder lock, a table's skip and interrupt. Each test takes about a second."""
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -43,12 +44,13 @@ if mode == "sleep":
     os.rename(os.path.join(pids, f"{{os.getpid()}}.tmp"), os.path.join(pids, f"{{os.getpid()}}.pids"))
     time.sleep(30)
     sys.exit(0)
-rows = 2 if mode == "fewrows" else 41
+rows = {{"fewrows": 2, "norows": 0}}.get(mode, 41)
+step = 2e-4 if mode == "coarse" else 5e-6      # coarse: a fast loading, as cal_rate=10 gives
 E, nu, p3 = 5e6, 0.3, 1e5
 with open(os.path.join(out, "calibration.txt"), "w") as fh:
     fh.write("# time[s] eps_x[-] eps_y[-] eps_z[-] sigma_x[Pa] sigma_y[Pa] sigma_z[Pa] phi[-] ke[J]\n")
     for k in range(rows):
-        ez = 5e-6 * k
+        ez = step * k
         fh.write(f"{{k * 1e-3}} {{nu * ez}} {{nu * ez}} {{-ez}} {{p3}} {{p3}} {{p3 + E * ez}} 0.55 0\n")
 print("ROCKSHED-ISO: stresses 1e5 1e5 1e5 Pa, solid fraction 0.55, 123 spheres, box 0.6 m")
 print("ROCKSHED-TRIAX: strain rate 0.01 /s, inertial number 2e-05 (quasi-static below 1e-3)")
@@ -168,10 +170,40 @@ def test_fit_failure_gives_failed_not_a_traceback(tmp_path, env):
     p = run([ONE, out], dict(env, STANDIN_MODE="fewrows"))
     assert p.returncode == 1, p.stderr
     failed = (out / "FAILED").read_text()
-    assert failed.startswith("calibration analysis failed: only 1 rows within the fit strain"), failed
+    assert failed.startswith("calibration analysis failed: only 1 rows within the fit window of 5e-05"), failed
+    assert "the axial loading wrote 1 rows in all" in failed and "raise cal_strain" in failed, failed
     assert "Traceback" not in p.stderr and not (out / "DONE").exists()
     p = run([ONE, tmp_path / "cal2"], dict(env, CAL_FIT_STRAIN="five"))
-    assert p.returncode == 1 and "calibration analysis failed: " in (tmp_path / "cal2" / "FAILED").read_text()
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    failed = (tmp_path / "cal2" / "FAILED").read_text()
+    assert failed.startswith("calibration analysis failed: CAL_FIT_STRAIN (the fit window, in the environment) "
+                             "must be an axial strain > 0 such as 5e-5, got 'five'"), failed
+    p = run([ONE, tmp_path / "cal3"], dict(env, STANDIN_MODE="norows"))
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    assert "has no rows: the axial loading wrote none" in (tmp_path / "cal3" / "FAILED").read_text()
+
+
+def test_fit_window_too_narrow_names_what_run_calibration_takes(tmp_path, env):
+    """Issue 28, case 11 (cal_rate=10 cal_size=0.4): the hint named
+    --fit-strain, an option of the fit's CLI that run_calibration.sh does
+    not take. It names what the user can set: cal_rate (to the rate that
+    fits), cal_dt_fraction, or CAL_FIT_STRAIN in the environment; the value
+    it gives works."""
+    out = tmp_path / "cal"
+    p = run([ONE, out, "cal_rate=10", "cal_size=0.4"], dict(env, STANDIN_MODE="coarse"))
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert "--fit-strain" not in failed and "--fit-strain" not in p.stderr, failed
+    assert failed.startswith("calibration analysis failed: only 0 rows within the fit window of 5e-05 axial "
+                             "strain (at least 3 are needed): a row every 0.0002 of axial strain"), failed
+    # the stand-in prints a rate of 0.01 /s: 3 rows need a window of 6e-4, 12 times 5e-5
+    assert "lower cal_rate 12-fold (cal_rate <= 0.000833 1/s) or cal_dt_fraction" in failed, failed
+    window = re.search(r"widen the window to CAL_FIT_STRAIN=([0-9.e-]+) in the environment", failed)
+    assert window, failed
+    p = run([ONE, tmp_path / "cal2", "cal_rate=10", "cal_size=0.4"],
+            dict(env, STANDIN_MODE="coarse", CAL_FIT_STRAIN=window.group(1)))
+    assert p.returncode == 0 and (tmp_path / "cal2" / "DONE").exists(), p.stderr
+    assert "3 rows over 0.000606 axial strain" in p.stdout, p.stdout
 
 
 SIGNALS = [(signal.SIGTERM, "SIGTERM", 143), (signal.SIGINT, "SIGINT", 130), (signal.SIGHUP, "SIGHUP", 129)]

@@ -115,8 +115,15 @@ def fit_test(setup, out, screen):
     rate = _first_number(r"strain rate ([-0-9.e+]*)", text, float, "'strain rate'")
     inertial = _first_number(r"inertial number ([-0-9.e+]*)", text, float, "'inertial number'")
     particles = _first_number(r"([0-9]*) spheres, box", text, int, "'N spheres, box'")
-    fit_strain = float(os.environ.get("CAL_FIT_STRAIN") or FIT_STRAIN_DEFAULT)
-    return fit.fit_run(out, fit_strain, rate, setup.values["cal_p0"], inertial, particles)
+    given = os.environ.get("CAL_FIT_STRAIN") or FIT_STRAIN_DEFAULT
+    try:
+        fit_strain = float(given)
+    except ValueError:
+        raise ValueError(f"CAL_FIT_STRAIN (the fit window, in the environment) must be an axial strain > 0 "
+                         f"such as {FIT_STRAIN_DEFAULT}, got '{given}'") from None
+    # run_calibration.sh takes the window from the environment, not as an option
+    return fit.fit_run(out, fit_strain, rate, setup.values["cal_p0"], inertial, particles,
+                       window="CAL_FIT_STRAIN={} in the environment")
 
 
 def run_one(setup, out, lock):
