@@ -3,6 +3,7 @@ for LIGGGHTS (fake_liggghts.py): the bed lock, the check of a cached bed,
 the stop of a process tree, FAILED and its stage, in seconds. What the Bash
 driver could not be tested for; the real runs are in tests/scene."""
 
+import errno
 import json
 import os
 import signal
@@ -372,3 +373,58 @@ def test_a_launcher_of_ones_own_is_never_oversubscribed(monkeypatch):
     monkeypatch.delenv("ROCKSHED_MPIRUN")
     assert "--oversubscribe" in process.liggghts_command(many)
     assert "--oversubscribe" not in process.liggghts_command(1) and process.liggghts_command(1)[0] != "mpirun"
+
+
+def _full_disk(path):
+    return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+
+@pytest.mark.parametrize("where", ["screen output", "bed.json", "truncated by LIGGGHTS"])
+def test_a_full_disk_during_the_bed_build_is_said_and_leaves_no_build(tmp_path, monkeypatch, capsys, where):
+    """Issue 28, case 18: a bed build on a full disk gave a traceback on the
+    terminal and left .build.<key>.<pid> in the cache for good. The disk is
+    made full where the driver writes (LIGGGHTS' screen output, bed.json)
+    or, as LIGGGHTS does not check its writes, by a truncated bed_atoms.txt
+    on a disk with no space left: "No space left on device" in FAILED and on
+    the terminal, no traceback, nothing left of the build in the cache."""
+    from rockshed.drivers import case
+    for k, v in env_for(tmp_path).items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setenv("ROCKSHED_QUIET", "1")
+    real_run, real_write = process.run_liggghts, Path.write_text
+
+    def run_liggghts(ranks, screen, args, cwd):
+        status = real_run(ranks, screen, args, cwd)
+        if "bed" in Path(args[1]).stem:
+            if where == "screen output":
+                raise _full_disk(screen)
+            if where == "truncated by LIGGGHTS":
+                atoms = Path(cwd) / "bed_atoms.txt"
+                real_write(atoms, atoms.read_text()[:60])
+        return status
+
+    def write_text(self, data, *a, **k):
+        if where == "bed.json" and self.name == "bed.json":
+            raise _full_disk(self)
+        return real_write(self, data, *a, **k)
+    monkeypatch.setattr(process, "run_liggghts", run_liggghts)
+    monkeypatch.setattr(Path, "write_text", write_text)
+    monkeypatch.setattr(bedcache, "low_on_space", lambda path: where == "truncated by LIGGGHTS", raising=False)
+    saved = {s: signal.getsignal(s) for s in process.SIGNALS}
+    out = tmp_path / "case"
+    try:
+        status = case.main([str(out), *ARGS])
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
+    err = capsys.readouterr().err
+    assert status == 1, err
+    assert "Traceback" not in err, err
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert failed.startswith(f"bed build failed: No space left on device in the bed cache {tmp_path / 'beds'}"), failed
+    assert "the bed being built was removed, nothing was cached" in failed and "ROCKSHED_BED_CACHE" in failed
+    assert f"run_case.sh: FAILED: {failed}" in err, err
+    beds = tmp_path / "beds"
+    assert not list(beds.glob(".build.*")), list(beds.iterdir())
+    assert not [d for d in beds.iterdir() if d.is_dir() and d.name != "failed"]
+    assert not (out / "DONE").exists()

@@ -13,6 +13,7 @@ soil) by inputs/bed.lmp and reused by every later case on that soil:
 """
 
 import datetime
+import errno
 import hashlib
 import json
 import os
@@ -26,7 +27,7 @@ from .. import params as P
 from ..paths import REPO_ROOT
 from ..seed_study import SEED_SOLID_FRACTION, SEED_SPHERES
 from . import process
-from .folders import Lock
+from .folders import Lock, disk_full, low_on_space, os_error_text
 
 
 def cache_folder():
@@ -239,11 +240,17 @@ def write_bed_json(folder, key, values, ranks, wall_time, lig_version):
 # ---------------------------------------------------------------- reuse or build
 
 def _set_aside(cache, key, folder):
-    """Move FOLDER to CACHE/failed/KEY (the last one kept), for a look."""
+    """Move FOLDER to CACHE/failed/KEY (the last one kept), for a look. On a
+    disk too full even for that (a folder needs a block), FOLDER is
+    removed instead and FOLDER is returned: nothing of a build is left."""
     failed = cache / "failed" / key
-    failed.parent.mkdir(exist_ok=True)
-    shutil.rmtree(failed, ignore_errors=True)
-    shutil.move(str(folder), str(failed))
+    try:
+        failed.parent.mkdir(exist_ok=True)
+        shutil.rmtree(failed, ignore_errors=True)
+        shutil.move(str(folder), str(failed))
+    except OSError:
+        shutil.rmtree(folder, ignore_errors=True)
+        return Path(folder)
     return failed
 
 
@@ -294,11 +301,30 @@ class SettledBed:
             lock.release()
 
     def _build(self):
+        """The build; a full disk (or any other error of the system) while
+        it runs is said as such, and its build folder removed: a
+        .build.KEY.PID is never left in the cache."""
         self.reused = False
         tmp = self.cache / f".build.{self.key}.{os.getpid()}"
+        self.building = tmp
+        try:
+            self._build_in(tmp)
+        except OSError as e:
+            self.discard_build()
+            if disk_full(e):
+                raise BedFailed(f"bed build failed: {e.strerror} in the bed cache {self.cache} "
+                                f"(ROCKSHED_BED_CACHE; writing {e.filename or 'the bed'}); the bed being built was "
+                                "removed, nothing was cached; free space there (or set ROCKSHED_BED_CACHE to "
+                                "another disk) and run the same command again") from None
+            raise BedFailed(f"bed build failed: {os_error_text(e)}; the bed being built was removed, nothing "
+                            "was cached") from None
+        except BedFailed:
+            self.discard_build()
+            raise
+
+    def _build_in(self, tmp):
         shutil.rmtree(tmp, ignore_errors=True)
         tmp.mkdir()
-        self.building = tmp
         self.say(f"building the settled bed {self.key} (np={self.ranks})")
         self.stage("building the settled bed")
         inputs = str(P.INPUTS)
@@ -308,6 +334,8 @@ class SettledBed:
                                        *self.deck_vars, "-log", str(tmp / "log.bed.lammps")], cwd=tmp)
         if status != 0:
             reason = process.failure_reason(tmp / "screen.bed.txt", status)
+            if low_on_space(tmp) and "No space left" not in reason:
+                reason = f"No space left on device ({self.cache}) ({reason})"
             aside = _set_aside(self.cache, self.key, tmp)
             self.building = None
             raise BedFailed(f"bed build failed: {reason}", aside / "screen.bed.txt")
@@ -319,8 +347,16 @@ class SettledBed:
             aside = _set_aside(self.cache, self.key, tmp)
             self.building = None
             raise BedFailed(f"bed build failed: {e}; not cached (moved to {aside})", aside / "screen.bed.txt")
-        except (OSError, ValueError, KeyError, IndexError, StopIteration) as e:
-            raise BedFailed(f"bed statistics failed ({tmp}: {e})")
+        except OSError:
+            raise                   # said by _build, the folder removed
+        except (ValueError, KeyError, IndexError, StopIteration) as e:
+            # LIGGGHTS does not check its writes: a full disk leaves truncated files
+            if low_on_space(tmp):
+                raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), f"LIGGGHTS' files, truncated: {e}") from None
+            aside = _set_aside(self.cache, self.key, tmp)
+            self.building = None
+            raise BedFailed(f"bed statistics failed ({e}); not cached (moved to {aside})",
+                            aside / "screen.bed.txt")
         self.say(line)
         shutil.rmtree(self.folder, ignore_errors=True)
         try:

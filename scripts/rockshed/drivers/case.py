@@ -25,7 +25,8 @@ from .. import params as P
 from ..paths import REPO_ROOT
 from . import process
 from .bedcache import BedFailed, SettledBed, cache_folder, check_bed
-from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, unsafe_for_liggghts
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, os_error_text
+from .folders import unsafe_for_liggghts
 from .folders import write_done, write_failed
 from .metadata import drop_soil_given, end_line, write_metadata
 
@@ -359,27 +360,43 @@ class Case:
             note = ""
             if self.bed is not None and self.bed.discard_build():
                 note = "; the bed being built was discarded, nothing was cached"
-            write_failed(self.out, f"interrupted (SIG{sig.name}) while {self.stage}{note}; run the same command "
-                                   "again to rerun the case")
+            self.record_failure(f"interrupted (SIG{sig.name}) while {self.stage}{note}; run the same command "
+                                "again to rerun the case")
             print(f"{PROG}: interrupted (SIG{sig.name}) while {self.stage}; {self.out}/FAILED records it",
                   file=sys.stderr)
             return sig.exit_status
         except (Failed, BedFailed) as e:
             process.hold_signals()
-            write_failed(self.out, str(e), e.log)
+            self.record_failure(str(e), e.log)
             print(f"{PROG}: FAILED: {e}", file=sys.stderr)
             if e.log is not None:
                 print(f"{PROG}: see {e.log}" if Path(e.log).is_file() else f"{PROG}: ({e.log} was not written)",
                       file=sys.stderr)
             return 1
-        except Exception as e:      # noqa: BLE001 - a full disk or a bug: the case still says how it ended
+        except OSError as e:
+            # a full disk, a folder removed under the case: the system's words, no traceback
+            process.hold_signals()
+            if self.bed is not None:
+                self.bed.discard_build()
+            reason = f"{os_error_text(e)} while {self.stage}"
+            self.record_failure(reason)
+            print(f"{PROG}: FAILED: {reason}", file=sys.stderr)
+            return 1
+        except Exception as e:      # noqa: BLE001 - a bug: the case still says how it ended
             import traceback
             traceback.print_exc()
-            write_failed(self.out, f"internal error while {self.stage}: {type(e).__name__}: {e} (the traceback is "
-                                   "on stderr; please report it)")
+            self.record_failure(f"internal error while {self.stage}: {type(e).__name__}: {e} (the traceback is "
+                                "on stderr; please report it)")
             print(f"{PROG}: FAILED: internal error while {self.stage}: {e}", file=sys.stderr)
             return 1
         return 0
+
+    def record_failure(self, reason, log=None):
+        """FAILED with REASON; on a disk too full even for that, said on stderr."""
+        try:
+            write_failed(self.out, reason, log)
+        except OSError as e:
+            print(f"{PROG}: could not write {self.out}/FAILED: {os_error_text(e)}", file=sys.stderr)
 
     def stages(self):
         s, out = self.setup, self.out

@@ -36,6 +36,33 @@ class Failed(Exception):
         self.log = log
 
 
+def disk_full(error):
+    """True if ERROR (an OSError) is a full disk or quota."""
+    return isinstance(error, OSError) and error.errno in (errno.ENOSPC, errno.EDQUOT)
+
+
+def os_error_text(error, where=None):
+    """An OSError as a user reads it: the system's words first ("No space
+    left on device"), then the file; for a full disk, what to do."""
+    words = error.strerror or str(error)
+    name = error.filename if error.filename is not None else where
+    text = f"{words} ({name})" if name else words
+    if disk_full(error):
+        text += "; free space on that disk (or write elsewhere) and run the same command again"
+    return text
+
+
+def low_on_space(path, margin=1 << 20):
+    """True if the file system of PATH has less than MARGIN bytes free (a
+    program that does not check its writes, as LIGGGHTS' dumps and restarts,
+    leaves truncated files then)."""
+    try:
+        st = os.statvfs(path)
+    except OSError:
+        return False
+    return st.f_bavail * st.f_frsize < margin
+
+
 def unsafe_for_liggghts(path):
     return bool(_UNSAFE.search(str(path)))
 
