@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputFileError
+from .errors import NO_SPACE, InputFileError, low_on_space
 
 # Units the contract prescribes for raw/timeseries.txt. Readers look columns up
 # by name, so order in the file does not matter.
@@ -405,7 +405,11 @@ def run_status(path):
     path = Path(path)
     failed = path / "FAILED"
     if failed.is_file():
-        reason = " ".join(failed.read_text(errors="replace").split()) or "FAILED file is empty"
+        reason = " ".join(failed.read_text(errors="replace").split())
+        if not reason:
+            # a full disk leaves FAILED created and empty
+            reason = (f"FAILED file is empty ({NO_SPACE}: the disk is full)" if low_on_space(path)
+                      else "FAILED file is empty")
         return "failed", reason[:300]
     if not (path / "DONE").is_file():
         return "incomplete", "no DONE file"

@@ -4,7 +4,8 @@ command line and status files, no LIGGGHTS. It writes a synthetic run folder
 (tests/python/synthetic.py) whose impact depends on h.
 
   fake_run_case.py --check NAME=VALUE ...   refuses names outside KNOWN
-  fake_run_case.py OUTDIR NAME=VALUE ...    sleeps `sleep` s, fails if fail=1
+  fake_run_case.py OUTDIR NAME=VALUE ...    sleeps `sleep` s, fails if fail=1;
+                                            fail=2, 3: as on a full disk (an empty FAILED)
 
 It writes OUTDIR/interval.txt (start and end, seconds since the epoch), from
 which the tests tell whether cases ran at the same time."""
@@ -45,6 +46,15 @@ def main():
     if values.get("fail") == 1:
         with open(os.path.join(outdir, "FAILED"), "w") as out:
             out.write("deliberate failure (fail=1)\n")
+        return 1
+    if values.get("fail") in (2, 3):
+        # a full disk: FAILED created but empty; with fail=2 run_case.sh's
+        # words still reached run_case.log, with fail=3 nothing did
+        open(os.path.join(outdir, "FAILED"), "w").close()
+        if values.get("fail") == 2:
+            print(f"run_case.sh: FAILED: No space left on device ({outdir}/raw/timeseries.txt) while running "
+                  "the drop", file=sys.stderr)
+            print(f"run_case.sh: could not write {outdir}/FAILED: No space left on device", file=sys.stderr)
         return 1
     params = {k: v for k, v in values.items() if k not in ("sleep", "fail", "np")}
     synthetic.make_run(outdir, synthetic.Impact(h=values.get("h", 10.0), params=params),

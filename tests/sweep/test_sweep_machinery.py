@@ -2,7 +2,9 @@
 machinery alone, in seconds. The real cases are in test_sweep_real.py."""
 
 import json
+import csv
 import os
+import sys
 import signal
 import subprocess
 import time
@@ -222,3 +224,42 @@ def test_a_case_cut_short_after_its_row_file_is_resumed(tmp_path):
     r = sweep(table, out)
     assert r.returncode == 0, r.stdout
     assert (out / "first" / "DONE").exists()
+
+
+def test_a_full_disk_failure_records_its_reason(tmp_path):
+    """Issue 28, case 19: on a full disk run_case.sh could leave FAILED
+    empty, and the sweep recorded empty failure reasons (sweep.log, the
+    verdict, summary.csv). The reason is run_case.sh's own words from
+    run_case.log when they reached it, else the exit status; never empty."""
+    table = write(tmp_path / "table.txt", "case h fail\nspoken 1 2\nsilent 1 3\n")
+    out = tmp_path / "out"
+    r = sweep(table, out)
+    assert r.returncode == 1, r.stdout
+    spoken = (out / "spoken" / "FAILED").read_text().splitlines()[0]
+    assert spoken == f"No space left on device ({out}/spoken/raw/timeseries.txt) while running the drop", spoken
+    silent = (out / "silent" / "FAILED").read_text().splitlines()[0]
+    assert silent == "run_case.sh exited with status 1 and recorded no reason (see run_case.log)", silent
+    log = (out / "sweep.log").read_text()
+    for name, reason in (("spoken", spoken), ("silent", silent)):
+        assert f"FAILED {name}: {reason}" in log and f"failed: {name}: {reason}" in r.stdout, r.stdout
+    with open(out / "summary.csv") as fh:
+        rows = {row["case"]: row for row in csv.DictReader(fh)}
+    assert rows["spoken"]["reason"].startswith("No space left on device"), rows["spoken"]
+    assert rows["silent"]["reason"].startswith("run_case.sh exited with status 1"), rows["silent"]
+
+
+def test_an_empty_failed_on_a_disk_still_full_is_said(tmp_path, monkeypatch):
+    """The same when not even run_case.log holds a word and the disk is
+    still full: the reason says the disk is full."""
+    sys.path.insert(0, os.path.join(REPO, "scripts"))
+    from rockshed import readers
+    from rockshed.drivers import sweep as driver
+    case = tmp_path / "c"
+    case.mkdir()
+    (case / "FAILED").write_text("")
+    monkeypatch.setattr(driver, "low_on_space", lambda path: True)
+    monkeypatch.setattr(readers, "low_on_space", lambda path: True)
+    assert driver.case_failure_reason(case, 1).startswith(f"No space left on device ({case}): the case could not "
+                                                          "record why it failed; free space")
+    assert driver.recorded_reason(case).startswith("No space left on device")
+    assert readers.run_status(case) == ("failed", "FAILED file is empty (No space left on device: the disk is full)")

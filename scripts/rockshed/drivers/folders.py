@@ -16,6 +16,8 @@ import re
 import shutil
 from pathlib import Path
 
+from ..errors import low_on_space  # noqa: F401 - the drivers' name for it
+
 # LIGGGHTS splits its file names at blanks and substitutes $, #, quotes and
 # &; dump names take * (the step) and % (the rank).
 _UNSAFE = re.compile(r"[\s'\"#$*%&;\\]")
@@ -50,17 +52,6 @@ def os_error_text(error, where=None):
     if disk_full(error):
         text += "; free space on that disk (or write elsewhere) and run the same command again"
     return text
-
-
-def low_on_space(path, margin=1 << 20):
-    """True if the file system of PATH has less than MARGIN bytes free (a
-    program that does not check its writes, as LIGGGHTS' dumps and restarts,
-    leaves truncated files then)."""
-    try:
-        st = os.statvfs(path)
-    except OSError:
-        return False
-    return st.f_bavail * st.f_frsize < margin
 
 
 def unsafe_for_liggghts(path):

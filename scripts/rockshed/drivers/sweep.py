@@ -26,10 +26,10 @@ import time
 import traceback
 from pathlib import Path
 
-from ..errors import InputFileError
+from ..errors import NO_SPACE, InputFileError
 from ..paths import REPO_ROOT, git_commit
 from . import process
-from .folders import UNSAFE_TEXT, Lock, Refused, lock_folder, now_utc, remove_entry, unsafe_for_liggghts
+from .folders import UNSAFE_TEXT, Lock, Refused, lock_folder, low_on_space, now_utc, remove_entry, unsafe_for_liggghts
 
 SCRIPTS = REPO_ROOT / "scripts"
 ROCKSHED_RUN = SCRIPTS / "rockshed-run"
@@ -67,8 +67,47 @@ def tee(log, line):
         print(line, flush=True)
     except OSError:
         pass        # stdout gone (a closed terminal): the log still says it
-    with open(log, "a") as fh:
-        fh.write(line + "\n")
+    try:
+        with open(log, "a") as fh:
+            fh.write(line + "\n")
+    except OSError as e:
+        # a full disk: the line was said on stdout; the log's loss is said too
+        with contextlib.suppress(OSError):
+            print(f"sweep: could not append to {log}: {e.strerror}", file=sys.stderr, flush=True)
+
+
+def recorded_reason(folder):
+    """The first line of FOLDER/FAILED; when it is empty or missing, what
+    can still be told: a full disk, or that no reason was recorded."""
+    said = first_line(Path(folder) / "FAILED", "").strip()
+    if said:
+        return said
+    if low_on_space(folder):
+        return f"{NO_SPACE} ({folder}): the case could not record why it failed"
+    return "no reason recorded (FAILED is empty or missing)"
+
+
+def case_failure_reason(folder, rc):
+    """Why the case of the sweep in FOLDER failed (run_case.sh's exit status
+    RC): FAILED's first line; if a full disk left it empty, run_case.sh's
+    own words in run_case.log ('FAILED: ...', 'No space left on device'), or
+    the disk found full now; else the exit status. Never empty."""
+    d = Path(folder)
+    said = first_line(d / "FAILED", "").strip()
+    if said:
+        return said
+    try:
+        lines = (d / "run_case.log").read_text(errors="replace").splitlines()
+    except OSError:
+        lines = []
+    told = [m.group(1).strip() for m in (re.match(r"\S+: FAILED: (.+)", l) for l in lines) if m]
+    told = told or [l.strip() for l in lines if NO_SPACE in l]
+    if told and told[-1]:
+        return told[-1]
+    if low_on_space(d):
+        return (f"{NO_SPACE} ({d}): the case could not record why it failed; free space and run the sweep "
+                "again (the case is run again)")
+    return f"run_case.sh exited with status {rc} and recorded no reason (see run_case.log)"
 
 
 def first_line(path, missing):
@@ -237,7 +276,15 @@ class CaseOfSweep:
         args = self.case.arguments()
         # the row this case runs with, compared on the next call (a case is
         # done only when it ran with its row's parameters)
-        (d / "sweep_row.txt").write_text("".join(f"{a}\n" for a in args + [f"np={self.np}"]))
+        try:
+            (d / "sweep_row.txt").write_text("".join(f"{a}\n" for a in args + [f"np={self.np}"]))
+        except OSError as e:
+            # a full disk before the case could start: said, and recorded if it can be
+            reason = f"{e.strerror} ({d / 'sweep_row.txt'}): the case was not started"
+            with contextlib.suppress(OSError):
+                (d / "FAILED").write_text(reason + "\n")
+            tee(self.log, f"FAILED {self.name}: {reason}")
+            return 1
         t0 = int(time.time())
         tee(self.log, f"start  {self.name}")
         # ParaView pictures cost 10-20 s a case (docs/paraview.md): only when
@@ -249,12 +296,17 @@ class CaseOfSweep:
             tee(self.log, f"done   {self.name} ({int(time.time()) - t0} s)")
             return 0
         # run_case.sh writes FAILED with its reason; a case stopped from
-        # outside has none, so say so here.
-        if not (d / "FAILED").exists():
-            (d / "FAILED").write_text(f"run_case.sh exited with status {rc} (see run_case.log)\n")
+        # outside has none, and a full disk may have left it empty: the
+        # reason is recorded here (issue 28, case 19)
+        reason = case_failure_reason(d, rc)
+        if not first_line(d / "FAILED", "").strip():
+            try:
+                (d / "FAILED").write_text(reason + "\n")
+            except OSError:
+                pass            # still full: the log and stdout say it
         with contextlib.suppress(FileNotFoundError):
             (d / "DONE").unlink()
-        tee(self.log, f"FAILED {self.name}: {first_line(d / 'FAILED', '')}")
+        tee(self.log, f"FAILED {self.name}: {reason}")
         return 1
 
     def run_case(self, args):
@@ -581,7 +633,7 @@ class Sweep:
         print()
         print(f"sweep: {len(cases)} cases, {len(cases) - len(failed)} done, {len(failed)} failed")
         for name in failed:
-            print(f"  failed: {name}: {first_line(out / name / 'FAILED', 'no reason recorded')}")
+            print(f"  failed: {name}: {recorded_reason(out / name)}")
         if post_rc != 0:
             print(f"sweep: the sweep tables could not be written (see {log})", file=sys.stderr)
         else:
