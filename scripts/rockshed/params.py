@@ -418,6 +418,11 @@ def check_together(values, assignments, command="drop", environ=None):
     v = values
     if command == "calibration":
         return errors, warnings
+    if v["thickness"] < 2 * v["r_min"]:
+        errors.append(f"thickness ({v['thickness']:g} m) must be at least one layer of the smallest spheres, "
+                      f"2 r_min = {2 * v['r_min']:g} m: the bed keeps only the spheres whose centre lies below "
+                      "thickness after the first settling, so a thinner bed holds a partial layer or none; "
+                      "raise thickness or lower r_min and r_max")
     half = 0.5 * v["L"]
     if v["block_radius"] > 0.25 * v["L"]:
         errors.append(f"block_radius ({v['block_radius']:g} m) must be at most L/4 = {0.25 * v['L']:g} m "
@@ -457,7 +462,63 @@ def check_together(values, assignments, command="drop", environ=None):
         for n in ("slab_dt", "check_dt"):
             if v[n] < v["dt"]:
                 errors.append(f"{n} ({v[n]:g} s) must be at least the time step dt ({v['dt']:g} s)")
+    warnings += output_warnings(v)
     return errors, warnings
+
+
+# Bytes of the outputs, as measured on the reference case (5870 spheres,
+# docs/paraview.md): a VTK snapshot (particles and contacts) 3.7 MB as the
+# drop writes it, and its XML copies of the post-processing 3.15 MB more; a
+# row of the time series about 330 bytes. The estimate of the spheres is a
+# bed of solid fraction 0.55 of spheres of the mean radius.
+VTK_BYTES_PER_SPHERE = (3.7e6 + 3.15e6) / 5870
+ROW_BYTES = 330
+LARGE_OUTPUT_BYTES = 2e9       # --check and the run warn above this
+
+
+def estimated_spheres(values):
+    r = 0.5 * (values["r_min"] + values["r_max"])
+    return values["L"] ** 2 * values["thickness"] * 0.55 / (4.0 / 3.0 * math.pi * r ** 3)
+
+
+def output_estimate(values):
+    """(vtk snapshots, vtk bytes, time-series bytes) a drop writes at most
+    (the whole t_max; a drop that comes to rest writes less)."""
+    snaps = 0
+    if values["vtk"] == 1:
+        snaps = 3 + (int(values["slab_tmax"] / values["vtk_dt"] + 1e-9) if values["vtk_dt"] > 0 else 0)
+    vtk = snaps * VTK_BYTES_PER_SPHERE * estimated_spheres(values)
+    rows = values["t_max"] / values["out_dt"]
+    return snaps, vtk, rows * ROW_BYTES
+
+
+def human_bytes(n):
+    for unit, size in (("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} bytes"
+
+
+def output_warnings(values):
+    """A warning when the outputs of a drop are far above the defaults'
+    (tens of MB), naming what makes them so and the remedy."""
+    snaps, vtk, series = output_estimate(values)
+    out = []
+    if vtk > LARGE_OUTPUT_BYTES:
+        out.append(f"vtk_dt={values['vtk_dt']:g} writes about {snaps} VTK snapshots up to slab_tmax = "
+                   f"{values['slab_tmax']:g} s, about {human_bytes(vtk)} in raw/vtk with their XML copies (about "
+                   f"{human_bytes(VTK_BYTES_PER_SPHERE * estimated_spheres(values))} each); raise vtk_dt (1e-3: "
+                   f"{3 + int(values['slab_tmax'] / 1e-3 + 1e-9)} snapshots), lower slab_tmax, or vtk_dt=0")
+    if series > LARGE_OUTPUT_BYTES:
+        out.append(f"out_dt={values['out_dt']:g} over t_max = {values['t_max']:g} s writes up to "
+                   f"{values['t_max'] / values['out_dt']:.3g} rows, about {human_bytes(series)} in "
+                   "raw/timeseries.txt; raise out_dt or lower t_max")
+    if values.get("debug_pairs", 0) > 0:
+        per = 3 * estimated_spheres(values) * 120
+        out.append(f"debug_pairs={values['debug_pairs']:g} writes every sphere contact (about "
+                   f"{human_bytes(per)} a file) every {values['debug_pairs']:g} steps into raw/pairs.*.txt, "
+                   "for the whole drop: meant for a short run (small t_max); debug_pairs=0 writes none")
+    return out
 
 
 def deck_value(v):
@@ -576,6 +637,7 @@ def effective_values(values, table=None):
 # each message names the parameter and the allowed range.
 REST_V_FRACTION = 0.05   # rest_v at most this fraction of the impact speed v0
 MIN_REST_CHECKS = 4      # rest_time at least this many checks (check_dt)
+MIN_IMPACT_CHECKS = 2    # check_dt: at least this many checks while the block crosses the cushion
 
 
 def measurement_errors(values, command="drop"):
@@ -586,12 +648,24 @@ def measurement_errors(values, command="drop"):
         return []
     v, errors = values, []
     v0 = math.sqrt(2.0 * v["g"] * v["h"])
+    # the checks (rest, stability, the peak's snapshots) run every check_dt:
+    # at least MIN_IMPACT_CHECKS of them while the block crosses the cushion
+    # (about thickness / v0), and one within t_max
+    check_limit = min(v["thickness"] / (MIN_IMPACT_CHECKS * v0) if v0 > 0 else math.inf, v["t_max"])
+    check_bad = v["check_dt"] > check_limit * (1 + 1e-9)
+    if check_bad:
+        errors.append(f"check_dt ({v['check_dt']:g} s) must be in [1e-6, {check_limit:.3g}] s: at most "
+                      f"thickness / ({MIN_IMPACT_CHECKS} v0) = {v['thickness'] / (MIN_IMPACT_CHECKS * v0):.3g} s "
+                      f"and t_max = {v['t_max']:g} s; the rest, stability and peak checks run every check_dt, "
+                      f"and the block crosses the {v['thickness']:g} m cushion at v0 = {v0:.3g} m/s in about "
+                      "thickness / v0: a longer check_dt takes the peak's snapshots late and checks the "
+                      "stability too seldom (default 5e-4 s)")
     if v0 > 0 and v["rest_v"] > REST_V_FRACTION * v0:
         errors.append(f"rest_v ({v['rest_v']:g} m/s) must be in (0, {REST_V_FRACTION * v0:.3g}] m/s, at most "
                       f"{REST_V_FRACTION:g} v0 (the impact speed v0 = sqrt(2 g h) = {v0:.3g} m/s): a block "
                       "slower than rest_v is taken for at rest, so a larger rest_v ends the drop during the "
                       "impact")
-    if v["rest_time"] < MIN_REST_CHECKS * v["check_dt"]:
+    if v["rest_time"] < MIN_REST_CHECKS * v["check_dt"] and not check_bad:
         errors.append(f"rest_time ({v['rest_time']:g} s) must be in [{MIN_REST_CHECKS * v['check_dt']:g}, 100] s, "
                       f"at least {MIN_REST_CHECKS} x check_dt ({v['check_dt']:g} s): rest is checked every "
                       f"check_dt, and fewer checks take the turning point of a bounce for rest")

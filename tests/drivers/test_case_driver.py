@@ -428,3 +428,46 @@ def test_a_full_disk_during_the_bed_build_is_said_and_leaves_no_build(tmp_path, 
     assert not list(beds.glob(".build.*")), list(beds.iterdir())
     assert not [d for d in beds.iterdir() if d.is_dir() and d.name != "failed"]
     assert not (out / "DONE").exists()
+
+
+# Issue 28, the unclear cases a user meets first: refused by --check (before
+# any bed), naming the parameter, the allowed range and the remedy
+@pytest.mark.parametrize("arg, words", [
+    # dt_fraction=0.9 was refused by the drop deck after the bed was built
+    ("dt_fraction=0.9", ["'dt_fraction=0.9'", "dt_fraction must be a number >= 1e-3 and <= 0.5"]),
+    # check_dt=1 ran to DONE with the peak's snapshots at the end and no stability check
+    ("check_dt=1", ["check_dt (1 s) must be in [1e-6, 0.0178] s", "thickness / (2 v0)", "peak's snapshots"]),
+    ("check_dt=0.03", ["check_dt (0.03 s) must be in [1e-6, 0.0178] s"]),
+    # a bed thinner than one sphere was built empty
+    ("thickness=0.05", ["thickness (0.05 m) must be at least one layer of the smallest spheres, 2 r_min = 0.08 m",
+                        "raise thickness or lower r_min"]),
+])
+def test_meaningless_values_are_refused_by_check(tmp_path, arg, words):
+    p = subprocess.run([str(RUN_CASE), "--check", arg], env=env_for(tmp_path), capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 2, p.stdout + p.stderr
+    for w in words:
+        assert w in p.stderr, f"{w!r} not in {p.stderr}"
+    assert "Traceback" not in p.stderr
+    assert not (tmp_path / "beds").exists()
+
+
+@pytest.mark.parametrize("arg, plan, warning", [
+    # vtk_dt=1e-5 wrote about 10 GB without a word
+    ("vtk_dt=1e-5", "VTK on (10003 snapshots, about 70.9 GB)",
+     "warning: vtk_dt=1e-05 writes about 10003 VTK snapshots up to slab_tmax = 0.1 s, about 70.9 GB in raw/vtk with their XML copies"),
+    ("vtk_dt=1e-3", "VTK on (103 snapshots, about 730 MB)", None),
+    ("out_dt=1e-6", "a row every 0.001 ms (at most 1.65 GB)", None),
+    ("debug_pairs=10", "VTK on (3 snapshots", "warning: debug_pairs=10 writes every sphere contact"),
+    ("", "a row every 0.1 ms (at most 16.5 MB), slab maps every 5 ms up to 100 ms, VTK on (3 snapshots, about "
+         "21.3 MB)", None),
+])
+def test_check_says_what_the_outputs_cost(tmp_path, arg, plan, warning):
+    p = subprocess.run([str(RUN_CASE), "--check"] + ([arg] if arg else []), env=env_for(tmp_path),
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert plan in p.stdout, p.stdout
+    if warning:
+        assert f"run_case.sh: {warning}" in p.stderr, p.stderr
+    else:
+        assert "warning" not in p.stderr, p.stderr

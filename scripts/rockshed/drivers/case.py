@@ -161,9 +161,11 @@ def print_plan(setup, key, cache):
     v0 = math.sqrt(2.0 * values["g"] * values["h"])
     print(f"  drop        h = {values['h']:g} m (v0 = {v0:.3g} m/s), block {values['block_mass']:g} kg, "
           f"R = {values['block_radius']:g} m; until rest or t_max = {values['t_max']:g} s")
-    print(f"  outputs     a row every {values['out_dt'] * 1e3:g} ms, slab maps every "
-          f"{values['slab_dt'] * 1e3:g} ms up to {values['slab_tmax'] * 1e3:g} ms, "
-          f"VTK {'on' if values['vtk'] == 1 else 'off'} (docs/run-outputs.md)")
+    snaps, vtk, series = P.output_estimate(values)
+    vtk_text = (f"VTK on ({snaps} snapshots, about {P.human_bytes(vtk)})" if values["vtk"] == 1 else "VTK off")
+    print(f"  outputs     a row every {values['out_dt'] * 1e3:g} ms (at most {P.human_bytes(series)}), slab maps "
+          f"every {values['slab_dt'] * 1e3:g} ms up to {values['slab_tmax'] * 1e3:g} ms, {vtk_text} "
+          "(docs/run-outputs.md)")
 
 
 # ---------------------------------------------------------------- 2. the output folder
