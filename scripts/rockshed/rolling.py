@@ -53,7 +53,11 @@ def _not_at_rest_why(record):
 def _other_varied(cases):
     """The parameters other than mu_roll (and the seed) that the sweep
     varies: each of their values is a row of its own."""
-    return [c[0] for c in sweep.varied_parameters(cases) if "mu_roll" not in c]
+    return [c[0] for c in sweep.varied_parameters(cases) if "mu_roll" not in c] + sweep.varied_choices(cases)
+
+
+def _text(v):
+    return f"{v:g}" if isinstance(v, (int, float)) else str(v)
 
 
 def _cases(sweepdir):
@@ -111,7 +115,7 @@ def study(sweepdir, caldir=None, outdir=None):
         e10 = f"{float(c10['E_MPa']):.2f}" if c10 else "n/a"
         n = [r.metadata["bed"]["stats"]["particles"] for r in group]
         sf = [r.metadata["bed"]["stats"]["solid_fraction_overall"] for r in group]
-        cells = [f"{mu:g}"] + [f"{v:g}" for v in key[1:]] + [phi, e10, _ms(n, 1, 0), _ms(sf, 1, 3),
+        cells = [f"{mu:g}"] + [_text(v) for v in key[1:]] + [phi, e10, _ms(n, 1, 0), _ms(sf, 1, 3),
                                                              str(len(group))]
         resting = [r for r in group if at_rest(r)]
         for k, _, sc, dg in RESPONSES:
@@ -162,7 +166,7 @@ def _figure(by, others, path):
         for j, r in enumerate(by[key]):
             a = analysis.analyze(readers.load_run(r.path))
             sel = np.isfinite(a.penetration)
-            more = "".join(f", {n} = {v:g}" for n, v in zip(others, key[1:]))
+            more = "".join(f", {n} = {_text(v)}" for n, v in zip(others, key[1:]))
             ax.plot(a.t[sel] - a.t_contact, a.penetration[sel] * 1e3, color=f"C{k % 10}", lw=1,
                     label=f"mu_roll = {key[0]:g}{more} ({len(by[key])} packings)" if j == 0 else None)
     ax.set_xlabel("time since first contact [s]")

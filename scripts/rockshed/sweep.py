@@ -256,10 +256,20 @@ def varied_parameters(records):
     return classes
 
 
+def varied_choices(records):
+    """The parameters whose values are names (rolling_model) that take more
+    than one value among the finished cases: never an axis, always a group."""
+    recs = done(records)
+    names = sorted({k for r in recs for k, v in r.parameters.items() if isinstance(v, str) and k not in SEED_KEYS
+                    and k not in ("name", "preset")})
+    return [k for k in names if len({r.parameters.get(k) for r in recs}) > 1]
+
+
 def groups(records, pclass, all_classes):
-    """Cases grouped by the values of every other varied class; within a group
-    only the parameter (class) pclass and the seed change."""
-    others = [c[0] for c in all_classes if c is not pclass and c[0] != pclass[0]]
+    """Cases grouped by the values of every other varied class and of every
+    varied choice (rolling_model); within a group only the parameter
+    (class) pclass and the seed change."""
+    others = [c[0] for c in all_classes if c is not pclass and c[0] != pclass[0]] + varied_choices(records)
     out = {}
     for r in done(records):
         key = tuple((k, r.parameters.get(k)) for k in others)

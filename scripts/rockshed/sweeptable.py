@@ -58,6 +58,18 @@ def _fields(text):
     return [f for f in re.split(r"[\s,]+", text.strip()) if f]
 
 
+def choice_columns():
+    """{name: [choices]} of the parameters whose values are names
+    (inputs/defaults.lmp: a range of words, {epsd2|epsd})."""
+    from .params import choices, read_defaults
+    out = {}
+    for name, spec in read_defaults().items():
+        alts = choices(spec.get("range", ""))
+        if alts:
+            out[name] = alts
+    return out
+
+
 def _is_number(text):
     try:
         float(text)
@@ -196,6 +208,13 @@ def read_table(path):
             elif col == PRESET_COLUMN:
                 if not _NAME.match(text.replace("-", "_")):
                     raise InputFileError(path, "preset '%s' is not a preset name" % text, line=number)
+                values.append((col, text))
+            elif col in choice_columns():
+                # a choice parameter (rolling_model): one of its names
+                allowed = choice_columns()[col]
+                if text not in allowed:
+                    raise InputFileError(path, "value '%s' of column '%s' is not one of its choices: %s"
+                                         % (text, col, ", ".join(allowed)), line=number)
                 values.append((col, text))
             elif not _is_number(text):
                 raise InputFileError(path, "value '%s' of column '%s' is not a number"

@@ -313,3 +313,22 @@ def test_a_case_of_the_table_that_never_started_is_listed(tmp_path, capsys):
     assert "1 case(s) of" in err and "not done" in err and "never" in err, err
     import json
     assert json.loads((dest / "provenance.json").read_text())["cases_not_done"] == ["never"]
+
+
+def test_a_varied_choice_groups_the_cases(tmp_path):
+    """Issue 28 (unclear): with rolling_model a sweep column, the cases of
+    each model are a group of their own in Table 2, never pooled."""
+    for model in ("epsd2", "epsd"):
+        for seed in (1, 2):
+            for kn in (5e6, 2e7):
+                p = dict(BASE, kn=kn, ks=kn / 2, rolling_model=model, mu_roll=0.1)
+                stiff = 1.0 if model == "epsd2" else 1.5
+                imp = synthetic.Impact(T=0.04 * (kn / 1e7) ** -0.5 * stiff * (1 + 0.005 * seed), rest=0.005,
+                                       params=p)
+                synthetic.make_run(tmp_path / f"{model}_kn{kn:g}_s{seed}", imp, seed=seed, slab_frames=False,
+                                   sensors=False)
+    records = sweep.collect(tmp_path)
+    assert sweep.varied_choices(records) == ["rolling_model"]
+    rows = [r for r in table2.build(records) if r["response"] == "peak_slab_force_N"]
+    assert sorted(r["group"] for r in rows) == ["rolling_model = epsd", "rolling_model = epsd2"], rows
+    assert all(r["parameter"] == "kn" and r["n_pairs"] == 2 for r in rows), rows

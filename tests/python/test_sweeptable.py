@@ -27,3 +27,18 @@ def test_bad_values(tmp_path):
     t.write_text("case h\na --\n")
     with pytest.raises(InputFileError, match="not a number"):
         read_table(t)
+
+
+def test_a_choice_parameter_is_a_column(tmp_path):
+    """Issue 28 (unclear): rolling_model could not be a sweep column ('not a
+    number'). A choice parameter takes one of its names; another is refused
+    naming the choices."""
+    t = tmp_path / "t.txt"
+    t.write_text("case rolling_model mu_roll\na epsd2 0.1\nb epsd 0.1\nc - 0.2\n")
+    cases = {c.name: c.arguments() for c in read_table(t)}
+    assert cases == {"a": ["rolling_model=epsd2", "mu_roll=0.1"], "b": ["rolling_model=epsd", "mu_roll=0.1"],
+                     "c": ["mu_roll=0.2"]}
+    t.write_text("case rolling_model\na epsd3\n")
+    with pytest.raises(InputFileError, match="value 'epsd3' of column 'rolling_model' is not one of its "
+                                             "choices: epsd2, epsd"):
+        read_table(t)
