@@ -416,6 +416,7 @@ def check_together(values, assignments, command="drop", environ=None):
             errors.append(f"argument 'np={assignments['np'][1]}': np must be a whole number from 1 to "
                           f"{limit} ({why})")
     v = values
+    warnings += far_from_defaults(v, command)
     if command == "calibration":
         return errors, warnings
     if v["thickness"] < 2 * v["r_min"]:
@@ -518,6 +519,41 @@ def output_warnings(values):
         out.append(f"debug_pairs={values['debug_pairs']:g} writes every sphere contact (about "
                    f"{human_bytes(per)} a file) every {values['debug_pairs']:g} steps into raw/pairs.*.txt, "
                    "for the whole drop: meant for a short run (small t_max); debug_pairs=0 writes none")
+    return out
+
+
+# The confining stresses the calibrations ran at (inputs/calibration/cushion.txt
+# 5 to 20 kPa, the default 100 kPa): outside CAL_P0_TRIED, a warning
+CAL_P0_TRIED = (1e3, 1e6)
+RSA_LIMIT = 0.38         # random insertion without overlaps fills at most about this much of a region
+
+
+def far_from_defaults(v, command="drop"):
+    """Warnings for values that run but do not do what their name says,
+    each naming the parameter and the remedy (the deck would fail or
+    mislead later, without naming it)."""
+    out = []
+    if command == "calibration":
+        p0 = v["cal_p0"]
+        if not CAL_P0_TRIED[0] <= p0 <= CAL_P0_TRIED[1]:
+            out.append(f"cal_p0={p0:g} Pa is far from the confining stresses calibrated so far "
+                       f"({CAL_P0_TRIED[0]:g} to {CAL_P0_TRIED[1]:g} Pa; inputs/calibration/cushion.txt: 5e3 to "
+                       "2e4): the isotropic compression to cal_p0 may not converge (its servo gives up after "
+                       "20000 chunks) or take long")
+        return out
+    if v["fill_factor"] < 1.0:
+        out.append(f"fill_factor={v['fill_factor']:g} pours less solid than a bed of thickness = "
+                   f"{v['thickness']:g} m holds (fill_factor is the solid poured over that of a thickness-high "
+                   "bed at solid fraction 0.6; a settled packing holds about 0.55): the bed will end below "
+                   "thickness; raise fill_factor (default 1.3)")
+    if v["fill_fraction"] > RSA_LIMIT:
+        out.append(f"fill_fraction={v['fill_fraction']:g}: random insertion without overlaps (fix insert/pack) "
+                   f"fills at most about {RSA_LIMIT:g} of a region, so fewer spheres than fill_factor asks are "
+                   "poured and the bed may end below thickness; keep fill_fraction at most 0.35 (default 0.3)")
+    if v["blowup"] < 1.5:
+        out.append(f"blowup={v['blowup']:g}: the drop is stopped as unstable when the kinetic energy exceeds "
+                   "blowup x the energy put in, and a sound drop's kinetic energy reaches about 1 x at the "
+                   "impact: with blowup below 1.5 it is stopped there; keep the default 3")
     return out
 
 

@@ -5,7 +5,7 @@ physics. What it does is set by the environment:
 
   FAKE_MODE     ok (default): bed.lmp writes a settled bed of four spheres,
                 drop.lmp ends with ROCKSHED-END and a drop_summary.txt;
-                fail: an ERROR line and exit status 1;
+                fail: an ERROR line (FAKE_MESSAGE if set) and exit status 1;
                 sleep: starts a grandchild in a session of its own (as
                 mpirun's daemons may), writes both pids to FAKE_PIDS, sleeps
   FAKE_DELAY    seconds to sleep before a bed is written (ok mode)
@@ -32,7 +32,7 @@ def main(argv):
         mode = "ok"
     print(f"LIGGGHTS (stand-in) {deck}", flush=True)
     if mode == "fail":
-        print("ERROR: stand-in failure (fake_liggghts.py)", flush=True)
+        print(os.environ.get("FAKE_MESSAGE") or "ERROR: stand-in failure (fake_liggghts.py)", flush=True)
         return 1
     if mode == "sleep":
         grandchild = subprocess.Popen(["sleep", "120"], start_new_session=True)

@@ -471,3 +471,36 @@ def test_check_says_what_the_outputs_cost(tmp_path, arg, plan, warning):
         assert f"run_case.sh: {warning}" in p.stderr, p.stderr
     else:
         assert "warning" not in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("arg, words", [
+    ("fill_factor=0.5", ["warning: fill_factor=0.5 pours less solid", "raise fill_factor (default 1.3)"]),
+    ("fill_fraction=0.5", ["warning: fill_fraction=0.5: random insertion", "at most 0.35 (default 0.3)"]),
+    ("blowup=1", ["warning: blowup=1: the drop is stopped as unstable", "keep the default 3"]),
+])
+def test_values_that_mislead_are_warned_of_by_check(tmp_path, arg, words):
+    """Issue 28 (unclear): fill_factor, fill_fraction and blowup gave later
+    messages that did not name them; --check names them and the remedy."""
+    p = subprocess.run([str(RUN_CASE), "--check", arg], env=env_for(tmp_path), capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+    for w in words:
+        assert w in p.stderr, p.stderr
+
+
+def test_a_stop_by_blowup_names_it(tmp_path):
+    out = tmp_path / "case"
+    p = start(tmp_path, out, mode="fail", stage="drop",
+              message="ROCKSHED-ERROR: unstable at t = 0.01 s: kinetic energy 2e4 J (energy put in 1e4 J); reduce dt")
+    p.communicate(timeout=60)
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert failed.endswith("reduce dt (the stop of blowup = 3 x the energy put in)"), failed
+    out2 = tmp_path / "case2"
+    p = subprocess.Popen([str(RUN_CASE), str(out2), *ARGS, "blowup=1"],
+                         env=env_for(tmp_path, mode="fail", stage="drop",
+                                     message="ROCKSHED-ERROR: unstable at t = 0.01 s: kinetic energy 2e4 J (energy "
+                                             "put in 1e4 J); reduce dt"), text=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.communicate(timeout=60)
+    failed = (out2 / "FAILED").read_text().splitlines()[0]
+    assert "(the stop of blowup = 1 x the energy put in; raise blowup to its default 3 if it was lowered)" in failed

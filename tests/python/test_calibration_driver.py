@@ -36,6 +36,9 @@ print("LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, stand-in)", flush=True)
 if mode == "fail":
     print("ERROR: the stand-in fails on purpose (standin.cpp:1)", flush=True)
     sys.exit(1)
+if mode == "noiso":
+    print("ROCKSHED-ERROR: isotropic compression did not converge", flush=True)
+    sys.exit(1)
 if mode == "sleep":
     child = subprocess.Popen(["sleep", "30"])
     pids = os.environ["STANDIN_PIDS"]
@@ -402,3 +405,19 @@ def test_table_layout_and_case_names_refused_before_anything_runs(tmp_path, env,
     assert "Traceback" not in p.stderr
     assert not out.exists() and victim.read_text() == "mine\n"
     assert sorted(x.name for x in tmp_path.iterdir()) == ["liggghts-standin", "pids", "t.txt", "victim.log"]
+
+
+def test_a_compression_that_does_not_converge_names_cal_p0(tmp_path, env):
+    """Issue 28 (unclear): the deck's 'isotropic compression did not
+    converge' did not name cal_p0; a cal_p0 far from those calibrated is
+    warned of before the test runs."""
+    out = tmp_path / "cal"
+    p = run([ONE, out, "cal_p0=1e8"], dict(env, STANDIN_MODE="noiso"))
+    assert p.returncode == 1, p.stderr
+    assert "run_calibration.sh: warning: cal_p0=1e+08 Pa is far from the confining stresses calibrated" in p.stderr
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert failed.startswith("calibration failed: ROCKSHED-ERROR: isotropic compression did not converge (to "
+                             "cal_p0 = 1e+08 Pa"), failed
+    assert "choose a cal_p0 nearer those" in failed
+    p = run([ONE, tmp_path / "ok", "cal_p0=2e4"], env)
+    assert p.returncode == 0 and "warning" not in p.stderr, p.stderr

@@ -346,7 +346,13 @@ class SettledBed:
         except BedNotSettled as e:
             aside = _set_aside(self.cache, self.key, tmp)
             self.building = None
-            raise BedFailed(f"bed build failed: {e}; not cached (moved to {aside})", aside / "screen.bed.txt")
+            hint = ""
+            if "no spheres" in str(e):
+                v = self.values
+                hint = (f" (the pour: thickness = {v['thickness']:g} m against the spheres' r_min = {v['r_min']:g} "
+                        f"m, fill_factor = {v['fill_factor']:g}, fill_fraction = {v['fill_fraction']:g}; "
+                        "see the ROCKSHED-POURED and ROCKSHED-TRIMMED lines of screen.bed.txt)")
+            raise BedFailed(f"bed build failed: {e}{hint}; not cached (moved to {aside})", aside / "screen.bed.txt")
         except OSError:
             raise                   # said by _build, the folder removed
         except (ValueError, KeyError, IndexError, StopIteration) as e:

@@ -97,7 +97,12 @@ def run_test(setup, out):
                                    "-var", "out", str(raw), *setup.deck_vars,
                                    "-log", str(raw / "log.calibration.lammps")], cwd=raw)
     if status != 0:
-        raise Failed(f"calibration failed: {process.failure_reason(screen, status)}", screen)
+        reason = process.failure_reason(screen, status)
+        if "isotropic compression did not converge" in reason:
+            reason += (f" (to cal_p0 = {setup.values['cal_p0']:g} Pa, within 20000 chunks of 20 steps; the "
+                       "calibrations ran at 5e3 to 1e5 Pa: choose a cal_p0 nearer those, or check cal_phi_gen "
+                       "and cal_size)")
+        raise Failed(f"calibration failed: {reason}", screen)
     return screen
 
 

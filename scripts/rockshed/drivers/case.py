@@ -224,6 +224,10 @@ def run_drop(setup, out, bed):
         reason = process.failure_reason(screen, status)
         if any(s in reason for s in ("read_restart", "restart file", "Did not assign all atoms")):
             reason += f" (reading the cached bed {bed}; remove it to have it built again)"
+        if "unstable" in reason and "energy put in" in reason:
+            reason += (f" (the stop of blowup = {setup.values['blowup']:g} x the energy put in"
+                       + ("; raise blowup to its default 3 if it was lowered" if setup.values["blowup"] < 3 else "")
+                       + ")")
         raise Failed(f"drop failed: {reason}", screen)
     if "ROCKSHED-END" not in screen.read_text(errors="replace"):
         raise Failed("drop ended without its end line (ROCKSHED-END)", screen)
