@@ -128,7 +128,10 @@ def lock_folder(folder, who, remedy="wait for it to end or choose another folder
         return lock
     lock.release()
     pid, command = lock_holder(folder)
-    held = f" (pid {pid}: {command})" if command else (f" (pid {pid})" if pid else "")
+    if pid is None:
+        raise Refused(f"another {who} is running in {folder} (or another command holds its lock; which one "
+                      f"could not be told); {remedy}")
+    held = f" (pid {pid}: {command})" if command else f" (pid {pid})"
     if command and command.split()[0] == who:
         raise Refused(f"another {who} is running in {folder}{held}; {remedy}")
     raise Refused(f"another command holds the lock of {folder}{held}; {remedy}")
