@@ -238,7 +238,7 @@ def test_a_full_disk_failure_records_its_reason(tmp_path):
     spoken = (out / "spoken" / "FAILED").read_text().splitlines()[0]
     assert spoken == f"No space left on device ({out}/spoken/raw/timeseries.txt) while running the drop", spoken
     silent = (out / "silent" / "FAILED").read_text().splitlines()[0]
-    assert silent == "run_case.sh exited with status 1 and recorded no reason (see run_case.log)", silent
+    assert silent == "run_case.sh exited with status 1 (see run_case.log)", silent
     log = (out / "sweep.log").read_text()
     for name, reason in (("spoken", spoken), ("silent", silent)):
         assert f"FAILED {name}: {reason}" in log and f"failed: {name}: {reason}" in r.stdout, r.stdout

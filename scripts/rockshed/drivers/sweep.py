@@ -107,7 +107,7 @@ def case_failure_reason(folder, rc):
     if low_on_space(d):
         return (f"{NO_SPACE} ({d}): the case could not record why it failed; free space and run the sweep "
                 "again (the case is run again)")
-    return f"run_case.sh exited with status {rc} and recorded no reason (see run_case.log)"
+    return f"run_case.sh exited with status {rc} (see run_case.log)"
 
 
 def first_line(path, missing):
