@@ -504,3 +504,26 @@ def test_a_stop_by_blowup_names_it(tmp_path):
     p.communicate(timeout=60)
     failed = (out2 / "FAILED").read_text().splitlines()[0]
     assert "(the stop of blowup = 1 x the energy put in; raise blowup to its default 3 if it was lowered)" in failed
+
+
+def test_a_drop_that_fails_on_a_full_disk_says_so(tmp_path, monkeypatch, capsys):
+    """Issue 28 (unclear): a full disk during the drop: LIGGGHTS aborted,
+    and 'No space left' appeared nowhere. The disk found full when the drop
+    failed is said first, in FAILED and on the terminal."""
+    from rockshed.drivers import case
+    for k, v in env_for(tmp_path, mode="fail", stage="drop").items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setenv("ROCKSHED_QUIET", "1")
+    monkeypatch.setattr(case, "low_on_space", lambda path: True, raising=False)
+    saved = {s: signal.getsignal(s) for s in process.SIGNALS}
+    out = tmp_path / "case"
+    try:
+        status = case.main([str(out), *ARGS])
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
+    err = capsys.readouterr().err
+    assert status == 1 and "Traceback" not in err, err
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert failed.startswith(f"drop failed: No space left on device ({out}): ERROR: stand-in failure"), failed
+    assert f"FAILED: {failed}" in err

@@ -26,7 +26,7 @@ from ..paths import REPO_ROOT
 from . import process
 from .bedcache import BedFailed, SettledBed, cache_folder, check_bed
 from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, os_error_text
-from .folders import unsafe_for_liggghts
+from .folders import low_on_space, unsafe_for_liggghts
 from .folders import write_done, write_failed
 from .metadata import drop_soil_given, end_line, write_metadata
 
@@ -222,6 +222,9 @@ def run_drop(setup, out, bed):
                                    "-log", str(raw / "log.drop.lammps")], cwd=raw)
     if status != 0:
         reason = process.failure_reason(screen, status)
+        # LIGGGHTS does not check its writes: on a full disk it aborts on what it misreads
+        if low_on_space(raw) and "No space left" not in reason:
+            reason = f"No space left on device ({out}): {reason}; free space and run the same command again"
         if any(s in reason for s in ("read_restart", "restart file", "Did not assign all atoms")):
             reason += f" (reading the cached bed {bed}; remove it to have it built again)"
         if "unstable" in reason and "energy put in" in reason:
