@@ -578,7 +578,8 @@ def bed_parameters(values, params=None):
     # pair_style gran/lean and gran build the same bed bytes
     # (tests/scene/test_pair_gran_lean.py): one bed for both
     names = [n for n in names if n != "lean_pair"]
-    return {n: values[n] for n in names}
+    # -0 is 0 to the decks (deck_value writes both as 0): one bed, one key
+    return {n: (0.0 if isinstance(values[n], float) and values[n] == 0 else values[n]) for n in names}
 
 
 def bed_deck_files(inputs=INPUTS):

@@ -527,3 +527,15 @@ def test_a_drop_that_fails_on_a_full_disk_says_so(tmp_path, monkeypatch, capsys)
     failed = (out / "FAILED").read_text().splitlines()[0]
     assert failed.startswith(f"drop failed: No space left on device ({out}): ERROR: stand-in failure"), failed
     assert f"FAILED: {failed}" in err
+
+
+def test_minus_zero_is_the_bed_of_zero(tmp_path):
+    """Issue 28 (unclear): mu_roll=-0 built and cached a second bed,
+    identical to that of mu_roll=0 (the decks read both as 0)."""
+    keys = set()
+    for arg in ("mu_roll=0", "mu_roll=-0", "mu_roll=-0.0"):
+        p = subprocess.run([str(RUN_CASE), "--check", arg], env=env_for(tmp_path), capture_output=True, text=True,
+                           timeout=60)
+        assert p.returncode == 0, p.stderr
+        keys.add(next(w for w in p.stdout.split() if "/beds/" in w))
+    assert len(keys) == 1, keys
