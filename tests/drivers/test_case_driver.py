@@ -3,6 +3,7 @@ for LIGGGHTS (fake_liggghts.py): the bed lock, the check of a cached bed,
 the stop of a process tree, FAILED and its stage, in seconds. What the Bash
 driver could not be tested for; the real runs are in tests/scene."""
 
+import errno
 import json
 import os
 import signal
@@ -372,3 +373,169 @@ def test_a_launcher_of_ones_own_is_never_oversubscribed(monkeypatch):
     monkeypatch.delenv("ROCKSHED_MPIRUN")
     assert "--oversubscribe" in process.liggghts_command(many)
     assert "--oversubscribe" not in process.liggghts_command(1) and process.liggghts_command(1)[0] != "mpirun"
+
+
+def _full_disk(path):
+    return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+
+
+@pytest.mark.parametrize("where", ["screen output", "bed.json", "truncated by LIGGGHTS"])
+def test_a_full_disk_during_the_bed_build_is_said_and_leaves_no_build(tmp_path, monkeypatch, capsys, where):
+    """Issue 28, case 18: a bed build on a full disk gave a traceback on the
+    terminal and left .build.<key>.<pid> in the cache for good. The disk is
+    made full where the driver writes (LIGGGHTS' screen output, bed.json)
+    or, as LIGGGHTS does not check its writes, by a truncated bed_atoms.txt
+    on a disk with no space left: "No space left on device" in FAILED and on
+    the terminal, no traceback, nothing left of the build in the cache."""
+    from rockshed.drivers import case
+    for k, v in env_for(tmp_path).items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setenv("ROCKSHED_QUIET", "1")
+    real_run, real_write = process.run_liggghts, Path.write_text
+
+    def run_liggghts(ranks, screen, args, cwd):
+        status = real_run(ranks, screen, args, cwd)
+        if "bed" in Path(args[1]).stem:
+            if where == "screen output":
+                raise _full_disk(screen)
+            if where == "truncated by LIGGGHTS":
+                atoms = Path(cwd) / "bed_atoms.txt"
+                real_write(atoms, atoms.read_text()[:60])
+        return status
+
+    def write_text(self, data, *a, **k):
+        if where == "bed.json" and self.name == "bed.json":
+            raise _full_disk(self)
+        return real_write(self, data, *a, **k)
+    monkeypatch.setattr(process, "run_liggghts", run_liggghts)
+    monkeypatch.setattr(Path, "write_text", write_text)
+    monkeypatch.setattr(bedcache, "low_on_space", lambda path: where == "truncated by LIGGGHTS", raising=False)
+    saved = {s: signal.getsignal(s) for s in process.SIGNALS}
+    out = tmp_path / "case"
+    try:
+        status = case.main([str(out), *ARGS])
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
+    err = capsys.readouterr().err
+    assert status == 1, err
+    assert "Traceback" not in err, err
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert failed.startswith(f"bed build failed: No space left on device in the bed cache {tmp_path / 'beds'}"), failed
+    assert "the bed being built was removed, nothing was cached" in failed and "ROCKSHED_BED_CACHE" in failed
+    assert f"run_case.sh: FAILED: {failed}" in err, err
+    beds = tmp_path / "beds"
+    assert not list(beds.glob(".build.*")), list(beds.iterdir())
+    assert not [d for d in beds.iterdir() if d.is_dir() and d.name != "failed"]
+    assert not (out / "DONE").exists()
+
+
+# Issue 28, the unclear cases a user meets first: refused by --check (before
+# any bed), naming the parameter, the allowed range and the remedy
+@pytest.mark.parametrize("arg, words", [
+    # dt_fraction=0.9 was refused by the drop deck after the bed was built
+    ("dt_fraction=0.9", ["'dt_fraction=0.9'", "dt_fraction must be a number >= 1e-3 and <= 0.5"]),
+    # check_dt=1 ran to DONE with the peak's snapshots at the end and no stability check
+    ("check_dt=1", ["check_dt (1 s) must be in [1e-6, 0.0178] s", "thickness / (2 v0)", "peak's snapshots"]),
+    ("check_dt=0.03", ["check_dt (0.03 s) must be in [1e-6, 0.0178] s"]),
+    # a bed thinner than one sphere was built empty
+    ("thickness=0.05", ["thickness (0.05 m) must be at least one layer of the smallest spheres, 2 r_min = 0.08 m",
+                        "raise thickness or lower r_min"]),
+])
+def test_meaningless_values_are_refused_by_check(tmp_path, arg, words):
+    p = subprocess.run([str(RUN_CASE), "--check", arg], env=env_for(tmp_path), capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 2, p.stdout + p.stderr
+    for w in words:
+        assert w in p.stderr, f"{w!r} not in {p.stderr}"
+    assert "Traceback" not in p.stderr
+    assert not (tmp_path / "beds").exists()
+
+
+@pytest.mark.parametrize("arg, plan, warning", [
+    # vtk_dt=1e-5 wrote about 10 GB without a word
+    ("vtk_dt=1e-5", "VTK on (10003 snapshots, about 70.9 GB)",
+     "warning: vtk_dt=1e-05 writes about 10003 VTK snapshots up to slab_tmax = 0.1 s, about 70.9 GB in raw/vtk with their XML copies"),
+    ("vtk_dt=1e-3", "VTK on (103 snapshots, about 730 MB)", None),
+    ("out_dt=1e-6", "a row every 0.001 ms (at most 1.65 GB)", None),
+    ("debug_pairs=10", "VTK on (3 snapshots", "warning: debug_pairs=10 writes every sphere contact"),
+    ("", "a row every 0.1 ms (at most 16.5 MB), slab maps every 5 ms up to 100 ms, VTK on (3 snapshots, about "
+         "21.3 MB)", None),
+])
+def test_check_says_what_the_outputs_cost(tmp_path, arg, plan, warning):
+    p = subprocess.run([str(RUN_CASE), "--check"] + ([arg] if arg else []), env=env_for(tmp_path),
+                       capture_output=True, text=True, timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert plan in p.stdout, p.stdout
+    if warning:
+        assert f"run_case.sh: {warning}" in p.stderr, p.stderr
+    else:
+        assert "warning" not in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("arg, words", [
+    ("fill_factor=0.5", ["warning: fill_factor=0.5 pours less solid", "raise fill_factor (default 1.3)"]),
+    ("fill_fraction=0.5", ["warning: fill_fraction=0.5: random insertion", "at most 0.35 (default 0.3)"]),
+    ("blowup=1", ["warning: blowup=1: the drop is stopped as unstable", "keep the default 3"]),
+])
+def test_values_that_mislead_are_warned_of_by_check(tmp_path, arg, words):
+    """Issue 28 (unclear): fill_factor, fill_fraction and blowup gave later
+    messages that did not name them; --check names them and the remedy."""
+    p = subprocess.run([str(RUN_CASE), "--check", arg], env=env_for(tmp_path), capture_output=True, text=True,
+                       timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+    for w in words:
+        assert w in p.stderr, p.stderr
+
+
+def test_a_stop_by_blowup_names_it(tmp_path):
+    out = tmp_path / "case"
+    p = start(tmp_path, out, mode="fail", stage="drop",
+              message="ROCKSHED-ERROR: unstable at t = 0.01 s: kinetic energy 2e4 J (energy put in 1e4 J); reduce dt")
+    p.communicate(timeout=60)
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert failed.endswith("reduce dt (the stop of blowup = 3 x the energy put in)"), failed
+    out2 = tmp_path / "case2"
+    p = subprocess.Popen([str(RUN_CASE), str(out2), *ARGS, "blowup=1"],
+                         env=env_for(tmp_path, mode="fail", stage="drop",
+                                     message="ROCKSHED-ERROR: unstable at t = 0.01 s: kinetic energy 2e4 J (energy "
+                                             "put in 1e4 J); reduce dt"), text=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.communicate(timeout=60)
+    failed = (out2 / "FAILED").read_text().splitlines()[0]
+    assert "(the stop of blowup = 1 x the energy put in; raise blowup to its default 3 if it was lowered)" in failed
+
+
+def test_a_drop_that_fails_on_a_full_disk_says_so(tmp_path, monkeypatch, capsys):
+    """Issue 28 (unclear): a full disk during the drop: LIGGGHTS aborted,
+    and 'No space left' appeared nowhere. The disk found full when the drop
+    failed is said first, in FAILED and on the terminal."""
+    from rockshed.drivers import case
+    for k, v in env_for(tmp_path, mode="fail", stage="drop").items():
+        monkeypatch.setenv(k, v)
+    monkeypatch.setenv("ROCKSHED_QUIET", "1")
+    monkeypatch.setattr(case, "low_on_space", lambda path: True, raising=False)
+    saved = {s: signal.getsignal(s) for s in process.SIGNALS}
+    out = tmp_path / "case"
+    try:
+        status = case.main([str(out), *ARGS])
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
+    err = capsys.readouterr().err
+    assert status == 1 and "Traceback" not in err, err
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert failed.startswith(f"drop failed: No space left on device ({out}): ERROR: stand-in failure"), failed
+    assert f"FAILED: {failed}" in err
+
+
+def test_minus_zero_is_the_bed_of_zero(tmp_path):
+    """Issue 28 (unclear): mu_roll=-0 built and cached a second bed,
+    identical to that of mu_roll=0 (the decks read both as 0)."""
+    keys = set()
+    for arg in ("mu_roll=0", "mu_roll=-0", "mu_roll=-0.0"):
+        p = subprocess.run([str(RUN_CASE), "--check", arg], env=env_for(tmp_path), capture_output=True, text=True,
+                           timeout=60)
+        assert p.returncode == 0, p.stderr
+        keys.add(next(w for w in p.stdout.split() if "/beds/" in w))
+    assert len(keys) == 1, keys

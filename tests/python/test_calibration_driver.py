@@ -6,6 +6,7 @@ folder lock, a table's skip and interrupt. Each test takes about a second."""
 import csv
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -35,6 +36,9 @@ print("LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, stand-in)", flush=True)
 if mode == "fail":
     print("ERROR: the stand-in fails on purpose (standin.cpp:1)", flush=True)
     sys.exit(1)
+if mode == "noiso":
+    print("ROCKSHED-ERROR: isotropic compression did not converge", flush=True)
+    sys.exit(1)
 if mode == "sleep":
     child = subprocess.Popen(["sleep", "30"])
     pids = os.environ["STANDIN_PIDS"]
@@ -43,12 +47,13 @@ if mode == "sleep":
     os.rename(os.path.join(pids, f"{{os.getpid()}}.tmp"), os.path.join(pids, f"{{os.getpid()}}.pids"))
     time.sleep(30)
     sys.exit(0)
-rows = 2 if mode == "fewrows" else 41
+rows = {{"fewrows": 2, "norows": 0}}.get(mode, 41)
+step = 2e-4 if mode == "coarse" else 5e-6      # coarse: a fast loading, as cal_rate=10 gives
 E, nu, p3 = 5e6, 0.3, 1e5
 with open(os.path.join(out, "calibration.txt"), "w") as fh:
     fh.write("# time[s] eps_x[-] eps_y[-] eps_z[-] sigma_x[Pa] sigma_y[Pa] sigma_z[Pa] phi[-] ke[J]\n")
     for k in range(rows):
-        ez = 5e-6 * k
+        ez = step * k
         fh.write(f"{{k * 1e-3}} {{nu * ez}} {{nu * ez}} {{-ez}} {{p3}} {{p3}} {{p3 + E * ez}} 0.55 0\n")
 print("ROCKSHED-ISO: stresses 1e5 1e5 1e5 Pa, solid fraction 0.55, 123 spheres, box 0.6 m")
 print("ROCKSHED-TRIAX: strain rate 0.01 /s, inertial number 2e-05 (quasi-static below 1e-3)")
@@ -168,10 +173,40 @@ def test_fit_failure_gives_failed_not_a_traceback(tmp_path, env):
     p = run([ONE, out], dict(env, STANDIN_MODE="fewrows"))
     assert p.returncode == 1, p.stderr
     failed = (out / "FAILED").read_text()
-    assert failed.startswith("calibration analysis failed: only 1 rows within the fit strain"), failed
+    assert failed.startswith("calibration analysis failed: only 1 rows within the fit window of 5e-05"), failed
+    assert "the axial loading wrote 1 rows in all" in failed and "raise cal_strain" in failed, failed
     assert "Traceback" not in p.stderr and not (out / "DONE").exists()
     p = run([ONE, tmp_path / "cal2"], dict(env, CAL_FIT_STRAIN="five"))
-    assert p.returncode == 1 and "calibration analysis failed: " in (tmp_path / "cal2" / "FAILED").read_text()
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    failed = (tmp_path / "cal2" / "FAILED").read_text()
+    assert failed.startswith("calibration analysis failed: CAL_FIT_STRAIN (the fit window, in the environment) "
+                             "must be an axial strain > 0 such as 5e-5, got 'five'"), failed
+    p = run([ONE, tmp_path / "cal3"], dict(env, STANDIN_MODE="norows"))
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    assert "has no rows: the axial loading wrote none" in (tmp_path / "cal3" / "FAILED").read_text()
+
+
+def test_fit_window_too_narrow_names_what_run_calibration_takes(tmp_path, env):
+    """Issue 28, case 11 (cal_rate=10 cal_size=0.4): the hint named
+    --fit-strain, an option of the fit's CLI that run_calibration.sh does
+    not take. It names what the user can set: cal_rate (to the rate that
+    fits), cal_dt_fraction, or CAL_FIT_STRAIN in the environment; the value
+    it gives works."""
+    out = tmp_path / "cal"
+    p = run([ONE, out, "cal_rate=10", "cal_size=0.4"], dict(env, STANDIN_MODE="coarse"))
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert "--fit-strain" not in failed and "--fit-strain" not in p.stderr, failed
+    assert failed.startswith("calibration analysis failed: only 0 rows within the fit window of 5e-05 axial "
+                             "strain (at least 3 are needed): a row every 0.0002 of axial strain"), failed
+    # the stand-in prints a rate of 0.01 /s: 3 rows need a window of 6e-4, 12 times 5e-5
+    assert "lower cal_rate 12-fold (cal_rate <= 0.000833 1/s) or cal_dt_fraction" in failed, failed
+    window = re.search(r"widen the window to CAL_FIT_STRAIN=([0-9.e-]+) in the environment", failed)
+    assert window, failed
+    p = run([ONE, tmp_path / "cal2", "cal_rate=10", "cal_size=0.4"],
+            dict(env, STANDIN_MODE="coarse", CAL_FIT_STRAIN=window.group(1)))
+    assert p.returncode == 0 and (tmp_path / "cal2" / "DONE").exists(), p.stderr
+    assert "3 rows over 0.000606 axial strain" in p.stdout, p.stdout
 
 
 SIGNALS = [(signal.SIGTERM, "SIGTERM", 143), (signal.SIGINT, "SIGINT", 130), (signal.SIGHUP, "SIGHUP", 129)]
@@ -254,13 +289,31 @@ def test_table_bad_row_refused_before_anything_runs(tmp_path, env):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("sig, name, status", SIGNALS[:2])
-def test_table_signal_stops_every_test(tmp_path, env, sig, name, status):
+def processes_under(folder):
+    """Every live process whose command line names FOLDER (a test's driver,
+    its stand-in LIGGGHTS), however far from this one in the tree."""
+    found = []
+    for e in os.listdir("/proc"):
+        if e.isdigit() and int(e) != os.getpid():
+            try:
+                line = Path(f"/proc/{e}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            except OSError:
+                continue
+            if str(folder) in line and alive(int(e)):
+                found.append((int(e), line))
+    return found
+
+
+# issue 28, case 8: a kill -TERM of run_calibrations.sh left run_calibration.sh
+# and LIGGGHTS running, orphaned (the shell table of before the Python drivers)
+@pytest.mark.parametrize("sig, name, status", SIGNALS)
+@pytest.mark.parametrize("jobs", ["1", "2"])
+def test_table_signal_stops_every_test(tmp_path, env, sig, name, status, jobs):
     t, out = _table(tmp_path), tmp_path / "out"
-    proc = subprocess.Popen([str(TABLE), str(t), str(out), "-j", "2"], env=dict(env, STANDIN_MODE="sleep"),
+    proc = subprocess.Popen([str(TABLE), str(t), str(out), "-j", jobs], env=dict(env, STANDIN_MODE="sleep"),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
-        pids = wait_for_pids(tmp_path / "pids", 2)
+        pids = wait_for_pids(tmp_path / "pids", int(jobs))
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=30)
     finally:
@@ -268,10 +321,59 @@ def test_table_signal_stops_every_test(tmp_path, env, sig, name, status):
             proc.kill()
     assert proc.returncode == status, err
     assert f"interrupted ({name})" in err
-    for case in ("a", "b"):
+    started = ("a", "b")[:int(jobs)]
+    for case in started:
         assert (out / case / "FAILED").read_text().startswith(f"interrupted ({name})")
     assert not [p for p in pids if alive(p)], "a process of a test was left running"
+    assert not processes_under(out), "a run_calibration.sh or LIGGGHTS of the table was left running"
+    if jobs == "1":
+        assert not (out / "b").exists(), "a row after the interrupt was started"
     assert not (out / "calibration_table.md").exists()
+
+
+def test_two_tables_on_one_outdir(tmp_path, env):
+    """Issue 28, case 9: a second run_calibrations.sh on the OUTDIR of one
+    that runs is refused, naming the first (its command and pid), before it
+    writes anything; the first goes on undisturbed."""
+    t, out = _table(tmp_path), tmp_path / "out"
+    first = subprocess.Popen([str(TABLE), str(t), str(out)], env=dict(env, STANDIN_MODE="sleep"),
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        pids = wait_for_pids(tmp_path / "pids", 1)
+        log, args = (out / "a.log").read_bytes(), (out / "a.args").read_text()
+        t2 = tmp_path / "t2.txt"
+        t2.write_text("case mu_roll\na 0.3\n")
+        second = run([TABLE, t2, out], env)
+        assert second.returncode == 2, second.stdout + second.stderr
+        assert (f"run_calibrations.sh: another run_calibrations.sh is running in {out} "
+                f"(pid {first.pid}: run_calibrations.sh {t} {out})") in second.stderr, second.stderr
+        assert (out / "a.log").read_bytes() == log and (out / "a.args").read_text() == args
+        assert all(alive(p) for p in pids) and first.poll() is None
+    finally:
+        first.send_signal(signal.SIGTERM)
+        first.communicate(timeout=30)
+    assert first.returncode == 143
+    # the lock goes with its holder: the same command may run at once
+    p = run([TABLE, t, out], env)
+    assert p.returncode == 0, p.stdout + p.stderr
+
+
+def test_table_outdir_held_by_another_command(tmp_path, env):
+    """The lock is that of every command with an OUTDIR (an flock on the
+    folder): held by any other process, the table is refused naming it."""
+    sys.path.insert(0, str(REPO / "scripts"))
+    from rockshed.drivers.folders import Lock
+    out = tmp_path / "out"
+    out.mkdir()
+    held = Lock(out, folder=True)
+    assert held.try_acquire()
+    try:
+        p = run([TABLE, _table(tmp_path), out], env)
+    finally:
+        held.release()
+    assert p.returncode == 2, p.stdout + p.stderr
+    assert f"another command holds the lock of {out} (pid {os.getpid()}: " in p.stderr, p.stderr
+    assert not list(out.iterdir())
 
 
 @pytest.mark.parametrize("text, words", [
@@ -303,3 +405,19 @@ def test_table_layout_and_case_names_refused_before_anything_runs(tmp_path, env,
     assert "Traceback" not in p.stderr
     assert not out.exists() and victim.read_text() == "mine\n"
     assert sorted(x.name for x in tmp_path.iterdir()) == ["liggghts-standin", "pids", "t.txt", "victim.log"]
+
+
+def test_a_compression_that_does_not_converge_names_cal_p0(tmp_path, env):
+    """Issue 28 (unclear): the deck's 'isotropic compression did not
+    converge' did not name cal_p0; a cal_p0 far from those calibrated is
+    warned of before the test runs."""
+    out = tmp_path / "cal"
+    p = run([ONE, out, "cal_p0=1e8"], dict(env, STANDIN_MODE="noiso"))
+    assert p.returncode == 1, p.stderr
+    assert "run_calibration.sh: warning: cal_p0=1e+08 Pa is far from the confining stresses calibrated" in p.stderr
+    failed = (out / "FAILED").read_text().splitlines()[0]
+    assert failed.startswith("calibration failed: ROCKSHED-ERROR: isotropic compression did not converge (to "
+                             "cal_p0 = 1e+08 Pa"), failed
+    assert "choose a cal_p0 nearer those" in failed
+    p = run([ONE, tmp_path / "ok", "cal_p0=2e4"], env)
+    assert p.returncode == 0 and "warning" not in p.stderr, p.stderr

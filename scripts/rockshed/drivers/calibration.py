@@ -31,7 +31,7 @@ from .. import params as P
 from ..paths import REPO_ROOT, git_commit, git_dirty
 from . import process
 from .case import check_arguments
-from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, make_folder
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, lock_folder, make_folder
 from .folders import now_utc, unsafe_for_liggghts, write_done, write_failed
 
 PROG = "run_calibration.sh"
@@ -97,7 +97,12 @@ def run_test(setup, out):
                                    "-var", "out", str(raw), *setup.deck_vars,
                                    "-log", str(raw / "log.calibration.lammps")], cwd=raw)
     if status != 0:
-        raise Failed(f"calibration failed: {process.failure_reason(screen, status)}", screen)
+        reason = process.failure_reason(screen, status)
+        if "isotropic compression did not converge" in reason:
+            reason += (f" (to cal_p0 = {setup.values['cal_p0']:g} Pa, within 20000 chunks of 20 steps; the "
+                       "calibrations ran at 5e3 to 1e5 Pa: choose a cal_p0 nearer those, or check cal_phi_gen "
+                       "and cal_size)")
+        raise Failed(f"calibration failed: {reason}", screen)
     return screen
 
 
@@ -115,8 +120,15 @@ def fit_test(setup, out, screen):
     rate = _first_number(r"strain rate ([-0-9.e+]*)", text, float, "'strain rate'")
     inertial = _first_number(r"inertial number ([-0-9.e+]*)", text, float, "'inertial number'")
     particles = _first_number(r"([0-9]*) spheres, box", text, int, "'N spheres, box'")
-    fit_strain = float(os.environ.get("CAL_FIT_STRAIN") or FIT_STRAIN_DEFAULT)
-    return fit.fit_run(out, fit_strain, rate, setup.values["cal_p0"], inertial, particles)
+    given = os.environ.get("CAL_FIT_STRAIN") or FIT_STRAIN_DEFAULT
+    try:
+        fit_strain = float(given)
+    except ValueError:
+        raise ValueError(f"CAL_FIT_STRAIN (the fit window, in the environment) must be an axial strain > 0 "
+                         f"such as {FIT_STRAIN_DEFAULT}, got '{given}'") from None
+    # run_calibration.sh takes the window from the environment, not as an option
+    return fit.fit_run(out, fit_strain, rate, setup.values["cal_p0"], inertial, particles,
+                       window="CAL_FIT_STRAIN={} in the environment")
 
 
 def run_one(setup, out, lock):
@@ -392,9 +404,18 @@ def main_table(argv):
             Path(outdir).mkdir(parents=True, exist_ok=True)
         except OSError as e:
             raise Refused(f"cannot create '{outdir}' ({e.strerror})") from None
+        # one command at a time in OUTDIR (issue 28, case 9: two tables on one
+        # OUTDIR ran the same tests into the same folders), held to the end
+        lock = lock_folder(outdir, TABLE_PROG)
     except Refused as e:
         return refuse(e, TABLE_PROG)
+    try:
+        return _run_table(table, outdir, jobs, rows, command)
+    finally:
+        lock.release()
 
+
+def _run_table(table, outdir, jobs, rows, command):
     process.catch_signals()
     try:
         ok = run_rows(rows, outdir, jobs)

@@ -25,7 +25,8 @@ from .. import params as P
 from ..paths import REPO_ROOT
 from . import process
 from .bedcache import BedFailed, SettledBed, cache_folder, check_bed
-from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, unsafe_for_liggghts
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, os_error_text
+from .folders import low_on_space, unsafe_for_liggghts
 from .folders import write_done, write_failed
 from .metadata import drop_soil_given, end_line, write_metadata
 
@@ -160,9 +161,11 @@ def print_plan(setup, key, cache):
     v0 = math.sqrt(2.0 * values["g"] * values["h"])
     print(f"  drop        h = {values['h']:g} m (v0 = {v0:.3g} m/s), block {values['block_mass']:g} kg, "
           f"R = {values['block_radius']:g} m; until rest or t_max = {values['t_max']:g} s")
-    print(f"  outputs     a row every {values['out_dt'] * 1e3:g} ms, slab maps every "
-          f"{values['slab_dt'] * 1e3:g} ms up to {values['slab_tmax'] * 1e3:g} ms, "
-          f"VTK {'on' if values['vtk'] == 1 else 'off'} (docs/run-outputs.md)")
+    snaps, vtk, series = P.output_estimate(values)
+    vtk_text = (f"VTK on ({snaps} snapshots, about {P.human_bytes(vtk)})" if values["vtk"] == 1 else "VTK off")
+    print(f"  outputs     a row every {values['out_dt'] * 1e3:g} ms (at most {P.human_bytes(series)}), slab maps "
+          f"every {values['slab_dt'] * 1e3:g} ms up to {values['slab_tmax'] * 1e3:g} ms, {vtk_text} "
+          "(docs/run-outputs.md)")
 
 
 # ---------------------------------------------------------------- 2. the output folder
@@ -219,8 +222,15 @@ def run_drop(setup, out, bed):
                                    "-log", str(raw / "log.drop.lammps")], cwd=raw)
     if status != 0:
         reason = process.failure_reason(screen, status)
+        # LIGGGHTS does not check its writes: on a full disk it aborts on what it misreads
+        if low_on_space(raw) and "No space left" not in reason:
+            reason = f"No space left on device ({out}): {reason}; free space and run the same command again"
         if any(s in reason for s in ("read_restart", "restart file", "Did not assign all atoms")):
             reason += f" (reading the cached bed {bed}; remove it to have it built again)"
+        if "unstable" in reason and "energy put in" in reason:
+            reason += (f" (the stop of blowup = {setup.values['blowup']:g} x the energy put in"
+                       + ("; raise blowup to its default 3 if it was lowered" if setup.values["blowup"] < 3 else "")
+                       + ")")
         raise Failed(f"drop failed: {reason}", screen)
     if "ROCKSHED-END" not in screen.read_text(errors="replace"):
         raise Failed("drop ended without its end line (ROCKSHED-END)", screen)
@@ -359,27 +369,43 @@ class Case:
             note = ""
             if self.bed is not None and self.bed.discard_build():
                 note = "; the bed being built was discarded, nothing was cached"
-            write_failed(self.out, f"interrupted (SIG{sig.name}) while {self.stage}{note}; run the same command "
-                                   "again to rerun the case")
+            self.record_failure(f"interrupted (SIG{sig.name}) while {self.stage}{note}; run the same command "
+                                "again to rerun the case")
             print(f"{PROG}: interrupted (SIG{sig.name}) while {self.stage}; {self.out}/FAILED records it",
                   file=sys.stderr)
             return sig.exit_status
         except (Failed, BedFailed) as e:
             process.hold_signals()
-            write_failed(self.out, str(e), e.log)
+            self.record_failure(str(e), e.log)
             print(f"{PROG}: FAILED: {e}", file=sys.stderr)
             if e.log is not None:
                 print(f"{PROG}: see {e.log}" if Path(e.log).is_file() else f"{PROG}: ({e.log} was not written)",
                       file=sys.stderr)
             return 1
-        except Exception as e:      # noqa: BLE001 - a full disk or a bug: the case still says how it ended
+        except OSError as e:
+            # a full disk, a folder removed under the case: the system's words, no traceback
+            process.hold_signals()
+            if self.bed is not None:
+                self.bed.discard_build()
+            reason = f"{os_error_text(e)} while {self.stage}"
+            self.record_failure(reason)
+            print(f"{PROG}: FAILED: {reason}", file=sys.stderr)
+            return 1
+        except Exception as e:      # noqa: BLE001 - a bug: the case still says how it ended
             import traceback
             traceback.print_exc()
-            write_failed(self.out, f"internal error while {self.stage}: {type(e).__name__}: {e} (the traceback is "
-                                   "on stderr; please report it)")
+            self.record_failure(f"internal error while {self.stage}: {type(e).__name__}: {e} (the traceback is "
+                                "on stderr; please report it)")
             print(f"{PROG}: FAILED: internal error while {self.stage}: {e}", file=sys.stderr)
             return 1
         return 0
+
+    def record_failure(self, reason, log=None):
+        """FAILED with REASON; on a disk too full even for that, said on stderr."""
+        try:
+            write_failed(self.out, reason, log)
+        except OSError as e:
+            print(f"{PROG}: could not write {self.out}/FAILED: {os_error_text(e)}", file=sys.stderr)
 
     def stages(self):
         s, out = self.setup, self.out
