@@ -86,3 +86,23 @@ def test_drop_values_keep_the_bed_key_and_bed_values_change_it():
     k0 = key()
     assert key("kn_drop=2e7", "ks_drop=1e7", "mu_soil_drop=0.3") == k0
     assert key("kn=2e7") != k0 and key("mu_soil=0.3") != k0
+
+
+def test_reequilibration_says_what_it_does_and_shows_progress(tmp_path, cache):
+    """kn_drop stiffer than the bed: the re-equilibration runs before the
+    drop's progress fix exists, and on a large bed it takes minutes (a
+    stiffer soil has a shorter critical step; issue 28, kn_drop=1e12 ran
+    222 s without a line). It says on run_case.sh's terminal what it does
+    and why it may take long, and gives its own progress lines."""
+    out = tmp_path / "reeq_progress"
+    drop = [a for a in TINY_DROP if not a.startswith("t_max=")] + ["t_max=0.005"]
+    p = run_case(out, TINY_BED + drop + ["kn_drop=4e7", "progress_dt=0.001"], cache)
+    lines = p.stdout.splitlines()
+    shown = "\n".join(l for l in lines if not l.startswith("Progress drop:"))[-3000:]
+    said = [l for l in lines if l.startswith("re-equilibrating the bed under the soil of the drop")]
+    assert said and "kn 40000000 N/m" in said[0] and "shorter critical step" in said[0], shown
+    progress = [i for i, l in enumerate(lines) if l.startswith("Progress reequilibration: t = ")]
+    assert progress, shown
+    # before the drop's own lines, after the word on what it is
+    drop_lines = [i for i, l in enumerate(lines) if l.startswith("Progress drop:")]
+    assert lines.index(said[0]) < progress[0] and (not drop_lines or progress[-1] < drop_lines[0])

@@ -10,8 +10,9 @@ rules holds for all of them:
   KILL after `GRACE_S`);
 - LIGGGHTS' screen output goes, line-buffered (stdbuf), into a file of the
   run folder, so that the message of a rank that aborts is kept; its
-  progress lines ("Progress ...", fix progress) are relayed to stdout as they
-  come unless ROCKSHED_QUIET=1.
+  progress lines ("Progress ...", fix progress) and the lines a deck tags
+  ROCKSHED-STATUS (what a long phase is doing, e.g. the re-equilibration
+  under kn_drop) are relayed to stdout as they come unless ROCKSHED_QUIET=1.
 
 Environment: LIGGGHTS_PFC (default <repo>/build/liggghts-pfc), ROCKSHED_MPIRUN
 (default mpirun; may carry options, e.g. "mpirun --hostfile hosts").
@@ -240,6 +241,9 @@ def supervise(cmd, *, cwd=None, stdout=None, stderr=None, relay=None, env=None):
     return exit_status(proc.returncode)
 
 
+STATUS_TAG = b"ROCKSHED-STATUS: "    # a deck's word to the user on what it is doing (relayed like progress)
+
+
 def run_liggghts(ranks, screen, args, cwd):
     """LIGGGHTS on RANKS ranks in CWD with ARGS; its screen output in the
     file SCREEN; progress lines relayed to stdout unless ROCKSHED_QUIET=1.
@@ -256,6 +260,10 @@ def run_liggghts(ranks, screen, args, cwd):
                 out.flush()
                 if raw.startswith(b"Progress "):
                     sys.stdout.write(raw.decode(errors="replace"))
+                    sys.stdout.flush()
+                elif raw.startswith(STATUS_TAG):
+                    # what a long phase without its own result line is doing
+                    sys.stdout.write(raw[len(STATUS_TAG):].decode(errors="replace"))
                     sys.stdout.flush()
             return supervise(cmd, cwd=cwd, relay=relay)
     finally:
