@@ -16,6 +16,7 @@ import json
 import os
 import re
 import shutil
+import socket
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -267,6 +268,37 @@ def test_converted_particles_have_integer_ids(rendered):
     assert sorted(ids) == list(range(1, len(ids) + 1))
     for name in ("walls.vtp", "sensors.vtp"):
         assert (rendered.vtk / name).is_file(), name
+
+
+# ---------------------------------------------------------------- a stale DISPLAY
+
+def _x_server_on(n):
+    """Whether a local X server listens on display :N (its socket, abstract or file)."""
+    if os.path.exists(f"/tmp/.X11-unix/X{n}"):
+        return True
+    with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+        try:
+            s.connect(f"\0/tmp/.X11-unix/X{n}")
+            return True
+        except OSError:
+            return False
+
+
+def test_stale_display_falls_back_to_its_own_xvfb(rendered, tmp_path):
+    """DISPLAY set to a display no X server answers (issue 28: the render
+    failed twice): render_case.sh says so and renders in its own Xvfb."""
+    n = next(n for n in range(97, 200) if not _x_server_on(n))
+    run = tmp_path / "run"
+    shutil.copytree(rendered.path, run)
+    shutil.rmtree(run / "figures")
+    env = dict(os.environ, DISPLAY=f":{n}")
+    p = subprocess.run([str(RENDER_CASE), str(run)], capture_output=True, text=True, timeout=180,
+                       cwd=tmp_path, env=env)
+    assert p.returncode == 0, p.stderr + (run / "figures" / "render.log").read_text()[-2000:]
+    assert f"DISPLAY=:{n} does not answer" in p.stderr and "Xvfb of its own" in p.stderr, p.stderr
+    assert "failed twice" not in p.stderr, p.stderr     # a first attempt may fail (the retry of docs/paraview.md)
+    for name in ("force_chains.png", "particles_peak.png"):
+        assert (run / "figures" / name).read_bytes()[:8] == PNG_MAGIC
 
 
 # ---------------------------------------------------------------- without VTK files, without a run folder

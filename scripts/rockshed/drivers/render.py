@@ -1,7 +1,7 @@
 """ParaView pictures of a finished run (scripts/render_case.sh; run_case.sh
 calls render_case with render=1): pvbatch runs rockshed/render_paraview.py
 on the snapshot at the peak slab load, in an X server of its own when there
-is no display.
+is no display or when DISPLAY does not answer (a stale DISPLAY).
 
 Writes RUNDIR/figures/force_chains.png, particles_peak.png and
 paraview_render.json (docs/paraview.md). Exit status: 0 written, 2 unusable
@@ -10,8 +10,10 @@ input, 3 ParaView missing, 1 ParaView failed twice (RUNDIR/figures/render.log).
 
 import contextlib
 import os
+import re
 import select
 import shutil
+import socket
 import subprocess
 import sys
 from pathlib import Path
@@ -73,6 +75,56 @@ class XServer:
             self.proc = None
 
 
+X_SOCKETS = "/tmp/.X11-unix"
+X_PROBE_S = 2.0         # how long a remote display may take to accept a connection
+
+
+def display_answers(display, sockets=X_SOCKETS, timeout=X_PROBE_S):
+    """Whether an X server accepts a connection on DISPLAY ([host]:n[.s]),
+    without an X library: a local display by its socket SOCKETS/X<n> (Linux'
+    abstract one first, as Xvfb and Xorg open both), a remote one by TCP on
+    port 6000 + n. A stale DISPLAY (the server is gone, an ssh -X session
+    ended) answers nothing: ParaView would fail on it."""
+    m = re.fullmatch(r"(.*):(\d+)(\.\d+)?", display or "")
+    if not m:
+        return False
+    host, n = m.group(1), int(m.group(2))
+    if host.startswith("/"):            # a socket path (XQuartz's launchd display)
+        paths = [host + ":" + m.group(2)]
+    elif host in ("", "unix"):
+        paths = ["\0" + f"{sockets}/X{n}", f"{sockets}/X{n}"]
+    else:
+        paths = []
+    for path in paths:
+        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as s:
+            s.settimeout(timeout)
+            try:
+                s.connect(path)
+                return True
+            except OSError:
+                continue
+    if paths:
+        return False
+    try:
+        with socket.create_connection((host, 6000 + n), timeout=timeout):
+            return True
+    except OSError:
+        return False
+
+
+def choose_display(environ=None, answers=display_answers):
+    """(own_x, note): whether to start an Xvfb of our own, and what to tell
+    the user about it (None: nothing to say). No DISPLAY, or one that does
+    not answer: our own Xvfb."""
+    display = (os.environ if environ is None else environ).get("DISPLAY")
+    if not display:
+        return True, None
+    if answers(display):
+        return False, None
+    return True, (f"DISPLAY={display} does not answer (no X server on it: a stale DISPLAY?); "
+                  "rendering in an Xvfb of its own instead (unset DISPLAY to skip this check)")
+
+
 def _needs_conversion(vtk):
     pvd = vtk / "particles.pvd"
     if not pvd.is_file():
@@ -98,9 +150,13 @@ def render_case(run, tell=None, list_pictures=False):
         tell("ParaView's pvbatch not found: install Debian's paraview (scripts/setup.sh does), or set "
              f"ROCKSHED_PVBATCH; no ParaView figures for {run}")
         return 3
-    own_x = not os.environ.get("DISPLAY")
+    own_x, note = choose_display()
+    if note:
+        tell(note)
     if own_x and shutil.which("Xvfb") is None:
-        tell(f"no display and no Xvfb: install Debian's xvfb (scripts/setup.sh does); no ParaView figures for {run}")
+        what = "no display" if not os.environ.get("DISPLAY") else f"DISPLAY={os.environ['DISPLAY']} does not answer"
+        tell(f"{what} and no Xvfb: install Debian's xvfb (scripts/setup.sh does), or set DISPLAY to a "
+             f"working X server; no ParaView figures for {run}")
         return 3
     if _needs_conversion(run / "raw" / "vtk"):
         from ..cli import main as post_main

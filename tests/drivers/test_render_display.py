@@ -1,0 +1,79 @@
+"""Which X server the ParaView render uses (rockshed/drivers/render.py,
+issue 28): a DISPLAY that is set but answers nothing (a stale DISPLAY, e.g.
+of an ended ssh -X session) must not be used; the render falls back to an
+Xvfb of its own and says so. No ParaView needed: the decision on its own,
+and a real X server (Xvfb) for the display that answers."""
+
+import os
+import shutil
+import socket
+import sys
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(REPO / "scripts"))
+
+from rockshed.drivers import render  # noqa: E402
+
+
+def _free_display():
+    """A display number with no X socket (local or abstract) on this machine."""
+    for n in range(97, 200):
+        if not os.path.exists(f"/tmp/.X11-unix/X{n}") and not render.display_answers(f":{n}"):
+            return n
+    pytest.fail("no free X display number between 97 and 199", pytrace=False)
+
+
+def test_no_display_means_own_xvfb():
+    assert render.choose_display({}) == (True, None)
+    assert render.choose_display({"DISPLAY": ""}) == (True, None)
+
+
+def test_stale_display_means_own_xvfb_and_is_said():
+    n = _free_display()
+    own_x, note = render.choose_display({"DISPLAY": f":{n}"})
+    assert own_x
+    assert f"DISPLAY=:{n} does not answer" in note and "Xvfb of its own" in note
+
+
+def test_stale_socket_file_does_not_answer(tmp_path):
+    """A socket file left by a killed X server (nobody listens on it)."""
+    path = tmp_path / "X5"
+    s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    s.bind(str(path))
+    s.close()           # the file stays, nobody listens
+    assert path.exists()
+    assert not render.display_answers(":5", sockets=str(tmp_path))
+    # a listening one answers
+    live = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+    live.bind(str(tmp_path / "X6"))
+    live.listen(1)
+    try:
+        assert render.display_answers(":6", sockets=str(tmp_path))
+    finally:
+        live.close()
+
+
+def test_malformed_display_does_not_answer():
+    for d in ("nonsense", ":", ":x", "host:"):
+        assert not render.display_answers(d)
+
+
+def test_remote_display_probe_is_short():
+    """A remote display is probed by TCP with a short timeout: a closed
+    port of this machine is refused at once."""
+    assert not render.display_answers("127.0.0.1:99", timeout=1.0)
+
+
+@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="Xvfb (Debian xvfb) not installed")
+def test_display_that_answers_is_used(tmp_path):
+    with open(tmp_path / "xvfb.log", "w") as log:
+        x = render.XServer(log)
+        try:
+            assert x.display, (tmp_path / "xvfb.log").read_text()
+            assert render.display_answers(x.display)
+            assert render.choose_display({"DISPLAY": x.display}) == (False, None)
+        finally:
+            x.stop()
