@@ -87,7 +87,28 @@ if command -v "$squeue_cmd" > /dev/null; then
   fi
 fi
 
-# 3. The cases to run, as ranges of table rows (1-based): every case that is
+# 3. The snapshot: the tasks read their rows by number from OUTDIR/table.txt,
+# a copy of TABLE taken now, so that TABLE may be edited while they are
+# queued or run. The cases to run are those of this copy; it must be what
+# was checked above. On a resume, what differs from the earlier snapshot is
+# said (the changed and added rows run as new cases, as in sweep.sh).
+snap="$outdir/.table.txt.$$"
+trap 'rm -f "$snap"' EXIT
+cp "$table" "$snap" || die "cannot copy $table to $outdir ($snap), which the array tasks read their rows from; nothing was submitted"
+[ "$("$post" sweep-cases "$snap")" = "$listing" ] \
+  || die "$table was edited while submit.sh checked it; run the same command again (nothing was submitted)"
+if [ -f "$outdir/table.txt" ] && ! cmp -s "$snap" "$outdir/table.txt"; then
+  changes=$("$post" sweep-cases "$snap" --changes-from "$outdir/table.txt" 2>/dev/null) \
+    || changes="  (the earlier snapshot cannot be read: every case is compared with its own folder's sweep_row.txt)"
+  if [ -n "$changes" ]; then
+    echo "submit: $table differs from $outdir/table.txt, the copy the earlier submission ran from:"
+    printf '%s\n' "$changes" | sed 's/^/  /'
+    echo "submit: the table as it is now is the sweep from here on: changed and added cases run as new cases," \
+         "a removed case's folder is kept but left out of the sweep's tables"
+  fi
+fi
+
+# The cases to run, as ranges of table rows (1-based): every case that is
 # not done with its row's parameters and these ranks, by the rule of the
 # local sweep (a case whose row or --ntasks changed since it ran is run again).
 ntasks=1
@@ -103,15 +124,14 @@ k=0
 while IFS=$'\t' read -r _ status _; do
   k=$((k + 1))
   [ "$status" = done ] || todo+=("$k")
-done < <("$post" sweep-cases "$table" --status "$outdir" --extra "np=$ntasks")
+done < <("$post" sweep-cases "$snap" --status "$outdir" --extra "np=$ntasks")
 [ "$k" -eq "$n" ] || die "could not read the status of the cases of $table in $outdir"
 spec=$(printf '%s\n' "${todo[@]+"${todo[@]}"}" | awk '
   NF { if (s == "") { s = p = $1 } else if ($1 == p + 1) { p = $1 }
        else { out = out sep (s == p ? s : s "-" p); sep = ","; s = p = $1 } }
   END { if (s != "") out = out sep (s == p ? s : s "-" p); print out }')
 
-# The tasks read this copy, so the table may be edited while they are queued.
-cp "$table" "$outdir/table.txt"
+mv -f "$snap" "$outdir/table.txt" || die "cannot write $outdir/table.txt; nothing was submitted"
 {
   echo "# sweep submitted to Slurm $(date -u +%Y-%m-%dT%H:%M:%SZ)"
   echo "# command: $cmdline"

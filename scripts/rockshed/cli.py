@@ -223,7 +223,11 @@ def cmd_sweep_cases(args):
     With --status OUTDIR: the name, its status in OUTDIR (todo, done, or
     changed: done with other parameters than the row's) and the detail,
     separated by tabs."""
-    from .sweeptable import case_status, select_cases
+    from .sweeptable import case_status, read_table, select_cases, table_changes
+    if args.changes_from is not None:
+        for line in table_changes(read_table(args.changes_from), read_table(args.table)):
+            print(line)
+        return 0
     for case in select_cases(args.table, args.index):
         if args.status is None:
             print(case.name + "\t" + " ".join(case.arguments()))
@@ -417,6 +421,8 @@ def build_parser():
     p.add_argument("--index", type=int, help="only case number INDEX (1-based)")
     p.add_argument("--extra", nargs="*", default=[], metavar="NAME=VALUE",
                    help="words the sweep adds to every row (np=N), compared too")
+    p.add_argument("--changes-from", metavar="OLD",
+                   help="print what differs from the table OLD (a sweep's snapshot), by case name")
     p.set_defaults(func=cmd_sweep_cases)
 
     p = sub.add_parser("rolling", help="table and penetration figure of the rolling-resistance sweep "

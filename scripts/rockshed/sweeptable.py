@@ -235,6 +235,34 @@ def read_table(path):
     return cases
 
 
+SNAPSHOT = "table.txt"     # OUTDIR/table.txt: the rows a sweep runs, copied when it starts
+
+
+def table_changes(old, new):
+    """What differs between the cases OLD (the snapshot of a sweep's earlier
+    run) and NEW (the table given now), by case name, not by row number:
+    a list of lines, empty when they run the same cases."""
+    before = {c.name: c for c in old}
+    after = {c.name: c for c in new}
+    lines = []
+    for c in new:
+        b = before.get(c.name)
+        if b is None:
+            lines.append("added:   %s (%s)" % (c.name, " ".join(c.arguments()) or "defaults"))
+        else:
+            was, now = _normalised(b.arguments()), _normalised(c.arguments())
+            if was != now:
+                diff = ["%s %s -> %s" % (k, _show(was.get(k)), _show(now.get(k)))
+                        for k in sorted(set(was) | set(now)) if was.get(k) != now.get(k)]
+                lines.append("changed: %s (%s)" % (c.name, ", ".join(diff)))
+    for c in old:
+        if c.name not in after:
+            lines.append("removed: %s" % c.name)
+    if not lines and [c.name for c in old] != [c.name for c in new]:
+        lines.append("reordered: the same cases in another order")
+    return lines
+
+
 def select_cases(table, index=None):
     """The cases of TABLE, or only its case number INDEX (1-based, in table
     order: a Slurm array task's number)."""

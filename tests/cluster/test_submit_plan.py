@@ -71,3 +71,30 @@ def test_no_slurm_controller_is_said(tmp_path):
     assert r.returncode == 2, r.stdout + r.stderr
     assert "Unable to contact slurm controller" in r.stderr and "no Slurm controller answers" in r.stderr, r.stderr
     assert "nothing was submitted" in r.stderr and not log.exists()
+
+
+def test_the_array_reads_the_snapshot_and_a_resubmission_says_what_changed(tmp_path):
+    """The tasks read their rows by number from OUTDIR/table.txt, the copy
+    taken at submission, never from the user's table (issue 28: an edit while
+    the sweep ran shifted the cases); a resubmission with an edited table
+    says what changed, by case name."""
+    table = tmp_path / "t.txt"
+    table.write_text("case h\na 1\nb 4\n")
+    out = tmp_path / "out"
+    fake, log = _fake_sbatch(tmp_path)
+    env = dict(os.environ, SBATCH=str(fake), SQUEUE="no-such-squeue")
+    r = subprocess.run([str(SUBMIT), str(table), str(out)], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert f"{out / 'table.txt'} {out}" in log.read_text().splitlines()[0], log.read_text()
+    assert (out / "table.txt").read_text() == table.read_text()
+    assert "differs from" not in r.stdout
+    table.write_text("case h\nz 2\na 1\nb 5\n")
+    log.unlink()
+    r = subprocess.run([str(SUBMIT), str(table), str(out)], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert f"{table} differs from {out / 'table.txt'}" in r.stdout, r.stdout
+    assert "added:   z (h=2)" in r.stdout and "changed: b (h 4 -> 5)" in r.stdout, r.stdout
+    assert (out / "table.txt").read_text() == table.read_text()
+    assert not list(out.glob(".table.txt.*"))

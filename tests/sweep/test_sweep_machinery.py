@@ -263,3 +263,42 @@ def test_an_empty_failed_on_a_disk_still_full_is_said(tmp_path, monkeypatch):
                                                           "record why it failed; free space")
     assert driver.recorded_reason(case).startswith("No space left on device")
     assert readers.run_status(case) == ("failed", "FAILED file is empty (No space left on device: the disk is full)")
+
+
+def test_a_table_edited_while_its_sweep_runs_changes_nothing_of_it(tmp_path):
+    """The sweep runs the rows of its snapshot OUTDIR/table.txt, taken when it
+    starts (issue 28: a row inserted at the top while the sweep ran shifted
+    the cases by one; the last one was reported failed with no reason). A
+    resume with the edited table says what changed and runs the changed and
+    added rows as new cases."""
+    first = "case h sleep\na 1 2\nb 4 0.1\nc 7 0.1\n"
+    table = write(tmp_path / "mine.txt", first)
+    out = tmp_path / "out"
+    proc = sweep(table, out, wait=False)
+    deadline = time.time() + 60
+    while not (out / "a" / "run_case.log").exists():
+        assert time.time() < deadline and proc.poll() is None
+        time.sleep(0.05)
+    edited = "case h sleep\nz 2 0.1\na 1 2\nb 5 0.1\nc 7 0.1\n"
+    write(table, edited)
+    stdout, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 0, stdout
+    assert "3 cases, 3 done, 0 failed" in stdout, stdout
+    assert "no reason recorded" not in stdout
+    assert not (out / "z").exists()
+    assert (out / "table.txt").read_text() == first
+    for name, h in (("a", 1), ("b", 4), ("c", 7)):
+        assert json.load(open(out / name / "metadata.json"))["parameters"]["h"] == h
+
+    # the resume with the edited table: said, then its changes run
+    r = sweep(table, out)
+    assert r.returncode == 0, r.stdout
+    assert f"{table} differs from {out / 'table.txt'}" in r.stdout, r.stdout
+    assert "added:   z (h=2 sleep=0.1)" in r.stdout and "changed: b (h 4 -> 5)" in r.stdout, r.stdout
+    assert "skip   a (done before)" in r.stdout and "skip   c (done before)" in r.stdout
+    assert "start  z" in r.stdout and "rerun  b" in r.stdout
+    assert (out / "table.txt").read_text() == edited
+    assert "# table changed since the earlier run:" in (out / "sweep.log").read_text()
+    # the same table again: nothing to say
+    r = sweep(table, out)
+    assert r.returncode == 0 and "differs from" not in r.stdout, r.stdout

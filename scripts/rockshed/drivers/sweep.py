@@ -18,7 +18,6 @@ child, so that a stand-in can take its place in the tests.
 import contextlib
 import os
 import re
-import shutil
 import signal
 import subprocess
 import sys
@@ -361,6 +360,9 @@ said and run again; an unfinished case is run again. A failed case is
 recorded (FAILED in its folder) and the others go on. One sweep at a time
 in OUTDIR: a second one is refused. A sweep never deletes a folder that is
 not one of its case folders, and refuses an OUTDIR that holds other files.
+The rows are read from OUTDIR/table.txt, a copy of TABLE made when the
+sweep starts: TABLE may be edited while it runs. A resume with an edited
+TABLE lists what changed (by case name) and runs the changed and added rows.
 
 Examples:
   scripts/sweep.sh inputs/sweeps/validation.txt runs/validation -j 2
@@ -555,9 +557,60 @@ class Sweep:
         # the first one's running cases
         lock = lock_folder(out, "sweep.sh", "wait for it to end (or stop it) before resuming")
         try:
-            return self.run(table, out, cases, int(jobs), np_)
+            snapshot = self.take_snapshot(table, out, cases)
+            return self.run(table, snapshot, out, cases, int(jobs), np_)
         finally:
             lock.release()
+
+    def take_snapshot(self, table, out, cases):
+        """OUTDIR/table.txt: the rows this sweep runs, copied from TABLE now;
+        every case of the sweep reads its row from it by number, so that an
+        edit of TABLE while the sweep runs changes nothing of it (issue 28:
+        the cases shifted by one). On a resume, what differs from the earlier
+        run's snapshot is said; the table as it is now becomes the snapshot
+        (its changed and new rows run as new cases: docs/sweeps.md)."""
+        from ..sweeptable import SNAPSHOT, read_table, table_changes
+        snap = out / SNAPSHOT
+        try:
+            with open(table, "rb") as fh:
+                data = fh.read()
+        except OSError as e:
+            raise Refused(f"cannot read the sweep table {table} ({e.strerror}); nothing was run") from None
+        if snap.is_file() and not os.path.samefile(snap, table):
+            try:
+                old = read_table(snap)
+            except (InputFileError, UnicodeDecodeError):
+                old = None
+            changes = (["the earlier snapshot cannot be read: every case is compared with its own "
+                        "folder's sweep_row.txt"] if old is None else table_changes(old, cases))
+            if changes:
+                text = (f"sweep.sh: {table} differs from {snap}, the copy the earlier run of this sweep "
+                        f"ran from:\n" + "".join(f"  {c}\n" for c in changes)
+                        + "sweep.sh: the table as it is now is the sweep from here on: changed and added "
+                          "cases run as new cases, a removed case's folder is kept but left out of the "
+                          "sweep's tables, the unchanged cases that are done are skipped")
+                self.say(text)
+                with contextlib.suppress(OSError), open(out / "sweep.log", "a") as fh:
+                    fh.write("# table changed since the earlier run:\n"
+                             + "".join(f"#   {c}\n" for c in changes))
+        if not (snap.is_file() and os.path.samefile(snap, table)):
+            tmp = out / f".{SNAPSHOT}.{os.getpid()}"
+            try:
+                tmp.write_bytes(data)
+                os.replace(tmp, snap)
+            except OSError as e:
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
+                raise Refused(f"cannot copy the sweep table {table} to {snap} ({e.strerror}), which the cases "
+                              "read their rows from; free space there and run the same command again "
+                              "(nothing was run)") from None
+        # the table may have been edited between its checks and the copy:
+        # the copy is what runs, so it must be what was checked
+        now = read_cases(str(snap))
+        if now is None or [(c.name, c.arguments()) for c in now] != [(c.name, c.arguments()) for c in cases]:
+            raise Refused(f"{table} was edited while sweep.sh checked it; run the same command again "
+                          "(nothing was run)")
+        return snap
 
     def take_outdir(self, outdir):
         """OUTDIR, new, empty or a sweep folder; created; absolute."""
@@ -576,7 +629,7 @@ class Sweep:
             raise Refused(f"OUTDIR {out} is not writable")
         return out
 
-    def run(self, table, out, cases, jobs, np_):
+    def run(self, table, snapshot, out, cases, jobs, np_):
         log = out / "sweep.log"
         start = time.time()
         commit = git_commit() or "unknown"
@@ -584,12 +637,6 @@ class Sweep:
             fh.write(f"# sweep started {now_utc()}\n"
                      f"# command: {SCRIPTS / 'sweep.sh'} {table} {out} -j {jobs} --np {np_}\n"
                      f"# commit: {commit}\n")
-        try:
-            shutil.copyfile(table, out / "table.txt")
-        except shutil.SameFileError:
-            pass
-        except OSError as e:
-            print(f"sweep.sh: cannot copy {table} to {out / 'table.txt'} ({e.strerror})", file=sys.stderr)
 
         # 2. JOBS cases at a time. A Ctrl-C or a kill stops the running cases
         # too (with everything they started); their folders have no DONE, so
@@ -611,7 +658,7 @@ class Sweep:
                 self.reap()
             if self.stop.name:
                 break
-            cmd = [sys.executable, str(ROCKSHED_RUN), "sweep-case", table, str(out), str(i + 1), np_]
+            cmd = [sys.executable, str(ROCKSHED_RUN), "sweep-case", str(snapshot), str(out), str(i + 1), np_]
             # a Ctrl-C reaches this driver, which stops the cases in order
             # (each its LIGGGHTS first, then FAILED)
             self.running.append(process.start(cmd))
