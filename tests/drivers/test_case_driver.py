@@ -375,6 +375,17 @@ def test_a_launcher_of_ones_own_is_never_oversubscribed(monkeypatch):
     assert "--oversubscribe" not in process.liggghts_command(1) and process.liggghts_command(1)[0] != "mpirun"
 
 
+def main_in_process(case, out):
+    """The case driver run in this process on OUT (so that a test can
+    patch it), with the signal handlers it installs put back after."""
+    saved = {s: signal.getsignal(s) for s in process.SIGNALS}
+    try:
+        return case.main([str(out), *ARGS])
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
+
+
 def _full_disk(path):
     return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
 
@@ -410,13 +421,8 @@ def test_a_full_disk_during_the_bed_build_is_said_and_leaves_no_build(tmp_path, 
     monkeypatch.setattr(process, "run_liggghts", run_liggghts)
     monkeypatch.setattr(Path, "write_text", write_text)
     monkeypatch.setattr(bedcache, "low_on_space", lambda path: where == "truncated by LIGGGHTS", raising=False)
-    saved = {s: signal.getsignal(s) for s in process.SIGNALS}
     out = tmp_path / "case"
-    try:
-        status = case.main([str(out), *ARGS])
-    finally:
-        for s, h in saved.items():
-            signal.signal(s, h)
+    status = main_in_process(case, out)
     err = capsys.readouterr().err
     assert status == 1, err
     assert "Traceback" not in err, err
@@ -515,13 +521,8 @@ def test_a_drop_that_fails_on_a_full_disk_says_so(tmp_path, monkeypatch, capsys)
         monkeypatch.setenv(k, v)
     monkeypatch.setenv("ROCKSHED_QUIET", "1")
     monkeypatch.setattr(case, "low_on_space", lambda path: True, raising=False)
-    saved = {s: signal.getsignal(s) for s in process.SIGNALS}
     out = tmp_path / "case"
-    try:
-        status = case.main([str(out), *ARGS])
-    finally:
-        for s, h in saved.items():
-            signal.signal(s, h)
+    status = main_in_process(case, out)
     err = capsys.readouterr().err
     assert status == 1 and "Traceback" not in err, err
     failed = (out / "FAILED").read_text().splitlines()[0]

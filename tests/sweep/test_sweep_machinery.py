@@ -33,6 +33,14 @@ def sweep(table, outdir, *options, wait=True):
                           universal_newlines=True, timeout=300)
 
 
+def wait_for_case(case, proc, timeout=60):
+    """Until the sweep PROC has started CASE (its run_case.log exists)."""
+    deadline = time.time() + timeout
+    while not (case / "run_case.log").exists():
+        assert time.time() < deadline and proc.poll() is None, f"{case.name} not started"
+        time.sleep(0.05)
+
+
 def test_malformed_tables_are_refused_before_anything_runs(tmp_path):
     cases = {
         "unknown name": ("h bogus\n1 2\n", "case 'h=1_bogus=2': unknown parameter 'bogus'"),
@@ -92,10 +100,7 @@ def test_a_killed_sweep_resumes(tmp_path):
     table = write(tmp_path / "table.txt", "case h sleep\nfirst 1 0.1\nslow 4 30\nlast 7 0.1\n")
     out = tmp_path / "out"
     proc = sweep(table, out, wait=False)
-    deadline = time.time() + 60
-    while not (out / "slow" / "run_case.log").exists():
-        assert time.time() < deadline and proc.poll() is None
-        time.sleep(0.1)
+    wait_for_case(out / "slow", proc)
     os.killpg(proc.pid, signal.SIGTERM)
     proc.wait(timeout=30)
     assert proc.returncode != 0
@@ -130,10 +135,7 @@ def test_one_sweep_at_a_time_in_an_outdir(tmp_path):
     out = tmp_path / "out"
     first = sweep(table, out, wait=False)
     try:
-        deadline = time.time() + 60
-        while not (out / "slow" / "run_case.log").exists():
-            assert time.time() < deadline and first.poll() is None
-            time.sleep(0.1)
+        wait_for_case(out / "slow", first)
         second = sweep(table, out)
         assert second.returncode == 2, second.stdout
         assert "another sweep.sh is running in" in second.stdout and f"(pid {first.pid}: sweep.sh " in second.stdout, second.stdout
@@ -275,10 +277,7 @@ def test_a_table_edited_while_its_sweep_runs_changes_nothing_of_it(tmp_path):
     table = write(tmp_path / "mine.txt", first)
     out = tmp_path / "out"
     proc = sweep(table, out, wait=False)
-    deadline = time.time() + 60
-    while not (out / "a" / "run_case.log").exists():
-        assert time.time() < deadline and proc.poll() is None
-        time.sleep(0.05)
+    wait_for_case(out / "a", proc)
     edited = "case h sleep\nz 2 0.1\na 1 2\nb 5 0.1\nc 7 0.1\n"
     write(table, edited)
     stdout, _ = proc.communicate(timeout=120)
