@@ -137,10 +137,12 @@ bool PairGranLean::lean_this_call(int eflag, int vflag, int addflag) const
 {
   // energy and virial tallies, a pair/gran/local invocation, a setup with
   // computeflag off, per-contact storage, rigid bodies, frozen atoms and
-  // a contact distance above the touch: the stock kernel does them
+  // a contact distance above the touch, no shear history list (yet): the
+  // stock kernel does them
   return lean_ && !eflag && !vflag && !(addflag && cpl()) && computeflag_ && !store_contact_forces_ &&
          !store_contact_forces_stress_ && !store_multicontact_data_ && !fix_sum_normal_force_ && !fix_rigid &&
-         freeze_group_bit_ == 0 && neighbor->contactDistanceFactor == 1.0;
+         freeze_group_bit_ == 0 && neighbor->contactDistanceFactor == 1.0 && listgranhistory &&
+         listgranhistory->firstdouble;
 }
 
 void PairGranLean::compute_force(int eflag, int vflag, int addflag)
