@@ -86,7 +86,7 @@ void PairGranLean::init_style()
   // checked at each call (lean_this_call).
   run_reason_.clear();
   if (!args_reason_.empty())
-    run_reason_.clear();  // the arguments say it already
+    {}  // the arguments say it already
   else if (!is_history() || dnum_pair() != 3)
     run_reason_ = "the model keeps other contact history than the 3 shear values (elastic or dissipated energy)";
   else if (!atom->sphere_flag || !atom->rmass || atom->superquadric_flag || atom->shapetype_flag)
@@ -175,8 +175,8 @@ void PairGranLean::lean_kernel()
   const int *const ilist = list->ilist;
   const int *const numneigh = list->numneigh;
   int **const firstneigh = list->firstneigh;
-  int **const first_flag = listgranhistory ? listgranhistory->firstneigh : NULL;
-  double **const first_hist = listgranhistory ? listgranhistory->firstdouble : NULL;
+  int **const first_flag = listgranhistory->firstneigh;  // lean_this_call: the list is there
+  double **const first_hist = listgranhistory->firstdouble;
   const int touch = LIGGGHTS::ContactModels::CONTACT_NORMAL_MODEL |
                     LIGGGHTS::ContactModels::CONTACT_TANGENTIAL_MODEL;
 
@@ -186,7 +186,7 @@ void PairGranLean::lean_kernel()
     const double radi = radius[i];
     const int itype = type[i];
     int *const flags = first_flag ? first_flag[i] : NULL;
-    double *const hist = first_hist ? first_hist[i] : NULL;
+    double *const hist = first_hist[i];
     const int *const jlist = firstneigh[i];
     const int jnum = numneigh[i];
 

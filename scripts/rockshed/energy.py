@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import signals
+from . import params, signals
 
 MECHANICAL = ("ke_block", "ke_soil", "pe_block", "pe_soil", "e_elastic")
 
@@ -36,16 +36,15 @@ def is_frictionless(parameters):
     which uses the weaker of the two checks."""
     # mu_roll is rolling resistance, measured on its own (e_rolling), not
     # sliding friction
-    mus = {k: v for k, v in parameters.items() if k.lower().startswith("mu") and k != "mu_roll"}
+    # a sentinel counts as the value it stands for (mu_soil_drop's -1: the
+    # bed's mu_soil), and mu_soil_drop is the soil's coefficient in the drop
+    values = params.effective_values(parameters)
+    mus = {k: v for k, v in values.items() if k.lower().startswith("mu") and k != "mu_roll"}
     if not mus:
         return False
     try:
-        # mu_soil_drop is the soil's coefficient during the drop when it is
-        # >= 0; its sentinel -1 stands for the bed's mu_soil (defaults.lmp)
         if "mu_soil_drop" in mus:
-            drop = float(mus.pop("mu_soil_drop"))
-            if drop >= 0:
-                mus["mu_soil"] = drop
+            mus["mu_soil"] = mus.pop("mu_soil_drop")
         return all(float(v) == 0.0 for v in mus.values())
     except (TypeError, ValueError):
         return False
