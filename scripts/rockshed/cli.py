@@ -300,6 +300,17 @@ def cmd_reference_sweep(args):
     return 0
 
 
+def cmd_labiouse(args):
+    from . import labiouse
+    written, unmatched = labiouse.run(args.sweepdir, args.platetest, args.out, args.modulus, args.plate_diameter)
+    if unmatched:
+        print(f"rockshed-post: warning: {len(unmatched)} case(s) left out, no plate test of their bed: "
+              f"{' '.join(unmatched)}", file=sys.stderr)
+    for p in written:
+        print(p)
+    return 0
+
+
 def _positive(text):
     """A finite number > 0 (--me-kpa)."""
     try:
@@ -432,6 +443,19 @@ def build_parser():
                    "inputs/calibration/cushion.txt (friction angles, E)")
     p.add_argument("--out", default=None, help="where rolling.md/.csv/_penetration.png go (default SWEEPDIR)")
     p.set_defaults(func=cmd_rolling)
+
+    p = sub.add_parser("labiouse", help="every drop of a sweep against Labiouse et al. (1996) with the "
+                       "plate modulus of its own bed (docs/validation.md)")
+    p.add_argument("sweepdir", help="a sweep folder with summary.csv (inputs/sweeps/labiouse.txt), or its "
+                   "stored copy results-ref/sweeps/labiouse")
+    p.add_argument("--platetest", required=True, metavar="DIR",
+                   help="a folder of scripts/run_platetest.sh OUTDIRs (or their stored copies) on the sweep's beds")
+    p.add_argument("--modulus", choices=("ME1", "ME2"), default="ME1",
+                   help="the plate modulus the formula takes: first (ME1, default) or second loading")
+    p.add_argument("--plate-diameter", type=_positive, default=0.3, metavar="M",
+                   help="the plate tests used, by plate diameter in m (default 0.3, the standard's)")
+    p.add_argument("--out", default=None, help="where labiouse.md/.csv/.png go (default SWEEPDIR/validation)")
+    p.set_defaults(func=cmd_labiouse)
 
     p = sub.add_parser("docs", help="rewrite the docs' numbers generated from results-ref/ "
                        "(blocks marked '<!-- generated from results-ref/...')")

@@ -36,7 +36,7 @@ _CASE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+=-]*$")
 # What scripts/sweep.sh and the post-processing write beside the case
 # folders: a case of that name would overwrite it or be taken for it.
 RESERVED = ("table.txt", "sweep.log", "summary.csv", "table2.md", "table2.csv", "figures",
-            "report.md", "report.html", "provenance.json", "beds")
+            "report.md", "report.html", "provenance.json", "beds", "validation")
 MAX_NAME = 100
 # Columns the sweep sets itself, not a row.
 NOT_COLUMNS = {"np": "the MPI ranks of every case are sweep.sh's option --np"}
