@@ -30,7 +30,7 @@ class RunAnalysis:
     static_window: tuple
     static_samples: int
     t_stop: float                 # first stop; nan if none
-    t_impact_end: float           # end of the impact: first stop or end of deceleration; nan if neither
+    t_impact_end: float           # end of the deceleration: first stop or contact force back to weight; nan if neither
     t_rebound_top: float          # highest point after the first stop; nan if no rebound
     came_to_rest: object          # True, False or None (unknown: no raw/drop_summary.txt)
     t_end_rest: float             # when the deck found the block at rest; nan if it did not
@@ -119,12 +119,16 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     # deceleration before the slow creep, which a zero crossing misses.
     params = meta.get("parameters", {})
     v_stop = float(params.get("rest_v", 0.0) or 0.0)
-    # The end of the impact: the first stop, or the end of the deceleration
-    # (the soil's force on the block back down to its weight after the peak)
-    # if that comes first. A block dropped from 1 m is slowed in some 40 ms to
-    # about 0.5 m/s and then sinks for a second under little more than its
-    # weight; its first stop is its rest, and the impact is the deceleration.
-    t_stop = t_top = t_decel = nan
+    # The end of the deceleration: the first instant at which the block's
+    # speed stops falling, i.e. its acceleration no longer opposes its
+    # velocity. While it descends that happens either when it stops (vz
+    # reaches -rest_v: with a rebound, the turn) or when the soil's force on
+    # it falls back to its weight after the peak (without one: a block dropped
+    # from 1 m is slowed in some 40 ms to about 0.5 m/s and then sinks for a
+    # second under little more than its weight), whichever comes first. One
+    # event in every case, unlike the first stop, which without a rebound is
+    # the rest a second later.
+    t_stop = t_top = t_back = nan
     if ic is not None:
         ts_ = signals.first_stop(t, vz, ic, v_stop)
         if ts_ is None:
@@ -136,11 +140,11 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
             t_top = nan if tt is None else tt
         kp = ic + int(np.argmax(ts["block_fz"][ic:]))
         td = signals.first_fall_to(t, ts["block_fz"], m * g, kp)
-        t_decel = nan if td is None else td
-    t_end_impact = float(np.nanmin([t_stop, t_decel])) if np.isfinite([t_stop, t_decel]).any() else nan
+        t_back = nan if td is None else td
+    t_end_impact = float(np.nanmin([t_stop, t_back])) if np.isfinite([t_stop, t_back]).any() else nan
     if ic is not None and not np.isfinite(t_end_impact):
         warnings.append("the block neither stops nor stops being decelerated before the end of the record: "
-                        "impact duration undefined")
+                        "end of deceleration and impact duration undefined")
 
     reason, t_end_deck = end_of_drop(run)
     came_to_rest = None if reason is None else reason == "rest"
@@ -180,6 +184,17 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     s["rest_time_s"] = t_end_deck if came_to_rest else nan
     s["end_reason"] = reason
     s["first_stop_speed_m_s"] = v_stop
+    # How fast the block still sinks when the drop is called at rest: the
+    # least-squares slope of block_z over the last rest_time, the window in
+    # which the deck found the block slow (a bearing creep of the soil, not
+    # the impact: docs/scene.md "End of the drop").
+    s["block_sink_rate_at_rest_m_s"] = nan
+    rest_time = float(params.get("rest_time", 0.0) or 0.0)
+    if came_to_rest and rest_time > 0:
+        win = t >= t[-1] - rest_time - 1e-12
+        if win.sum() >= 2:
+            s["block_sink_rate_at_rest_m_s"] = -float(np.polyfit(t[win], ts["block_z"][win], 1)[0])
+    s["soil_kinetic_energy_end_J"] = float(ts["ke_soil"][-1]) if "ke_soil" in ts else nan
     s["time_of_first_stop_s"] = t_stop
     if ic is not None:
         k = ic + int(np.argmax(penetration[ic:]))
@@ -193,15 +208,17 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     else:
         s["penetration_first_stop_m"] = s["rebound_m"] = nan
     s["time_of_rebound_top_s"] = t_top
-    s["time_of_end_of_deceleration_s"] = t_decel
-    s["time_of_end_of_impact_s"] = t_end_impact
+    s["time_of_force_back_to_weight_s"] = t_back
+    # the headline measures of the impact (docs/postprocessing.md): at the
+    # end of the deceleration and from first contact to it
+    s["time_of_end_of_deceleration_s"] = t_end_impact
     if np.isfinite(t_end_impact):
-        s["end_of_impact_by"] = "first stop" if t_end_impact == t_stop else "end of deceleration"
-        s["penetration_end_of_impact_m"] = signals.value_at(t[ic:], penetration[ic:], t_end_impact)
-        s["velocity_end_of_impact_m_s"] = signals.value_at(t, vz, t_end_impact)
+        s["end_of_deceleration_by"] = "first stop" if t_end_impact == t_stop else "force back to weight"
+        s["penetration_end_of_deceleration_m"] = signals.value_at(t[ic:], penetration[ic:], t_end_impact)
+        s["velocity_end_of_deceleration_m_s"] = signals.value_at(t, vz, t_end_impact)
     else:
-        s["end_of_impact_by"] = None
-        s["penetration_end_of_impact_m"] = s["velocity_end_of_impact_m_s"] = nan
+        s["end_of_deceleration_by"] = None
+        s["penetration_end_of_deceleration_m"] = s["velocity_end_of_deceleration_m_s"] = nan
     s["impact_duration_s"] = t_end_impact - tc if np.isfinite(t_end_impact) else nan
     s["contact_impulse_N_s"] = (signals.integral(t, ts["block_fz"], tc, t_end_impact)
                                 if np.isfinite(t_end_impact) else nan)

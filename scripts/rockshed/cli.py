@@ -89,6 +89,22 @@ def cmd_sweep(args):
     return 0
 
 
+def cmd_table2(args):
+    """Table 2 made again from a stored summary.csv (no case folders needed)."""
+    from . import table2
+    from .sweep import records_from_csv
+    src = Path(args.summary_csv)
+    records = records_from_csv(src)
+    out = Path(args.out) if args.out else src.parent
+    _destination_folder(out)
+    rows = table2.build(records)
+    table2.write_csv(out / "table2.csv", rows)
+    (out / "table2.md").write_text("# Table 2 (generated)\n\n" + table2.markdown(rows))
+    print(out / "table2.md")
+    print(out / "table2.csv")
+    return 0
+
+
 def cmd_report(args):
     from .report import is_run_folder, run_report, sweep_report
     d = Path(args.dir)
@@ -373,6 +389,10 @@ def build_parser():
     p.add_argument("--recompute", action="store_true", help="recompute summary.json of every finished case")
     p.set_defaults(func=cmd_sweep)
 
+    p = sub.add_parser("table2", help="table2.csv/.md again from a stored summary.csv (results-ref/sweeps/NAME/)")
+    p.add_argument("summary_csv", help="a sweep's summary.csv")
+    p.add_argument("--out", help="folder of table2.csv and table2.md (default: the CSV's folder)")
+    p.set_defaults(func=cmd_table2)
     p = sub.add_parser("report", help="DIR/report.md (and .html) of a run folder or a sweep folder")
     p.add_argument("dir")
     p.add_argument("--html", action="store_true", help="also write report.html")

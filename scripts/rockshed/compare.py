@@ -99,7 +99,8 @@ def _load(path):
         raise InputFileError(p, f"invalid JSON: {e.msg}", e.lineno) from None
     if not isinstance(d, dict):
         raise InputFileError(p, "top level must be a JSON object")
-    return p, d
+    from .summary import upgrade
+    return p, upgrade(d)
 
 
 def _load_tolerances(ref_path):

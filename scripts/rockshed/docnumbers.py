@@ -14,6 +14,9 @@ and is rewritten from SOURCE by KIND:
                 provenance.json, in engineering units
     file        SOURCE, a Markdown file, verbatim
     sweeptimes  cases and wall times of every stored sweep under SOURCE
+    cases       the headline measures, rest and gauge ratio of every case
+                of a stored sweep, SOURCE/summary.csv, with the range and
+                mean of the gauge ratio
 
 `rockshed-post docs --check` only compares, and fails on a stale block; the
 post-processing tests run it, so a regenerated results-ref/ that is not
@@ -72,7 +75,8 @@ def _reference(src):
     for p in (sj, pj):
         if not p.is_file():
             raise InputFileError(p, "file not found")
-    s, prov = json.loads(sj.read_text()), json.loads(pj.read_text())
+    from .summary import upgrade
+    s, prov = upgrade(json.loads(sj.read_text())), json.loads(pj.read_text())
     for p, d in ((sj, s), (pj, prov)):
         if not isinstance(d, dict):
             raise InputFileError(p, "not a JSON object")
@@ -88,6 +92,10 @@ def _reference(src):
     g = s.get
     rest = (f"at rest at {g('rest_time_s'):.2f} s" if g("came_to_rest") else
             f"not at rest at t_max (ended at {g('end_time_s'):.2f} s)")
+    # the residual of the budget: friction alone when the tangential springs
+    # are measured (energy_tangential = 1), else friction and those springs
+    measured = (s.get("parameters") or {}).get("energy_tangential", 1) == 1
+    residual = "friction" if measured else "friction and tangential springs"
     rows = [
         ("command", f"`{prov.get('run_command')}` ({prov.get('liggghts_version')}, {prov.get('np')} rank(s), "
                     f"commit {str(prov.get('run_git_commit'))[:7]})"),
@@ -99,14 +107,19 @@ def _reference(src):
         ("peak contact force on the block", f"{_kn(g('peak_block_force_N'))} at {_ms(g('time_of_peak_block_force_s'))}"),
         ("peak deceleration", f"{g('peak_block_acceleration_m_s2'):.0f} m/s² "
                               f"({g('peak_block_acceleration_m_s2') / g('gravity_m_s2'):.0f} g)"),
+        ("penetration at the end of deceleration", f"{_mm(g('penetration_end_of_deceleration_m'))} at "
+                                                   f"{_ms(g('time_of_end_of_deceleration_s'))} (by "
+                                                   f"{g('end_of_deceleration_by')})"),
+        ("impact duration, first contact to the end of deceleration", _ms(g("impact_duration_s"))),
         ("penetration at the first stop", f"{_mm(g('penetration_first_stop_m'))} at "
                                           f"{_ms(g('time_of_first_stop_s'))}"),
         ("rebound after it", _mm(g("rebound_m"))),
         ("largest penetration", _mm(g("max_penetration_m"))),
         ("penetration at the end", f"{_mm(g('final_penetration_m'))}, {rest}"),
-        ("impact duration", f"{_ms(g('impact_duration_s'))} (ended by {g('end_of_impact_by')})"),
+        ("block's sink rate at rest", "-" if g("block_sink_rate_at_rest_m_s") is None else
+         f"{g('block_sink_rate_at_rest_m_s') * 1e3:.2f} mm/s"),
         ("energy put in", f"{g('energy_input_J') / 1e3:.2f} kJ: {g('energy_dissipated_damping_J') / 1e3:.2f} kJ "
-                          f"damping, {g('energy_dissipated_friction_J') / 1e3:.2f} kJ friction and springs"),
+                          f"damping, {g('energy_dissipated_friction_J') / 1e3:.2f} kJ {residual}"),
         ("wall time of the case (with its bed, if it was built)", f"{g('wall_time_s'):.0f} s"),
     ]
     out = ["| quantity | value |", "|---|---|"]
@@ -129,7 +142,53 @@ def _sweeptimes(src):
     return "\n".join(rows) + "\n"
 
 
-KINDS = {"table2": _table2, "reference": _reference, "file": _file, "sweeptimes": _sweeptimes}
+def _cases(src):
+    """One row per case of a stored sweep (SOURCE/summary.csv): the headline
+    measures, the first stop, the rest, the peak slab loads and their ratio
+    (gauge integral / DEM total), the wall time; then the ratio's range and
+    mean over the cases, at the peak and static."""
+    from .sweep import read_summary_csv
+    _, rows = read_summary_csv(src / "summary.csv")
+    num = lambda r, k: r.get(k) if isinstance(r.get(k), (int, float)) and not isinstance(r.get(k), bool) \
+        else None  # noqa: E731
+    out = ["| case | h [m] | seed | spheres | impact duration (end of deceleration by) | speed then "
+           "| penetration at the end of deceleration | first stop after contact | at rest at "
+           "| penetration at rest | peak slab load: gauges / DEM total | static: gauges / DEM total "
+           "| case wall time |",
+           "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    peak, static = [], []
+    for r in rows:
+        if r.get("status") != "done":
+            out.append(f"| {r['case']} | {r.get('status')}: {r.get('reason')} |" + " |" * 11)
+            continue
+        tc = num(r, "time_of_first_contact_s")
+        first = num(r, "time_of_first_stop_s")
+        fp, fd = num(r, "peak_slab_force_from_sensors_N"), num(r, "peak_slab_force_N")
+        sp, sd = num(r, "static_slab_force_from_sensors_N"), num(r, "static_slab_force_N")
+        rp = fp / fd if fp is not None and fd else None
+        rs = sp / sd if sp is not None and sd else None
+        peak += [rp] if rp is not None else []
+        static += [rs] if rs is not None else []
+        v = num(r, "velocity_end_of_deceleration_m_s")
+        rest = f"{num(r, 'rest_time_s'):.2f} s" if r.get("came_to_rest") is True else "not at rest"
+        out.append(" | ".join([
+            f"| {r['case']}", fmt(num(r, "drop_height_m")), fmt(num(r, "seed")), fmt(num(r, "particles")),
+            f"{_ms(num(r, 'impact_duration_s'))} ({r.get('end_of_deceleration_by')})",
+            "-" if v is None else f"{-v + 0.0:.2f} m/s down", _mm(num(r, "penetration_end_of_deceleration_m")),
+            "-" if first is None or tc is None else (f"{first - tc:.2f} s" if first - tc >= 1
+                                                     else _ms(first - tc)), rest,
+            _mm(num(r, "final_penetration_m")) if r.get("came_to_rest") is True else "-",
+            "-" if rp is None else f"{_kn(fp)} / {_kn(fd)} = {rp:.2f}",
+            "-" if rs is None else f"{rs:.3f}",
+            "-" if num(r, "wall_time_s") is None else f"{num(r, 'wall_time_s'):.0f} s"]) + " |")
+    if peak:
+        out += ["", f"Gauge integral / DEM total at the peak over the {len(peak)} cases: {min(peak):.2f} to "
+                f"{max(peak):.2f}, mean {sum(peak) / len(peak):.2f}"
+                + (f"; static: {min(static):.3f} to {max(static):.3f}." if static else ".")]
+    return "\n".join(out) + "\n"
+
+
+KINDS = {"table2": _table2, "reference": _reference, "file": _file, "sweeptimes": _sweeptimes, "cases": _cases}
 
 
 def render(text, root=None):

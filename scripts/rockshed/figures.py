@@ -74,14 +74,15 @@ def fig_penetration(a, out, series):
         ax.text(0.5, 0.5, "no contact: penetration undefined", transform=ax.transAxes, ha="center")
     s = a.scalars
     if np.isfinite(s["penetration_first_stop_m"]):
-        end = ", end of impact" if s["end_of_impact_by"] == "first stop" else ""
+        end = ", end of deceleration" if s["end_of_deceleration_by"] == "first stop" else ""
         ax.plot(_tau_ms(a, s["time_of_first_stop_s"]), s["penetration_first_stop_m"], "o", color="C3",
                 label=f"first stop ({(s['time_of_first_stop_s'] - a.t_contact) * 1e3:.1f} ms{end}): "
                       f"{s['penetration_first_stop_m']:.3f} m")
-    if s["end_of_impact_by"] == "end of deceleration":
-        ax.plot(_tau_ms(a, a.t_impact_end), s["penetration_end_of_impact_m"], "D", color="C4",
-                label=f"end of impact, deceleration over ({s['impact_duration_s'] * 1e3:.1f} ms, "
-                      f"still {-s['velocity_end_of_impact_m_s']:.2f} m/s down): {s['penetration_end_of_impact_m']:.3f} m")
+    if s["end_of_deceleration_by"] == "force back to weight":
+        ax.plot(_tau_ms(a, a.t_impact_end), s["penetration_end_of_deceleration_m"], "D", color="C4",
+                label=f"end of deceleration, force back to weight ({s['impact_duration_s'] * 1e3:.1f} ms, "
+                      f"still {-s['velocity_end_of_deceleration_m_s']:.2f} m/s down): "
+                      f"{s['penetration_end_of_deceleration_m']:.3f} m")
     if np.isfinite(a.t_rebound_top):
         ax.plot(_tau_ms(a, a.t_rebound_top), s["penetration_first_stop_m"] - s["rebound_m"], "^", color="C2",
                 label=f"top of the rebound: {s['rebound_m']:.3f} m above the first stop")
@@ -124,7 +125,7 @@ def fig_velocity(a, out, series):
     ax.plot(_tau_ms(a, a.t), a.vz, label="simulation: block_vz")
     if np.isfinite(a.t_impact_end):
         ax.axvline(_tau_ms(a, a.t_impact_end), color="C3", ls=":", lw=1,
-                   label=f"end of impact ({a.scalars['end_of_impact_by']}): "
+                   label=f"end of deceleration ({a.scalars['end_of_deceleration_by']}): "
                          f"duration {a.scalars['impact_duration_s'] * 1e3:.1f} ms")
     if np.isfinite(a.t_stop) and a.t_stop != a.t_impact_end:
         ax.axvline(_tau_ms(a, a.t_stop), color="C4", ls="--", lw=1, label="first stop")

@@ -13,7 +13,7 @@ from urllib.parse import quote
 
 from . import __version__, sweep, table2
 from .figures import make_figures, run_experiments
-from .summary import flatten, summarize
+from .summary import flatten, summarize, upgrade
 from .sweep_plots import sweep_figures
 from .plotting import fmt
 
@@ -145,16 +145,16 @@ def run_report(rundir, experiments_dir=None, me_kpa=(), refresh=False, html_too=
         summary, analysis = summarize(rundir)
         make_figures(analysis, experiments_dir, me_kpa)
     else:
-        summary = json.loads((rundir / "summary.json").read_text())
+        summary = upgrade(json.loads((rundir / "summary.json").read_text()))
     from .readers import read_metadata
     n_exp = len(run_experiments(read_metadata(rundir / "metadata.json"), experiments_dir))
     blocks = run_blocks(rundir, summary, n_exp)
     return _write(rundir, blocks, f"Run report {summary.get('case')}", html_too)
 
 
-SWEEP_COLUMNS = ("came_to_rest", "penetration_first_stop_m", "final_penetration_m", "max_penetration_m",
+SWEEP_COLUMNS = ("came_to_rest", "penetration_end_of_deceleration_m", "impact_duration_s", "penetration_first_stop_m", "final_penetration_m", "max_penetration_m",
                  "peak_block_acceleration_m_s2", "peak_slab_force_N", "peak_slab_force_from_sensors_N",
-                 "impact_duration_s", "energy_balance_error")
+                 "block_sink_rate_at_rest_m_s", "energy_balance_error")
 
 
 def write_sweep_outputs(outdir, me_kpa=(), recompute=False):

@@ -26,7 +26,7 @@ from .sweep import collect
 MEASURES = (
     ("peak_slab_force_N", "peak slab load [N]", "impact"),
     ("peak_block_force_N", "peak block force [N]", "impact"),
-    ("penetration_end_of_impact_m", "penetration at the end of the impact [m]", "impact"),
+    ("penetration_end_of_deceleration_m", "penetration at the end of the deceleration [m]", "impact"),
     ("impact_duration_s", "impact duration [s]", "impact"),
     ("rest_time_s", "rest time [s]", "rest"),
     ("final_penetration_m", "penetration at rest [m]", "rest"),

@@ -30,7 +30,9 @@ from .sweep import collect
 
 METRICS = (("peak_slab_force_N", "peak slab load"),
            ("peak_block_force_N", "peak block force"),
-           ("penetration_first_stop_m", "penetration at first stop"))
+           # the headline penetration: defined in every case, and within the
+           # benchmark's t_max also for a block that does not rebound
+           ("penetration_end_of_deceleration_m", "penetration at the end of deceleration"))
 
 # setting prefix -> (label, value of the reference, keeps the reference bed)
 SETTINGS = {
@@ -175,10 +177,10 @@ def markdown(rows, notes, info):
     conv = info["converged"]
     lines = [
         "Converged solution (mean of the dt 0.02 x critical cases, n = %d): peak slab load %.4g N, "
-        "peak block force %.4g N, penetration at first stop %.4g m. Reference: drop %.1f s, bed %.1f s "
+        "peak block force %.4g N, %s %.4g m. Reference: drop %.1f s, bed %.1f s "
         "(mean of %d cases)." % (info["n_converged"], conv["peak_slab_force_N"], conv["peak_block_force_N"],
-                                 conv["penetration_first_stop_m"], info["ref_wall_drop_s"], info["ref_wall_bed_s"],
-                                 info["n_ref"]),
+                                 METRICS[2][1], conv[METRICS[2][0]], info["ref_wall_drop_s"],
+                                 info["ref_wall_bed_s"], info["n_ref"]),
         "",
         "Errors in % of the converged value. `paired`: the setting keeps the reference bed, so each "
         "case is compared with the converged case of its own packing (mean over the packings; the "
@@ -186,7 +188,7 @@ def markdown(rows, notes, info):
         "compared with the converged mean, ± half the range over its packings.",
         "",
         "| setting | value | packings | spheres | drop cost | bed cost | total cost | compared | "
-        "peak slab load | peak block force | penetration at first stop |",
+        + " | ".join(label for _, label in METRICS) + " |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
@@ -203,8 +205,7 @@ def markdown(rows, notes, info):
                      + " | ".join(cells) + " |")
     ref = rows[0]
     lines += ["", "Spread over the packings of the reference (half the range, %% of the converged "
-              "value): peak slab load %.1f, peak block force %.1f, penetration at first stop %.1f."
-              % tuple(100 * ref[f"{k}_spread"] for k, _ in METRICS)]
+              "value): " + ", ".join(f"{label} {100 * ref[f'{k}_spread']:.1f}" for k, label in METRICS) + "."]
     if notes:
         lines += ["", "Cases not used:"] + [f"- {n}" for n in notes]
     return "\n".join(lines) + "\n"

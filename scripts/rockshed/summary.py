@@ -16,7 +16,35 @@ from .analysis import analyze, slab_frame_at
 from .energy import DEFAULT_TOLERANCE
 from .readers import load_run
 
-SCHEMA = "rockshed-summary/1"
+SCHEMA = "rockshed-summary/2"
+
+# rockshed-summary/1 named the end of the deceleration (the earlier of the
+# first stop and the contact force back to the weight) "end of impact", and
+# called "end of deceleration" the force back to the weight alone. Summaries
+# of that schema (results-ref/ holds many) are read under today's names: the
+# keys renamed all at once, since one old name is another's new name.
+LEGACY_KEYS = {
+    "time_of_end_of_deceleration_s": "time_of_force_back_to_weight_s",
+    "time_of_end_of_impact_s": "time_of_end_of_deceleration_s",
+    "end_of_impact_by": "end_of_deceleration_by",
+    "penetration_end_of_impact_m": "penetration_end_of_deceleration_m",
+    "velocity_end_of_impact_m_s": "velocity_end_of_deceleration_m_s",
+}
+LEGACY_VALUES = {"end_of_deceleration_by": {"end of deceleration": "force back to weight"}}
+
+
+def upgrade(summary):
+    """A summary (summary.json, or a flattened summary.csv row) under the
+    keys of SCHEMA; one of schema rockshed-summary/1 renamed, any other
+    returned as it is."""
+    if not isinstance(summary, dict) or summary.get("schema") != "rockshed-summary/1":
+        return summary
+    out = {LEGACY_KEYS.get(k, k): v for k, v in summary.items()}
+    for k, values in LEGACY_VALUES.items():
+        if out.get(k) in values:
+            out[k] = values[out[k]]
+    out["schema"] = SCHEMA
+    return out
 
 
 def _clean(v):

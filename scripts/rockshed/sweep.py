@@ -16,7 +16,7 @@ import numpy as np
 from .errors import InputFileError
 from .params import effective_values, sentinels
 from .readers import read_metadata, run_status
-from .summary import flatten, summarize
+from .summary import flatten, summarize, upgrade
 
 # seed_psd is derived from seed by run_case.sh (the next prime): a replicate too.
 SEED_KEYS = ("seed", "seed_psd")
@@ -82,7 +82,7 @@ def collect(outdir, recompute=False, energy_tolerance=None):
                     kw = {} if energy_tolerance is None else {"energy_tolerance": energy_tolerance}
                     summ, _ = summarize(p, **kw)
                 else:
-                    summ = json.loads(sj.read_text())
+                    summ = upgrade(json.loads(sj.read_text()))
         except InputFileError as e:
             status, reason = "error", str(e)
         except ValueError as e:
@@ -206,8 +206,29 @@ def read_summary_csv(path):
     for k, cells in enumerate(data[1:], start=2):
         if len(cells) != len(columns):
             raise InputFileError(path, f"expected {len(columns)} fields, found {len(cells)}", k)
-        rows.append({c: _parse_cell(x) for c, x in zip(columns, cells)})
+        rows.append(upgrade({c: _parse_cell(x) for c, x in zip(columns, cells)}))
+    # a file of an older schema is read under today's column names
+    columns = list(rows[0]) if rows else columns
     return columns, rows
+
+
+def records_from_csv(path):
+    """CaseRecords of a stored summary.csv (results-ref/sweeps/NAME/): each
+    row's param.* columns as its parameters, the rest as its summary, the
+    warnings cell as its list of warnings. For the tables that need no raw
+    files (Table 2), made again without the case folders."""
+    _, rows = read_summary_csv(path)
+    out = []
+    for row in rows:
+        params = {k[len("param."):]: v for k, v in row.items() if k.startswith("param.")}
+        summ = {k: v for k, v in row.items() if not k.startswith("param.")}
+        text = summ.get("warnings")
+        summ["warnings"] = [w for w in str(text).split(WARNING_SEPARATOR) if w] if text else []
+        meta = {"parameters": params, "seed": row.get("seed")}
+        status = row.get("status") or "done"
+        out.append(CaseRecord(str(row["case"]), Path(path).parent / str(row["case"]), status,
+                              row.get("reason") or "", meta, summ if status == "done" else None))
+    return out
 
 
 # ---------------------------------------------------------------- varied parameters

@@ -13,12 +13,15 @@ from .table2 import LABELS, group_text
 SEED_FIGURE = {"kn": "seed Fig. 10", "kn_drop": "seed Fig. 10", "mu_soil": "seed Fig. 12",
                "mu_soil_drop": "seed Fig. 12", "alpha_soil": "seed Fig. 13"}
 # One panel per response of Table 2; two definitions of one response share a panel.
-PANELS = (((("penetration_first_stop_m", "at first stop"), ("final_penetration_m", "at rest")),
+# The penetration at the end of the deceleration first: defined in every case
+# (the first stop of a block that does not rebound is its rest).
+PANELS = (((("penetration_end_of_deceleration_m", "at the end of deceleration"),
+            ("penetration_first_stop_m", "at first stop"), ("final_penetration_m", "at rest")),
            "penetration [m]", 1.0),
           ((("peak_block_acceleration_m_s2", ""),), "peak block acceleration [m/s²]", 1.0),
           ((("peak_slab_force_N", "DEM total"), ("peak_slab_force_from_sensors_N", "from the gauges")),
            "peak slab force [kN]", 1e-3))
-MARKERS = ("o", "s")
+MARKERS = ("o", "s", "D")
 
 
 def _common_parameters(records, skip):

@@ -34,7 +34,9 @@ def test_reference_block_in_engineering_units(tmp_path):
          "time_of_peak_block_force_s": 0.0087, "peak_block_acceleration_m_s2": 1156.5, "gravity_m_s2": 9.81,
          "penetration_first_stop_m": 0.147, "time_of_first_stop_s": 0.021, "rebound_m": 0.047,
          "max_penetration_m": 0.257, "final_penetration_m": 0.257, "came_to_rest": True, "rest_time_s": 1.28,
-         "end_time_s": 1.28, "impact_duration_s": 0.0189, "end_of_impact_by": "first stop",
+         "end_time_s": 1.28, "impact_duration_s": 0.0189, "end_of_deceleration_by": "first stop",
+         "penetration_end_of_deceleration_m": 0.147, "time_of_end_of_deceleration_s": 0.021,
+         "block_sink_rate_at_rest_m_s": 0.0034, "parameters": {"energy_tangential": 1},
          "energy_input_J": 50176.0, "energy_dissipated_damping_J": 34216.0,
          "energy_dissipated_friction_J": 15885.0, "wall_time_s": 95.2}
     (src / "summary.json").write_text(json.dumps(s))
@@ -45,6 +47,13 @@ def test_reference_block_in_engineering_units(tmp_path):
     assert "| packing | seed 32452843, 5856 spheres |" in body      # an integer whole
     assert "785 kN at 12.2 ms" in body and "147 mm at 21.0 ms" in body and "at rest at 1.28 s" in body
     assert "118 g" in body
+    assert "| penetration at the end of deceleration | 147 mm at 21.0 ms (by first stop) |" in body
+    assert "| impact duration, first contact to the end of deceleration | 18.9 ms |" in body
+    assert "3.40 mm/s" in body and "15.88 kJ friction |" in body
+    # a budget without the tangential springs leaves them in the residual
+    s["parameters"] = {"energy_tangential": 0}
+    (src / "summary.json").write_text(json.dumps(s))
+    assert "kJ friction and tangential springs |" in docnumbers.KINDS["reference"](src)
 
 
 def test_unknown_kind_and_unclosed_block_are_refused(tmp_path):
@@ -107,3 +116,25 @@ def test_docs_check_on_a_summary_missing_its_keys_names_them(tmp_path, monkeypat
     err = capsys.readouterr().err
     assert f"rockshed-post: error: {src / 'summary.json'}: not the summary of a finished case" in err, err
     assert "dt_s" in err and "end_time_s" in err and "Traceback" not in err
+
+
+def test_cases_block_of_a_stored_sweep_of_the_old_schema(tmp_path):
+    # Two cases stored under schema 1 (results-ref/ before the renaming): read
+    # under today's names. Ratios by hand: 973 / 758 = 1.284, 697 / 841 =
+    # 0.829, mean 1.056; static 98 / 83 = 1.181, 80 / 82 = 0.976.
+    cols = ["case", "status", "reason", "seed", "schema", "drop_height_m", "particles", "time_of_first_contact_s",
+            "time_of_first_stop_s", "time_of_end_of_impact_s", "end_of_impact_by", "penetration_end_of_impact_m",
+            "velocity_end_of_impact_m_s", "impact_duration_s", "came_to_rest", "rest_time_s", "final_penetration_m",
+            "peak_slab_force_N", "peak_slab_force_from_sensors_N", "static_slab_force_N",
+            "static_slab_force_from_sensors_N", "wall_time_s"]
+    rows = [["a", "done", "", "11", "rockshed-summary/1", "10", "5856", "0.0001", "0.0202", "0.0202", "first stop",
+             "0.140", "0.0", "0.0201", "True", "1.06", "0.255", "758000", "973000", "83000", "98000", "46"],
+            ["b", "done", "", "13", "rockshed-summary/1", "1", "5873", "0.0001", "2.7501", "0.0373",
+             "end of deceleration", "0.075", "-0.53", "0.0372", "False", "", "0.164", "841000", "697000", "82000",
+             "80000", "99"]]
+    (tmp_path / "summary.csv").write_text("\n".join(",".join(r) for r in [cols] + rows) + "\n")
+    body = docnumbers.KINDS["cases"](tmp_path)
+    assert "| a | 10 | 11 | 5856 | 20.1 ms (first stop) | 0.00 m/s down | 140 mm | 20.1 ms | 1.06 s | 255 mm |" in body
+    assert "| b | 1 | 13 | 5873 | 37.2 ms (force back to weight) | 0.53 m/s down | 75 mm | 2.75 s | not at rest | - |" in body
+    assert "973 kN / 758 kN = 1.28" in body and "697 kN / 841 kN = 0.83" in body
+    assert "over the 2 cases: 0.83 to 1.28, mean 1.06; static: 0.976 to 1.181." in body

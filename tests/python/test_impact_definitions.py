@@ -205,11 +205,13 @@ def test_impact_of_a_block_that_creeps_ends_with_its_deceleration(tmp_path):
     synthetic.write_table(run / "raw" / "timeseries.txt", new, synthetic.UNITS)
     s, _ = summarize(run)
     t_decel = imp.t0 + (Vc - vcreep) / Acc
-    assert s["end_of_impact_by"] == "end of deceleration"
-    assert s["time_of_end_of_impact_s"] == pytest.approx(t_decel, abs=DT)
+    assert s["end_of_deceleration_by"] == "force back to weight"
+    assert s["time_of_end_of_deceleration_s"] == pytest.approx(t_decel, abs=DT)
+    assert s["time_of_force_back_to_weight_s"] == s["time_of_end_of_deceleration_s"]
     assert s["impact_duration_s"] == pytest.approx((Vc - vcreep) / Acc, abs=DT)
-    assert s["velocity_end_of_impact_m_s"] == pytest.approx(-vcreep, abs=Acc * DT)
-    assert s["penetration_end_of_impact_m"] == pytest.approx((Vc ** 2 - vcreep ** 2) / (2 * Acc), abs=vcreep * DT)
+    assert s["velocity_end_of_deceleration_m_s"] == pytest.approx(-vcreep, abs=Acc * DT)
+    assert s["penetration_end_of_deceleration_m"] == pytest.approx((Vc ** 2 - vcreep ** 2) / (2 * Acc),
+                                                                   abs=vcreep * DT)
     t_stop = t_decel + 0.05 + (vcreep - 0.005) / a1
     assert s["time_of_first_stop_s"] == pytest.approx(t_stop, abs=1e-9)
     assert s["rebound_m"] == 0.0
@@ -224,5 +226,6 @@ def test_bounce_impact_ends_at_the_first_stop(tmp_path):
     imp = synthetic.Impact(h=10.0, T=0.02, params={"rest_v": 0.005})
     synthetic.make_run(tmp_path / "r", imp, sensors=False, slab_frames=False)
     s, _ = summarize(tmp_path / "r")
-    assert s["end_of_impact_by"] == "first stop"
-    assert s["time_of_end_of_impact_s"] == s["time_of_first_stop_s"] < s["time_of_end_of_deceleration_s"]
+    assert s["end_of_deceleration_by"] == "first stop"
+    assert s["time_of_end_of_deceleration_s"] == s["time_of_first_stop_s"] < s["time_of_force_back_to_weight_s"]
+    assert s["penetration_end_of_deceleration_m"] == s["penetration_first_stop_m"]

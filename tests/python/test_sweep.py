@@ -77,19 +77,30 @@ def test_varied_parameters_and_coupling(swept):
 def test_table2_directions_and_sizes(swept):
     out, _, rows = swept
     got = {(r["parameter"], r["response"]): r for r in rows}
-    # no gauges in these synthetic cases: four responses
+    # no gauges in these synthetic cases: six responses (penetration at the
+    # end of deceleration, impact duration, at first stop, at rest,
+    # acceleration, slab load)
     keys = [k for k, _ in table2.RESPONSES if k != "peak_slab_force_from_sensors_N"]
+    assert keys[:2] == ["penetration_end_of_deceleration_m", "impact_duration_s"]
     expect = {
-        "kn": ("down", "down", "up", "up"),
-        "mu_soil": ("down", "down", "up", "up"),
+        "kn": ("down",) * 4 + ("up", "up"),
+        "mu_soil": ("down",) * 4 + ("up", "up"),
         # damping has no effect here: the paired differences are exactly 0
-        "alpha_soil": ("not resolved",) * 4,
+        "alpha_soil": ("not resolved",) * 6,
     }
     for p, dirs in expect.items():
         for rkey, d in zip(keys, dirs):
             assert got[(p, rkey)]["direction"] == d, (p, rkey)
             assert got[(p, rkey)]["pairing"] == "paired by seed (2 pairs)"
         assert (p, "peak_slab_force_from_sensors_N") not in got
+    # kn takes three values: its direction is the slope's (log kn: 5e6, 1e7, 2e7)
+    r = got[("kn", "penetration_end_of_deceleration_m")]
+    assert r["decided_by"] == "slope over 3 values (log kn, 2 packings)" and r["slope_axis"] == "log"
+    # T ~ kn^-1/2, so the relative change is (kn / 5e6)^-1/2 - 1 in each
+    # packing: -29 % and -50 %; its least-squares line over ln kn spans about
+    # the end values' -50 %
+    assert -0.6 < r["slope_relative_change"] < -0.4
+    assert got[("mu_soil", "penetration_end_of_deceleration_m")]["decided_by"].startswith("end values")
     # Penetration ~ v T ~ kn^-1/2 in this synthetic model: x0.5 -> x2 gives 2^-1 - 1 = -50 %.
     r = got[("kn", "penetration_first_stop_m")]
     assert r["relative_change"] == pytest.approx(-0.5, abs=0.03)
@@ -108,28 +119,73 @@ def test_paired_change_and_its_standard_error():
     eff = {11: 1.0, 13: 1.2, 17: 0.8, 19: 1.1, 23: 0.9}
     lo = {s: 10 + o for s, o in off.items()}
     hi = {s: 10 + o + eff[s] for s, o in off.items()}
-    change, se, n, how = table2.change_between(lo, hi)
-    d = np.array(list(eff.values()))
-    assert change == pytest.approx(d.mean()) and n == 5 and how == "paired by seed (5 pairs)"
-    assert se == pytest.approx(d.std(ddof=1) / math.sqrt(5))
-    assert table2.direction_of(change, se) == "up"
+    change, se, df, n, how = table2.change_between(lo, hi)
+    # by hand: differences 1.0, 1.2, 0.8, 1.1, 0.9: mean 1.0, squares of the
+    # deviations 0 + 0.04 + 0.04 + 0.01 + 0.01 = 0.1, sd = sqrt(0.1 / 4) =
+    # 0.158114, SE = sd / sqrt 5 = 0.0707107; t_{0.975,4} = 2.776445, so the
+    # 95 % interval is 1.0 +- 0.196324, above 0
+    assert change == pytest.approx(1.0) and n == 5 and df == 4 and how == "paired by seed (5 pairs)"
+    assert se == pytest.approx(0.0707107, rel=1e-6)
+    assert table2.t_quantile(df) * se == pytest.approx(0.196324, rel=1e-5)
+    assert table2.direction_of(change, table2.t_quantile(df) * se) == "up"
     # The same values without common seeds: the offsets swamp the effect.
     hi_other = {s + 100: v for s, v in hi.items()}
-    change_u, se_u, n_u, how_u = table2.change_between(lo, hi_other)
+    change_u, se_u, df_u, n_u, how_u = table2.change_between(lo, hi_other)
     a, b = np.array(list(lo.values())), np.array(list(hi.values()))
     assert change_u == pytest.approx(b.mean() - a.mean()) and n_u == 0 and how_u.startswith("unpaired")
     assert se_u == pytest.approx(math.sqrt(a.var(ddof=1) / 5 + b.var(ddof=1) / 5))
-    assert table2.direction_of(change_u, se_u) == "not resolved"
+    # Welch-Satterthwaite with equal variances and sizes: 2 (n - 1) = 8
+    assert df_u == pytest.approx(8.0, rel=0.05)
+    assert table2.direction_of(change_u, table2.t_quantile(df_u) * se_u) == "not resolved"
 
 
-def test_direction_needs_twice_the_standard_error():
-    assert table2.direction_of(-2.01, 1.0) == "down"
-    assert table2.direction_of(-1.99, 1.0) == "not resolved"
-    assert table2.direction_of(2.01, 1.0) == "up"
+def test_students_t_not_twice_the_standard_error():
+    # by hand: differences 0.6, 2.6, -0.4, 1.6, 1.1: mean 1.1, deviations
+    # -0.5, 1.5, -1.5, 0.5, 0, squares 5, sd = sqrt(5 / 4) = 1.118034, SE =
+    # 0.5: 2.2 SE, above the old 2 SE but within t_{0.975,4} SE = 1.388 of 0
+    d = [0.6, 2.6, -0.4, 1.6, 1.1]
+    change, se, df, n, _ = table2.change_between({k: 0.0 for k in range(5)}, dict(enumerate(d)))
+    assert (change, se, df) == (pytest.approx(1.1), pytest.approx(0.5), 4)
+    assert table2.t_quantile(4) == pytest.approx(2.776445, rel=1e-6)
+    assert table2.direction_of(change, table2.t_quantile(df) * se) == "not resolved"
+    # three packings: t_{0.975,2} = 4.302653
+    assert table2.t_quantile(2) == pytest.approx(4.302653, rel=1e-6)
+    assert table2.direction_of(-1.0, 0.99) == "down" and table2.direction_of(-1.0, 1.01) == "not resolved"
     assert table2.direction_of(5.0, float("nan")) == "not resolved"
-    change, se, n, how = table2.change_between({1: 1.0}, {1: 2.0})
-    assert change == 1.0 and math.isnan(se) and "no standard error" in how
-    assert table2.direction_of(change, se) == "not resolved"
+    change, se, df, n, how = table2.change_between({1: 1.0}, {1: 2.0})
+    assert change == 1.0 and math.isnan(se) and math.isnan(df) and "no standard error" in how
+    assert math.isnan(table2.t_quantile(df))
+
+
+def test_slope_over_all_values_per_packing():
+    # Relative change exactly linear in x for each packing: y = y0 (1 + b (x - 0.1)),
+    # b = -1.0, -0.8, -0.9 on three packings (y0 differ: the packing's own
+    # y(x_lo) is its reference). Change over the range 0.4 b: -0.40, -0.32,
+    # -0.36; by hand mean -0.36, sd 0.04, SE 0.04 / sqrt 3 = 0.0230940,
+    # half-width t_{0.975,2} SE = 4.302653 x 0.0230940 = 0.0993655.
+    xs = [0.1, 0.2, 0.3, 0.4, 0.5]
+    assert table2.slope_axis(xs) == "linear"
+    y0, b = {1: 0.2, 2: 0.25, 3: 0.3}, {1: -1.0, 2: -0.8, 3: -0.9}
+    by_x = {x: {s: y0[s] * (1 + b[s] * (x - 0.1)) for s in y0} for x in xs}
+    slopes = table2.packing_slopes(by_x, "linear")
+    assert slopes == pytest.approx([-0.40, -0.32, -0.36])
+    mean, se, hw = table2.mean_interval(slopes)
+    assert (mean, se, hw) == (pytest.approx(-0.36), pytest.approx(0.0230940, rel=1e-5),
+                              pytest.approx(0.0993655, rel=1e-5))
+    assert table2.direction_of(mean, hw) == "down"
+    # A stiffness by factors of 2: against ln x, relative change c ln(x / x_lo),
+    # over the range c ln 8 = 2.0794415 c.
+    ks = [5e6, 1e7, 2e7, 4e7]
+    assert table2.slope_axis(ks) == "log" and table2.slope_axis([1, 4, 7, 10]) == "linear"
+    by_k = {k: {1: 0.2 * (1 + 0.1 * math.log(k / 5e6)), 2: 0.3 * (1 - 0.1 * math.log(k / 5e6))} for k in ks}
+    assert table2.packing_slopes(by_k, "log") == pytest.approx([0.20794415, -0.20794415])
+    # opposite slopes: mean 0, not resolved
+    m, _, hw = table2.mean_interval(table2.packing_slopes(by_k, "log"))
+    assert m == pytest.approx(0.0, abs=1e-12) and table2.direction_of(m, hw) == "not resolved"
+    # a packing missing at x_lo or with fewer than three values has no slope
+    by_x[0.1].pop(3)
+    by_x[0.3].pop(2), by_x[0.4].pop(2), by_x[0.5].pop(2)
+    assert table2.packing_slopes(by_x, "linear") == pytest.approx([-0.40])
 
 
 def test_seed_directions_and_comparison():

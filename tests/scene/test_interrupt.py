@@ -72,6 +72,10 @@ def test_end_line_in_engineering_units_agrees_with_summary(tiny):
     assert float(m.group(2)) == pytest.approx(s["time_of_peak_slab_force_s"] * 1e3, rel=1e-2)
     m = re.search(r"max penetration ([0-9.]+) mm", line[0])
     assert float(m.group(1)) == pytest.approx(s["max_penetration_m"] * 1e3, rel=1e-3)
+    # the headline measures of the impact (docs/postprocessing.md)
+    m = re.search(r"penetration at the end of deceleration ([0-9.]+) mm; impact ([0-9.]+) ms", line[0])
+    assert float(m.group(1)) == pytest.approx(s["penetration_end_of_deceleration_m"] * 1e3, rel=1e-3)
+    assert float(m.group(2)) == pytest.approx(s["impact_duration_s"] * 1e3, rel=1e-2)
     assert "ROCKSHED-END" not in tiny.proc.stdout + tiny.proc.stderr
     # progress and results on stdout; stderr holds only warnings
     assert "drop into" in tiny.proc.stdout

@@ -28,7 +28,7 @@ def test_it_begins_after_the_impact_by_its_criterion(tiny):
     assert sink is not None and m["dt_sink_s"] == pytest.approx(p["dt_fraction_sink"] * m["dt_critical_s"], rel=1e-12)
     assert sink["dt_s"] == m["dt_sink_s"] > m["dt_s"]
     s = json.loads((tiny.path / "summary.json").read_text())
-    assert sink["time_s"] > s["time_of_peak_slab_force_s"] and sink["time_s"] >= s["time_of_end_of_impact_s"]
+    assert sink["time_s"] > s["time_of_peak_slab_force_s"] and sink["time_s"] >= s["time_of_end_of_deceleration_s"]
     t = ts["time"]
     k = int(np.argmin(np.abs(t - sink["time_s"])))
     assert t[k] == pytest.approx(sink["time_s"], abs=1e-12)
@@ -51,7 +51,7 @@ def test_before_it_the_run_is_the_run_without_it(tiny, without):
         np.testing.assert_array_equal(tiny.ts[name][:n], ts0[name][:n], err_msg=name)
     s = json.loads((tiny.path / "summary.json").read_text())
     for key in ("peak_slab_force_N", "peak_block_force_N", "peak_block_acceleration_m_s2",
-                "penetration_end_of_impact_m", "velocity_end_of_impact_m_s", "impact_duration_s",
+                "penetration_end_of_deceleration_m", "velocity_end_of_deceleration_m_s", "impact_duration_s",
                 "contact_impulse_N_s", "time_of_peak_slab_force_s"):
         assert s[key] == s0[key], key
     # and after it the sink takes fewer steps to rest
@@ -118,4 +118,4 @@ def test_not_before_the_impact_when_the_block_flies_first(tmp_path, cache):
     s = json.loads((out / "summary.json").read_text())
     assert s["time_of_first_contact_s"] > 0.02
     assert meta["sink"] is not None and meta["sink"]["time_s"] > s["time_of_peak_slab_force_s"]
-    assert meta["sink"]["time_s"] >= s["time_of_end_of_impact_s"]
+    assert meta["sink"]["time_s"] >= s["time_of_end_of_deceleration_s"]

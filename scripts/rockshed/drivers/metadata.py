@@ -163,12 +163,19 @@ def end_line(outdir):
         f, t = _fmt(summ.get(key), 1e-3), _fmt(summ.get(tkey), 1e3, 3)
         if f is not None:
             parts.append(f"{label} {f} kN" + (f" at {t} ms" if t is not None else ""))
-    pen = _fmt(summ.get("max_penetration_m"), 1e3)
+    # the headline measures first: defined in every case with a contact
+    pen = _fmt(summ.get("penetration_end_of_deceleration_m"), 1e3)
     if pen is not None:
-        parts.append(f"max penetration {pen} mm")
+        parts.append(f"penetration at the end of deceleration {pen} mm")
     dur = _fmt(summ.get("impact_duration_s"), 1e3, 3)
     if dur is not None:
         parts.append(f"impact {dur} ms")
+    pen = _fmt(summ.get("max_penetration_m"), 1e3)
+    if pen is not None:
+        parts.append(f"max penetration {pen} mm")
+    sink = _fmt(summ.get("block_sink_rate_at_rest_m_s"), 1e3, 3)
+    if sink is not None:
+        parts.append(f"still sinking {sink} mm/s at rest")
     end = meta.get("end", {})
     te = _fmt(end.get("time_s"), 1e3, 4)
     if end.get("reason") and te is not None:
