@@ -105,6 +105,18 @@ def cmd_table2(args):
     return 0
 
 
+def cmd_rest(args):
+    from . import rest
+    results = [rest.rest_times(d) for d in args.rundirs]
+    text = rest.markdown(results)
+    if args.out:
+        Path(args.out).write_text(text)
+        print(args.out)
+    else:
+        print(text, end="")
+    return 0
+
+
 def cmd_report(args):
     from .report import is_run_folder, run_report, sweep_report
     d = Path(args.dir)
@@ -389,6 +401,11 @@ def build_parser():
     p.add_argument("--recompute", action="store_true", help="recompute summary.json of every finished case")
     p.set_defaults(func=cmd_sweep)
 
+    p = sub.add_parser("rest", help="when each run would have been at rest: the block alone, and with the soil's "
+                       "kinetic energy below each rest_ke_soil (docs/scene.md 'End of the drop')")
+    p.add_argument("rundirs", nargs="+", help="run folders (run with a small rest_ke_soil to see every threshold)")
+    p.add_argument("--out", help="write the Markdown table here instead of stdout")
+    p.set_defaults(func=cmd_rest)
     p = sub.add_parser("table2", help="table2.csv/.md again from a stored summary.csv (results-ref/sweeps/NAME/)")
     p.add_argument("summary_csv", help="a sweep's summary.csv")
     p.add_argument("--out", help="folder of table2.csv and table2.md (default: the CSV's folder)")

@@ -97,6 +97,58 @@ def test_block_ends_at_rest_carried_by_the_soil(tiny):
     assert ts["block_z"][-1] < ts["block_z"][0]            # it has penetrated
 
 
+def test_rest_with_a_moving_soil_is_refused(tiny):
+    """At rest means the block and the soil: where the block alone had been
+    slow and carried for rest_time while the soil still moved (its kinetic
+    energy at or above rest_ke_soil x the energy put in), the deck went on;
+    it stopped only once the soil was still too. On this tiny bed the block
+    alone is slow from about 1.2 s with 2e-5 of the energy still in the soil
+    (docs/scene.md "End of the drop"): the premise is asserted first."""
+    m, ts, p = tiny.meta, tiny.ts, tiny.meta["parameters"]
+    kv = dict(l.split(None, 1) for l in (tiny.path / "raw" / "drop_summary.txt").read_text().splitlines())
+    mass = float(kv["block_mass_kg"])
+    # the deck's energy put in: the block's kinetic energy at release and its
+    # potential energy above the slab
+    e_in = 0.5 * mass * float(kv["v0_m_s"]) ** 2 + mass * m["gravity_m_s2"] * float(kv["block_z0_m"])
+    limit = p["rest_ke_soil"] * e_in
+    assert float(kv["soil_kinetic_energy_J"]) < limit
+    t = ts["time"]
+    # the energy columns are sampled at the checks (energy_dt = check_dt)
+    chk = np.flatnonzero(np.r_[True, np.diff(ts["ke_soil"]) != 0])
+    speed = np.sqrt(ts["block_vz"] ** 2 + ts["block_vx"] ** 2 + ts["block_vy"] ** 2)
+    block_slow = (speed < p["rest_v"]) & (ts["block_fz"] > 0)
+    t_block = None
+    start = None
+    for k in range(len(t)):
+        if block_slow[k]:
+            start = t[k] if start is None else start
+            if t[k] - start >= p["rest_time"]:
+                t_block = t[k]
+                break
+        else:
+            start = None
+    assert t_block is not None and t_block < t[-1] - p["rest_time"], (t_block, t[-1])
+    k = int(np.searchsorted(t, t_block))
+    assert ts["ke_soil"][k] >= limit, "premise: the soil still moves when the block alone is at rest"
+    # refused there; at the end the soil's energy is below the limit at the
+    # sampled checks of the last rest_time
+    assert m["end"]["reason"] == "rest" and m["end"]["time_s"] > t_block
+    last = chk[t[chk] >= t[-1] - p["rest_time"] + 1e-9]
+    assert last.size and ts["ke_soil"][last].max() < limit
+
+
+def test_sink_rate_at_rest_is_the_slope_of_the_last_window(tiny):
+    s = json.loads((tiny.path / "summary.json").read_text())
+    p = tiny.meta["parameters"]
+    t, z = tiny.ts["time"], tiny.ts["block_z"]
+    w = t >= t[-1] - p["rest_time"] - 1e-12
+    # by hand: mean velocity over the window from its ends, as a check on the fit
+    v_ends = (z[w][-1] - z[w][0]) / (t[w][-1] - t[w][0])
+    assert s["block_sink_rate_at_rest_m_s"] == pytest.approx(-np.polyfit(t[w], z[w], 1)[0], rel=1e-9)
+    assert abs(s["block_sink_rate_at_rest_m_s"] + v_ends) < p["rest_v"]
+    assert abs(s["block_sink_rate_at_rest_m_s"]) < p["rest_v"]
+
+
 def test_energy_budget_frictional(tiny):
     """R = E_mech(0) - E_mech(t) - e_damp is the friction work (not measured
     by LIGGGHTS) plus the numerical error: it may not decrease by more than

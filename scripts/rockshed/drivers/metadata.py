@@ -111,8 +111,10 @@ def write_metadata(outdir, assignments, values, bed_json, bed_reused, lig_versio
         "soil_mass_kg": drop.get("soil_mass_kg", st["soil_mass_kg"]),
         "sensors": sensors,
         "end": {"reason": drop.get("reason"), "time_s": drop.get("end_time_s"), "step": drop.get("end_step"),
-                "criterion": f"block speed below rest_v = {values['rest_v']:g} m/s with a contact force for "
-                             f"rest_time = {values['rest_time']:g} s, or t_max = {values['t_max']:g} s"},
+                "criterion": f"block speed below rest_v = {values['rest_v']:g} m/s with a contact force, and the "
+                             f"soil's kinetic energy below rest_ke_soil = {values['rest_ke_soil']:g} x the energy "
+                             f"put in, for rest_time = {values['rest_time']:g} s, or t_max = {values['t_max']:g} s",
+                "soil_kinetic_energy_J": drop.get("soil_kinetic_energy_J")},
         "peak_slab": {"force_N": drop.get("peak_slab_N"), "step": drop.get("peak_step"),
                       "time_s": (time_of_step(drop["peak_step"], drop["dt_s"], 0, sink)
                                  if isinstance(drop.get("peak_step"), (int, float)) else None),
