@@ -18,7 +18,7 @@ def make_case(root, name, slab, block, pen, drop_s, bed_s, particles=5800, faile
         (d / "FAILED").write_text(failed + "\n")
         return
     (d / "summary.json").write_text(json.dumps({
-        "peak_slab_force_N": slab, "peak_block_force_N": block, "penetration_first_stop_m": pen,
+        "peak_slab_force_N": slab, "peak_block_force_N": block, "penetration_end_of_deceleration_m": pen,
         "particles": particles, "dt_s": 4e-5, "energy_balance_error": 1e-4}))
     (d / "metadata.json").write_text(json.dumps({
         "wall_time_drop_s": drop_s, "bed": {"wall_time_s": bed_s}, "preset": "reference", "seed": 1,
@@ -62,7 +62,7 @@ def test_costs_errors_and_spread(bench):
     assert dt3["peak_slab_force_N_spread"] == pytest.approx(5.0 / 105.0)
     # paired: (120-100)/100 and (130-110)/110, averaged
     assert dt3["peak_slab_force_N_err_paired"] == pytest.approx(0.5 * (0.2 + 20.0 / 110.0))
-    assert dt3["penetration_first_stop_m_err"] == pytest.approx(0.25)
+    assert dt3["penetration_end_of_deceleration_m_err"] == pytest.approx(0.25)
     small = by[("L", 2.0)]
     assert small["cost_bed"] == pytest.approx(0.35)
     assert math.isnan(small["peak_slab_force_N_err_paired"])  # another bed: no paired error
