@@ -229,3 +229,38 @@ def test_bounce_impact_ends_at_the_first_stop(tmp_path):
     assert s["end_of_deceleration_by"] == "first stop"
     assert s["time_of_end_of_deceleration_s"] == s["time_of_first_stop_s"] < s["time_of_force_back_to_weight_s"]
     assert s["penetration_end_of_deceleration_m"] == s["penetration_first_stop_m"]
+
+
+def test_headline_measures_defined_in_every_stored_case():
+    """The penetration at the end of the deceleration and the impact
+    duration are defined in every finished case of every stored sweep (read
+    under today's names from summary.csv files of schema 1), whichever way
+    the deceleration ended; the first stop is not: without a rebound it
+    comes only in the slow sink, hundreds of milliseconds later."""
+    from rockshed import paths
+    from rockshed.sweep import records_from_csv
+    files = sorted((paths.RESULTS_REF_DIR / "sweeps").glob("*/summary.csv"))
+    files.append(paths.RESULTS_REF_DIR / "speed-accuracy" / "summary.csv")
+    assert len(files) >= 7
+    n, by = 0, set()
+    late_first_stop = 0
+    for f in files:
+        for r in records_from_csv(f):
+            if r.status != "done":
+                continue
+            s = r.summary
+            n += 1
+            assert s["schema"] == "rockshed-summary/2", f
+            assert s["penetration_end_of_deceleration_m"] > 0, (f, r.name)
+            assert 0 < s["impact_duration_s"] < 0.1, (f, r.name)
+            assert s["time_of_end_of_deceleration_s"] == pytest.approx(
+                s["time_of_first_contact_s"] + s["impact_duration_s"], abs=1e-12), (f, r.name)
+            assert s["end_of_deceleration_by"] in ("first stop", "force back to weight")
+            by.add(s["end_of_deceleration_by"])
+            if s["end_of_deceleration_by"] == "force back to weight":
+                assert s["time_of_force_back_to_weight_s"] == s["time_of_end_of_deceleration_s"]
+                # no first stop at all within a short t_max counts too
+                first = s["time_of_first_stop_s"]
+                late_first_stop += first is None or first - s["time_of_first_contact_s"] > 0.1
+    assert n >= 140 and by == {"first stop", "force back to weight"}
+    assert late_first_stop >= 20

@@ -388,3 +388,17 @@ def test_a_varied_choice_groups_the_cases(tmp_path):
     rows = [r for r in table2.build(records) if r["response"] == "peak_slab_force_N"]
     assert sorted(r["group"] for r in rows) == ["rolling_model = epsd", "rolling_model = epsd2"], rows
     assert all(r["parameter"] == "kn" and r["n_pairs"] == 2 for r in rows), rows
+
+
+def test_stored_tables_are_those_of_their_summary_csv(tmp_path):
+    """results-ref/sweeps/*/table2.md and .csv are what `rockshed-post
+    table2` makes of the summary.csv beside them (a Table 2 changed without
+    regenerating the stored ones fails here)."""
+    from rockshed import cli, paths
+    dirs = sorted(d for d in (paths.RESULTS_REF_DIR / "sweeps").iterdir() if (d / "summary.csv").is_file())
+    assert len(dirs) >= 7
+    for d in dirs:
+        out = tmp_path / d.name
+        assert cli.main(["table2", str(d / "summary.csv"), "--out", str(out)]) == 0
+        for name in ("table2.md", "table2.csv"):
+            assert (out / name).read_text() == (d / name).read_text(), (d.name, name)
