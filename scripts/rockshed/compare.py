@@ -46,6 +46,12 @@ DEFAULT_TOLERANCES = [
     ("time_of_*", 1e-3, 0.05),
     ("slab_map_time_s", 1e-3, 0.05),
     ("*penetration_m", 2e-3, 0.03),
+    ("penetration_*_m", 2e-3, 0.03),
+    # the creep at rest and the soil's energy then are statistics of the
+    # packing's slow sink, bounded by the rest criterion (rest_v,
+    # rest_ke_soil), not reproducible digits
+    ("block_sink_rate_at_rest_m_s", 2e-3, 0.0),
+    ("soil_kinetic_energy_end_J", 1.0, 0.0),
     ("impact_duration_s", 1e-3, 0.05),
     ("peak_*", 0.0, 0.05),
     ("slab_map_total_force_N", 0.0, 0.05),
