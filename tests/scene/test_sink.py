@@ -90,11 +90,18 @@ def test_rest_time_counts_seconds_at_its_step(tiny):
     n_rest = int(np.ceil(p["rest_time"] / t_chk))
     t, t_end = ts["time"], m["end"]["time_s"]
     speed = np.sqrt(ts["block_vx"] ** 2 + ts["block_vy"] ** 2 + ts["block_vz"] ** 2)
+    # at rest: the block, and the soil's kinetic energy below rest_ke_soil x
+    # the deck's energy put in (docs/scene.md "End of the drop"; the energy
+    # columns are sampled at the checks)
+    kv = dict(l.split(None, 1) for l in (tiny.path / "raw" / "drop_summary.txt").read_text().splitlines())
+    mass = float(kv["block_mass_kg"])
+    e_in = 0.5 * mass * float(kv["v0_m_s"]) ** 2 + mass * m["gravity_m_s2"] * float(kv["block_z0_m"])
     resting = []
     for j in range(n_rest + 1):
         k = int(np.argmin(np.abs(t - (t_end - j * t_chk))))
         assert t[k] == pytest.approx(t_end - j * t_chk, abs=1e-9), (j, t[k])
-        resting.append(bool(speed[k] < p["rest_v"] and ts["block_fz"][k] > 0))
+        resting.append(bool(speed[k] < p["rest_v"] and ts["block_fz"][k] > 0
+                            and ts["ke_soil"][k] < p["rest_ke_soil"] * e_in))
     assert resting == [True] * n_rest + [False], resting
 
 
