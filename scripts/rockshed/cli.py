@@ -210,7 +210,7 @@ def cmd_docs(args):
 
 def cmd_speed_accuracy(args):
     from .speed_accuracy import write_outputs
-    _, notes, written = write_outputs(args.outdir)
+    _, notes, written = write_outputs(args.outdir, stored=args.stored)
     for n in notes:
         print(f"rockshed-post: not used: {n}", file=sys.stderr)
     for p in written:
@@ -439,6 +439,8 @@ def build_parser():
     p = sub.add_parser("speed-accuracy", help="cost and error table and plot of the speed/accuracy "
                        "benchmark folder OUTDIR (tests/benchmarks/speed_accuracy)")
     p.add_argument("outdir")
+    p.add_argument("--stored", action="store_true", help="OUTDIR is a stored benchmark (results-ref/speed-accuracy): "
+                   "its cases from speed_accuracy.json and summary.csv, no case folders")
     p.set_defaults(func=cmd_speed_accuracy)
 
     p = sub.add_parser("sink-step", help="paired differences and cost of the sink's step benchmark "

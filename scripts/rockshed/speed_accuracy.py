@@ -204,7 +204,7 @@ def markdown(rows, notes, info):
                      f"{r['cost_bed']:.2f} | {r['cost_total']:.2f} | {'paired' if paired else 'means'} | "
                      + " | ".join(cells) + " |")
     ref = rows[0]
-    lines += ["", "Spread over the packings of the reference (half the range, %% of the converged "
+    lines += ["", "Spread over the packings of the reference (half the range, % of the converged "
               "value): " + ", ".join(f"{label} {100 * ref[f'{k}_spread']:.1f}" for k, label in METRICS) + "."]
     if notes:
         lines += ["", "Cases not used:"] + [f"- {n}" for n in notes]
@@ -244,9 +244,34 @@ def plot(rows, info, path):
     return finish(fig, path, "Speed against accuracy (tests/benchmarks/speed_accuracy)", caption)
 
 
-def write_outputs(outdir):
+def stored_cases(outdir):
+    """The cases of a stored benchmark (results-ref/speed-accuracy: no case
+    folders): names, settings and wall times from its speed_accuracy.json,
+    each metric from its summary.csv, read under today's keys, so that a
+    metric added or renamed since is tabulated from what the cases stored."""
+    from .sweep import read_summary_csv
     outdir = Path(outdir)
-    cases = load_cases(outdir)
+    path = outdir / "speed_accuracy.json"
+    if not path.is_file():
+        raise InputFileError(path, "file not found: --stored needs the benchmark's speed_accuracy.json")
+    cases = json.loads(path.read_text())["cases"]
+    _, rows = read_summary_csv(outdir / "summary.csv")
+    by_name = {r["case"]: r for r in rows}
+    for c in cases:
+        row = by_name.get(c["name"])
+        if c["status"] != "done":
+            continue
+        if row is None:
+            raise InputFileError(outdir / "summary.csv", f"no row for case {c['name']} of speed_accuracy.json")
+        for key, _ in METRICS:
+            v = row.get(key)
+            c[key] = float("nan") if not isinstance(v, (int, float)) or isinstance(v, bool) else float(v)
+    return cases
+
+
+def write_outputs(outdir, stored=False):
+    outdir = Path(outdir)
+    cases = stored_cases(outdir) if stored else load_cases(outdir)
     rows, notes, info = analyse(cases)
     fields = list(rows[0].keys())
     with open(outdir / "speed_accuracy.csv", "w", newline="") as fh:
