@@ -90,3 +90,15 @@ def test_command_writes_table_and_plot(bench):
     lines = (bench / "speed_accuracy.csv").read_text().splitlines()
     # reference; dt 0.02, 0.1, 0.3; L 2.0, 3.4; skin 0.5 (its failed 1.0 is left out)
     assert lines[0].startswith("setting,label,value") and len(lines) == 1 + 7
+
+
+def test_stored_benchmark_remade_from_its_files(tmp_path):
+    """results-ref/speed-accuracy's table is what --stored makes of its
+    speed_accuracy.json and summary.csv (no case folders)."""
+    import shutil
+    from rockshed import paths
+    src = paths.RESULTS_REF_DIR / "speed-accuracy"
+    shutil.copytree(src, tmp_path / "sa")
+    sa.write_outputs(tmp_path / "sa", stored=True)
+    assert (tmp_path / "sa" / "speed_accuracy.md").read_text() == (src / "speed_accuracy.md").read_text()
+    assert "penetration at the end of deceleration" in (src / "speed_accuracy.md").read_text()
