@@ -113,10 +113,9 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
         static, n_static, w0, t_end_static = float(ts["slab_fz"][0]), 1, float(t[0]), float(t[0])
         warnings.append("no sample before first contact: static slab force is the first sample")
 
-    # The first stop (end of the impact): the block no longer descends faster
-    # than the deck's rest speed rest_v. With a rebound this is the zero
-    # crossing of block_vz to within rest_v; without one, the end of the
-    # deceleration before the slow creep, which a zero crossing misses.
+    # The first stop: the block no longer descends faster than the deck's
+    # rest speed rest_v. With a rebound this is the zero crossing of
+    # block_vz to within rest_v; without one it comes only in the slow sink.
     params = meta.get("parameters", {})
     v_stop = float(params.get("rest_v", 0.0) or 0.0)
     # The end of the deceleration: the first instant at which the block's
@@ -141,8 +140,8 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
         kp = ic + int(np.argmax(ts["block_fz"][ic:]))
         td = signals.first_fall_to(t, ts["block_fz"], m * g, kp)
         t_back = nan if td is None else td
-    t_end_impact = float(np.nanmin([t_stop, t_back])) if np.isfinite([t_stop, t_back]).any() else nan
-    if ic is not None and not np.isfinite(t_end_impact):
+    t_end_decel = float(np.nanmin([t_stop, t_back])) if np.isfinite([t_stop, t_back]).any() else nan
+    if ic is not None and not np.isfinite(t_end_decel):
         warnings.append("the block neither stops nor stops being decelerated before the end of the record: "
                         "end of deceleration and impact duration undefined")
 
@@ -211,17 +210,17 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     s["time_of_force_back_to_weight_s"] = t_back
     # the headline measures of the impact (docs/postprocessing.md): at the
     # end of the deceleration and from first contact to it
-    s["time_of_end_of_deceleration_s"] = t_end_impact
-    if np.isfinite(t_end_impact):
-        s["end_of_deceleration_by"] = "first stop" if t_end_impact == t_stop else "force back to weight"
-        s["penetration_end_of_deceleration_m"] = signals.value_at(t[ic:], penetration[ic:], t_end_impact)
-        s["velocity_end_of_deceleration_m_s"] = signals.value_at(t, vz, t_end_impact)
+    s["time_of_end_of_deceleration_s"] = t_end_decel
+    if np.isfinite(t_end_decel):
+        s["end_of_deceleration_by"] = "first stop" if t_end_decel == t_stop else "force back to weight"
+        s["penetration_end_of_deceleration_m"] = signals.value_at(t[ic:], penetration[ic:], t_end_decel)
+        s["velocity_end_of_deceleration_m_s"] = signals.value_at(t, vz, t_end_decel)
     else:
         s["end_of_deceleration_by"] = None
         s["penetration_end_of_deceleration_m"] = s["velocity_end_of_deceleration_m_s"] = nan
-    s["impact_duration_s"] = t_end_impact - tc if np.isfinite(t_end_impact) else nan
-    s["contact_impulse_N_s"] = (signals.integral(t, ts["block_fz"], tc, t_end_impact)
-                                if np.isfinite(t_end_impact) else nan)
+    s["impact_duration_s"] = t_end_decel - tc if np.isfinite(t_end_decel) else nan
+    s["contact_impulse_N_s"] = (signals.integral(t, ts["block_fz"], tc, t_end_decel)
+                                if np.isfinite(t_end_decel) else nan)
     for key in ("energy_input_J", "energy_dissipated_damping_J", "energy_dissipated_friction_J", "energy_rolling_J",
                 "energy_residual_end_J", "energy_residual_min_J", "energy_negative_residual_rel",
                 "energy_balance_error", "energy_balance_definition", "energy_residual_drawdown_rel",
@@ -263,7 +262,7 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
         run=run, t=t, contact_index=ic, t_contact=tc, z_contact=zc, penetration=penetration,
         vz=vz, acc_diff=acc_diff, acc_force=acc_force, acc_logged=ts["block_az"],
         block_fz=ts["block_fz"], slab_fz=ts["slab_fz"], static_slab_force=static,
-        static_window=(w0, t_end_static), static_samples=n_static, t_stop=t_stop, t_impact_end=t_end_impact,
+        static_window=(w0, t_end_static), static_samples=n_static, t_stop=t_stop, t_impact_end=t_end_decel,
         t_rebound_top=t_top, came_to_rest=came_to_rest, t_end_rest=s["rest_time_s"],
         sensor_load=sensor_load, energy=eb, scalars=s, warnings=warnings)
 
