@@ -1,13 +1,14 @@
 # Tests. Run them all with: ctest --test-dir build --output-on-failure
 
-# Scripts run under Debian's interpreter, which has numpy and matplotlib; the
+# Scripts run under Debian's interpreter, which has numpy, matplotlib and
+# scipy (Student's t of Table 2); the
 # first python3 on PATH may be another one (a pyenv build without numpy, say).
-set(ROCKSHED_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with numpy, matplotlib and pytest")
-execute_process(COMMAND ${ROCKSHED_PYTHON} -c "import numpy, matplotlib, pytest"
+set(ROCKSHED_PYTHON /usr/bin/python3 CACHE FILEPATH "Python 3 with numpy, matplotlib, scipy and pytest")
+execute_process(COMMAND ${ROCKSHED_PYTHON} -c "import numpy, matplotlib, scipy.stats, pytest"
   RESULT_VARIABLE _py_ok OUTPUT_QUIET ERROR_QUIET)
 if(NOT _py_ok EQUAL 0)
-  message(FATAL_ERROR "${ROCKSHED_PYTHON} cannot import numpy, matplotlib and pytest: install "
-    "python3-numpy python3-matplotlib python3-pytest (see README.md)")
+  message(FATAL_ERROR "${ROCKSHED_PYTHON} cannot import numpy, matplotlib, scipy and pytest: install "
+    "python3-numpy python3-matplotlib python3-scipy python3-pytest (see README.md)")
 endif()
 
 # Unit tests of the arithmetic of the styles (GoogleTest, milliseconds).
