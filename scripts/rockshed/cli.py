@@ -89,6 +89,34 @@ def cmd_sweep(args):
     return 0
 
 
+def cmd_table2(args):
+    """Table 2 made again from a stored summary.csv (no case folders needed)."""
+    from . import table2
+    from .sweep import records_from_csv
+    src = Path(args.summary_csv)
+    records = records_from_csv(src)
+    out = Path(args.out) if args.out else src.parent
+    _destination_folder(out)
+    rows = table2.build(records)
+    table2.write_csv(out / "table2.csv", rows)
+    (out / "table2.md").write_text("# Table 2 (generated)\n\n" + table2.markdown(rows))
+    print(out / "table2.md")
+    print(out / "table2.csv")
+    return 0
+
+
+def cmd_rest(args):
+    from . import rest
+    results = [rest.rest_times(d) for d in args.rundirs]
+    text = rest.markdown(results)
+    if args.out:
+        Path(args.out).write_text(text)
+        print(args.out)
+    else:
+        print(text, end="")
+    return 0
+
+
 def cmd_report(args):
     from .report import is_run_folder, run_report, sweep_report
     d = Path(args.dir)
@@ -182,7 +210,7 @@ def cmd_docs(args):
 
 def cmd_speed_accuracy(args):
     from .speed_accuracy import write_outputs
-    _, notes, written = write_outputs(args.outdir)
+    _, notes, written = write_outputs(args.outdir, stored=args.stored)
     for n in notes:
         print(f"rockshed-post: not used: {n}", file=sys.stderr)
     for p in written:
@@ -384,6 +412,15 @@ def build_parser():
     p.add_argument("--recompute", action="store_true", help="recompute summary.json of every finished case")
     p.set_defaults(func=cmd_sweep)
 
+    p = sub.add_parser("rest", help="when each run would have been at rest: the block alone, and with the soil's "
+                       "kinetic energy below each rest_ke_soil (docs/scene.md 'End of the drop')")
+    p.add_argument("rundirs", nargs="+", help="run folders (run with a small rest_ke_soil to see every threshold)")
+    p.add_argument("--out", help="write the Markdown table here instead of stdout")
+    p.set_defaults(func=cmd_rest)
+    p = sub.add_parser("table2", help="table2.csv/.md again from a stored summary.csv (results-ref/sweeps/NAME/)")
+    p.add_argument("summary_csv", help="a sweep's summary.csv")
+    p.add_argument("--out", help="folder of table2.csv and table2.md (default: the CSV's folder)")
+    p.set_defaults(func=cmd_table2)
     p = sub.add_parser("report", help="DIR/report.md (and .html) of a run folder or a sweep folder")
     p.add_argument("dir")
     p.add_argument("--html", action="store_true", help="also write report.html")
@@ -413,6 +450,8 @@ def build_parser():
     p = sub.add_parser("speed-accuracy", help="cost and error table and plot of the speed/accuracy "
                        "benchmark folder OUTDIR (tests/benchmarks/speed_accuracy)")
     p.add_argument("outdir")
+    p.add_argument("--stored", action="store_true", help="OUTDIR is a stored benchmark (results-ref/speed-accuracy): "
+                   "its cases from speed_accuracy.json and summary.csv, no case folders")
     p.set_defaults(func=cmd_speed_accuracy)
 
     p = sub.add_parser("sink-step", help="paired differences and cost of the sink's step benchmark "

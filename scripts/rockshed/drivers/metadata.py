@@ -111,8 +111,10 @@ def write_metadata(outdir, assignments, values, bed_json, bed_reused, lig_versio
         "soil_mass_kg": drop.get("soil_mass_kg", st["soil_mass_kg"]),
         "sensors": sensors,
         "end": {"reason": drop.get("reason"), "time_s": drop.get("end_time_s"), "step": drop.get("end_step"),
-                "criterion": f"block speed below rest_v = {values['rest_v']:g} m/s with a contact force for "
-                             f"rest_time = {values['rest_time']:g} s, or t_max = {values['t_max']:g} s"},
+                "criterion": f"block speed below rest_v = {values['rest_v']:g} m/s with a contact force, and the "
+                             f"soil's kinetic energy below rest_ke_soil = {values['rest_ke_soil']:g} x the energy "
+                             f"put in, for rest_time = {values['rest_time']:g} s, or t_max = {values['t_max']:g} s",
+                "soil_kinetic_energy_J": drop.get("soil_kinetic_energy_J")},
         "peak_slab": {"force_N": drop.get("peak_slab_N"), "step": drop.get("peak_step"),
                       "time_s": (time_of_step(drop["peak_step"], drop["dt_s"], 0, sink)
                                  if isinstance(drop.get("peak_step"), (int, float)) else None),
@@ -163,12 +165,19 @@ def end_line(outdir):
         f, t = _fmt(summ.get(key), 1e-3), _fmt(summ.get(tkey), 1e3, 3)
         if f is not None:
             parts.append(f"{label} {f} kN" + (f" at {t} ms" if t is not None else ""))
-    pen = _fmt(summ.get("max_penetration_m"), 1e3)
+    # the headline measures first: defined in every case with a contact
+    pen = _fmt(summ.get("penetration_end_of_deceleration_m"), 1e3)
     if pen is not None:
-        parts.append(f"max penetration {pen} mm")
+        parts.append(f"penetration at the end of deceleration {pen} mm")
     dur = _fmt(summ.get("impact_duration_s"), 1e3, 3)
     if dur is not None:
         parts.append(f"impact {dur} ms")
+    pen = _fmt(summ.get("max_penetration_m"), 1e3)
+    if pen is not None:
+        parts.append(f"max penetration {pen} mm")
+    sink = _fmt(summ.get("block_sink_rate_at_rest_m_s"), 1e3, 3)
+    if sink is not None:
+        parts.append(f"still sinking {sink} mm/s at rest")
     end = meta.get("end", {})
     te = _fmt(end.get("time_s"), 1e3, 4)
     if end.get("reason") and te is not None:
