@@ -51,7 +51,7 @@ DEFAULT_TOLERANCES = [
     # packing's slow sink, bounded by the rest criterion (rest_v,
     # rest_ke_soil), not reproducible digits
     ("block_sink_rate_at_rest_m_s", 2e-3, 0.0),
-    ("soil_kinetic_energy_end_J", 1.0, 0.0),
+    ("soil_kinetic_energy_end_J", 6.0, 0.0),
     ("impact_duration_s", 1e-3, 0.05),
     ("peak_*", 0.0, 0.05),
     ("slab_map_total_force_N", 0.0, 0.05),

@@ -27,9 +27,13 @@ sys.path.insert(0, str(REPO / "scripts"))
 # A tiny bed: the seed's radii and contact law, a 0.8 m square (about 300
 # spheres), a smaller block (R = 0.15 m, 36 kg). With alpha_block = 0.5 and a
 # 0.2 m drop the block comes to rest within 0.4 s (a rolling block on the
-# small bed takes much longer with 0.05).
+# small bed takes much longer with 0.05). rest_ke_soil = 1e-5, stricter than
+# the default: where the block alone is at rest on this bed the soil still
+# holds 2e-5 of the energy put in, so the tiny case shows the deck refusing a
+# rest while the soil moves (test_drop.py).
 TINY_BED = ["L=0.8"]
-TINY_DROP = ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=2.0", "rest_v=0.01", "alpha_block=0.5"]
+TINY_DROP = ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=2.0", "rest_v=0.01", "alpha_block=0.5",
+             "rest_ke_soil=1e-5"]
 
 
 def lmp_command(ranks=1):

@@ -54,8 +54,8 @@ Examples:
   scripts/run_case.sh --check h=4 np=2           # what would run, nothing runs
 
 Expected times (one core, README.md): the reference bed is built once per
-soil in about 35 s; a drop of the reference block from 10 m runs to rest in
-35 to 90 s (t_max=0.1 stops it after the impact, in a few seconds); the
+soil in about a minute; a drop of the reference block from 10 m runs to rest in
+20 to 90 s (t_max=0.1 stops it after the impact, in a few seconds); the
 ParaView pictures take 10-20 s (render=0 skips them); a cached bed is read
 in seconds. preset=fast is several times cheaper (docs/speed-accuracy.md).
 
@@ -153,7 +153,7 @@ def print_plan(setup, key, cache):
               "(reading it takes seconds)")
     else:
         print(f"  bed         not cached: built first into {bed} ({soil}); the reference bed takes "
-              "about 35 s on one core (README.md)")
+              "about a minute on one core (README.md)")
     drop_soil = [f"{n}={P.deck_value(values[n])}" for n in drop_soil_given(values)]
     if drop_soil:
         print(f"  soil        during the drop {', '.join(drop_soil)}: the bed is brought back to rest under "
