@@ -41,6 +41,24 @@ inline void style_fail(LAMMPS *lmp, const char *fmt, ...)
   lmp->error->done();
 }
 
+// The same with the source location, as Error::all prints it:
+// style_fail(lmp, FLERR, "...", ...) ends the message with (file:line).
+#if defined(__GNUC__)
+__attribute__((format(printf, 4, 5)))
+#endif
+inline void style_fail(LAMMPS *lmp, const char *file, int line, const char *fmt, ...)
+{
+  char msg[1024];
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(msg, sizeof(msg), fmt, ap);
+  va_end(ap);
+  const char *base = file;
+  for (const char *c = file; *c; c++)
+    if (*c == '/') base = c + 1;
+  style_fail(lmp, "%s (%s:%d)", msg, base, line);
+}
+
 // Error::warning prints the buffer it is given and has no such problem.
 #if defined(__GNUC__)
 __attribute__((format(printf, 2, 3)))

@@ -33,7 +33,7 @@ target_link_libraries(liggghts-pfc-noclones PRIVATE ${LIGGGHTS_LIBRARY} MPI::MPI
 
 # fix damping/local against exact results, one LIGGGHTS check per test.
 foreach(check free_fall oscillator rotation order restart mpi stock bad_input reference extremes
-    edits chunks deletion refusals clones)
+    edits chunks deletion deleted lost refusals clones)
   add_test(NAME damping.${check}
     COMMAND ${ROCKSHED_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/damping/damping_checks.py ${check}
       --exe $<TARGET_FILE:liggghts-pfc>

@@ -62,7 +62,8 @@ class Runner:
         self.workdir = args.workdir
         self.count = 0
 
-    def run(self, deck, variables=(), nprocs=1, exe=None, expect_error=False, tag=None):
+    def run(self, deck, variables=(), nprocs=1, exe=None, expect_error=False, tag=None,
+            timeout=600):
         """Run a deck in a fresh folder; return (folder, completed process)."""
         self.count += 1
         folder = os.path.join(self.workdir, tag or "run%02d" % self.count)
@@ -76,9 +77,15 @@ class Runner:
                 "-var", "decks", DECKS]
         for name, value in variables:
             cmd += ["-var", name, str(value)]
-        proc = subprocess.run(cmd, cwd=folder, stdout=subprocess.PIPE,
-                              stderr=subprocess.STDOUT, universal_newlines=True, errors="replace",
-                              timeout=600)
+        try:
+            proc = subprocess.run(cmd, cwd=folder, stdout=subprocess.PIPE,
+                                  stderr=subprocess.STDOUT, universal_newlines=True,
+                                  errors="replace", timeout=timeout)
+        except subprocess.TimeoutExpired as exc:
+            out = exc.stdout.decode(errors="replace") if isinstance(exc.stdout, bytes) else exc.stdout
+            tail = "\n".join((out or "").splitlines()[-15:])
+            raise CheckFailed("%s did not finish within %d s (a rank waiting in a collective "
+                              "the others never enter?):\n%s" % (deck, timeout, tail))
         with open(os.path.join(folder, "output.txt"), "w") as out:
             out.write(" ".join(cmd) + "\n" + proc.stdout)
         if not expect_error and proc.returncode != 0:
@@ -438,6 +445,12 @@ BAD_CASES = [
      "rotation coefficient for atom type 1 is 'x', which is not a number"),
     ("rotation range", "sphere", "0.3 0.05 rotation 0.1 2",
      "rotation coefficient for atom type 2 is 2, outside the allowed range [0, 1]"),
+    ("types out of range", "sphere", "types 3 0.3",
+     "types is '3', not an integer in [1, 2] (the number of atom types)"),
+    ("types and too many", "sphere", "types 1 0.3 0.05",
+     "unexpected argument '0.05' after the 1 force coefficients"),
+    ("types and too few", "sphere", "types 1",
+     "expected 1 force coefficients (one per atom type, types 1 to 1), got 0"),
     ("no rotational state", "atomic", "0.3 0.05",
      "Fix damping/local requires atom attributes radius, rmass, omega and torque"),
 ]
@@ -631,6 +644,62 @@ def check_deletion(runner):
 
 
 # ---------------------------------------------------------------------------
+# delete_atoms between runs, and an atom lost through the box
+
+
+def check_deleted(runner):
+    """f_ID read between runs around a delete_atoms of the left half of a row
+    of falling spheres (on two ranks: every atom of rank 0): each evaluation is
+    a collective of all ranks, the job runs on, and the deleted spheres keep
+    what they dissipated. Issue 26: one rank entered MPI_Allreduce alone."""
+    deck = os.path.join(DECKS, "deleted.lmp")
+    res = {}
+    for nprocs in (1, 2):
+        _, proc = runner.run(deck, nprocs=nprocs, tag="deleted_np%d" % nprocs, timeout=120)
+        lines = dict((l.split()[0], [float(v) for v in l.split()[1:]])
+                     for l in proc.stdout.splitlines() if l.split()[:1] in (["BEFORE"], ["AFTER"],
+                                                                            ["END"]))
+        if sorted(lines) != ["AFTER", "BEFORE", "END"]:
+            raise CheckFailed("%d ranks: BEFORE, AFTER and END lines expected, got %s"
+                              % (nprocs, sorted(lines)))
+        before, after, (end, n) = lines["BEFORE"][0], lines["AFTER"][0], lines["END"]
+        expect(n == 4 and after == before and end > after,
+               "%d rank%s: the job runs on after delete_atoms (4 spheres left); f_ID %.12g J "
+               "before the deletion, %.12g J after it, %.12g J 10 steps later"
+               % (nprocs, "s" if nprocs > 1 else "", before, after, end))
+        res[nprocs] = (before, after, end)
+    rel = max(abs(a - b) / a for a, b in zip(res[1], res[2]))
+    expect(rel < 1e-12, "1 and 2 ranks: the same f_ID before, after and 10 steps after the "
+           "deletion (max relative difference %.1e)" % rel)
+
+
+def check_lost(runner):
+    """A sphere that leaves through the floor of the box with `thermo_modify
+    lost ignore` keeps what it dissipated: f_ID never decreases. Issue 26: it
+    dropped by the lost sphere's share."""
+    a, mg = 0.3, MASS * G
+    for nprocs in (1, 2):
+        folder, _ = runner.run(os.path.join(DECKS, "lost.lmp"), [("a", a)], nprocs=nprocs,
+                               tag="lost_np%d" % nprocs)
+        d = load_table(os.path.join(folder, "lost.txt"))
+        n, e, e1 = d[:, 1], d[:, 2], d[:, 3]
+        gone = np.where(n == 1)[0]
+        expect(len(gone) > 50 and gone[0] > 50 and np.all(n[:gone[0]] == 2),
+               "%d rank%s: sphere 1 lost at t = %.3f s, %d rows before the end"
+               % (nprocs, "s" if nprocs > 1 else "", d[gone[0], 0], len(gone)))
+        step = np.diff(e)
+        expect(np.all(step > 0) and np.array_equal(e, e1),
+               "%d rank%s: f_ID grows at every step, also across the loss (smallest step %.3e "
+               "J, %.3e J across it; f_ID = f_ID[1])" % (nprocs, "s" if nprocs > 1 else "",
+                                                        np.min(step), step[gone[0] - 1]))
+        # Both fall freely until then: each dissipates a m g |dz| per step, the
+        # same amount, so the step before the loss is twice what one sphere does.
+        expect(step[gone[0]] < step[gone[0] - 2] and step[gone[0]] > 0.4 * step[gone[0] - 2],
+               "%d rank%s: after the loss f_ID grows by the remaining sphere's share only"
+               % (nprocs, "s" if nprocs > 1 else ""))
+
+
+# ---------------------------------------------------------------------------
 # what the fix refuses at a run
 
 INIT_DECK = """atom_style sphere
@@ -734,6 +803,8 @@ CHECKS = {
     "edits": check_edits,
     "chunks": check_chunks,
     "deletion": check_deletion,
+    "deleted": check_deleted,
+    "lost": check_lost,
     "refusals": check_refusals,
     "clones": check_clones,
 }

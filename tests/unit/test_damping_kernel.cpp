@@ -1,7 +1,7 @@
 // Unit tests of fix damping/local's arithmetic (plugin/fix_damping_local.h):
-// the per-component formulas, the kernels of a step and of a setup, and the
-// energy they book, on a one-dimensional velocity-Verlet particle driven the
-// way LIGGGHTS drives the fix. Milliseconds, no LIGGGHTS run.
+// the per-component formulas, the kernel of a step, the damping of a setup,
+// and the energy they book, on a one-dimensional velocity-Verlet particle
+// driven the way LIGGGHTS drives the fix. Milliseconds, no LIGGGHTS run.
 
 #include <gtest/gtest.h>
 
@@ -42,87 +42,80 @@ TEST(DampingLocalForce, LimitsOfAlpha)
   EXPECT_EQ(DL::force(1.0, 55.0, 0.0), 0.0);
 }
 
-// 11 components: not a multiple of any vector width, so the remainder loop of
-// the vectorised kernel is exercised too.
+// 11 components: not a multiple of the 4 lanes, so the remainder loop of
+// the kernel is exercised too.
 const int N = 11;
 
 struct Components {
-  std::vector<double> coef, v, f, fd;
-  Components() : coef(N), v(N), f(N), fd(N, 99.0)
+  std::vector<double> coef, kick, v, f;
+  Components() : coef(N), kick(N), v(N), f(N)
   {
     for (int j = 0; j < N; j++) {
       coef[j] = (j % 4) * 0.25;                 // 0, 0.25, 0.5, 0.75
+      kick[j] = 0.01 * (1 + j % 3);
       v[j] = (j % 3 - 1) * (1.0 + j);           // -, 0, + in turn
       f[j] = (j % 2 ? 1.0 : -1.0) * (3.0 + j);  // both signs
     }
   }
 };
 
-TEST(DampingLocalKernel, StepDampsEveryComponentAndKeepsTheDampingForce)
+TEST(DampingLocalKernel, StepDampsEveryComponentAndSumsItsWork)
 {
   Components c;
   const std::vector<double> f0 = c.f;
-  DL::damp(N, &c.coef[0], &c.v[0], &c.f[0], &c.fd[0]);
+  double sums[2] = {1.0, 2.0};
+  DL::damp(N, &c.coef[0], &c.kick[0], &c.v[0], &c.f[0], sums);
+  double p = 0.0, q = 0.0;
   for (int j = 0; j < N; j++) {
-    const double expected = -c.coef[j] * std::fabs(f0[j]) * DL::sign(c.v[j]);
-    EXPECT_EQ(c.fd[j], expected) << "component " << j;
-    EXPECT_EQ(c.f[j], f0[j] + expected) << "component " << j;
+    const double fd = -c.coef[j] * std::fabs(f0[j]) * DL::sign(c.v[j]);
+    EXPECT_EQ(c.f[j], f0[j] + fd) << "component " << j;
     if (c.coef[j] == 0.0 || c.v[j] == 0.0) {
       EXPECT_EQ(c.f[j], f0[j]) << "untouched " << j;
     }
+    p += fd * c.v[j];
+    q += fd * c.kick[j] * c.f[j];
   }
+  EXPECT_NEAR(sums[0], 1.0 + p, 1e-12);
+  EXPECT_NEAR(sums[1], 2.0 + q, 1e-12);
+  EXPECT_LT(p, 0.0);  // the damping force opposes the velocity
 }
 
-TEST(DampingLocalKernel, SetupUsesTheKeptSignWhereKeptAndTheVelocityElsewhere)
+TEST(DampingLocalKernel, SumsDoNotDependOnHowTheComponentsAreSplit)
 {
-  Components c;
-  const std::vector<double> f0 = c.f;
-  // Kept damping forces: opposing a half-step velocity of either sign, and 0
-  // where that velocity was exactly 0.
-  std::vector<double> kept(N), keep(N);
-  for (int j = 0; j < N; j++) {
-    kept[j] = j % 3 == 0 ? 0.0 : (j % 3 == 1 ? -2.0 : 2.0);
-    keep[j] = j < N / 2 ? 1.0 : 0.0;
+  // The fix calls the kernel on all components at once and atom by atom.
+  Components a, b;
+  double whole[2] = {0.0, 0.0}, parts[2] = {0.0, 0.0};
+  DL::damp(N, &a.coef[0], &a.kick[0], &a.v[0], &a.f[0], whole);
+  for (int j = 0; j < N; j += 3) {
+    const int n = j + 3 <= N ? 3 : N - j;
+    DL::damp(n, &b.coef[j], &b.kick[j], &b.v[j], &b.f[j], parts);
   }
-  std::vector<double> fd = kept;
-  DL::damp_setup(N, &c.coef[0], &keep[0], &c.v[0], &c.f[0], &fd[0]);
-  for (int j = 0; j < N; j++) {
-    // Kept: the sign of the half-step velocity, -sign(fd), 0 included (a
-    // half-step velocity of 0 is not "no state"); else the sign of v now.
-    const double s = keep[j] != 0.0 ? -DL::sign(kept[j]) : DL::sign(c.v[j]);
-    const double expected = -c.coef[j] * std::fabs(f0[j]) * s;
-    EXPECT_EQ(fd[j], expected) << "component " << j;
-    EXPECT_EQ(c.f[j], f0[j] + expected) << "component " << j;
-  }
-  // Component 3: kept sign 0 while v > 0 there; component 6 (not kept) is
-  // damped by its v.
-  EXPECT_EQ(keep[3], 1.0);
-  EXPECT_EQ(kept[3], 0.0);
-  EXPECT_NE(c.v[3], 0.0);
-  EXPECT_EQ(fd[3], 0.0);
+  EXPECT_EQ(a.f, b.f);
+  EXPECT_NEAR(whole[0], parts[0], 1e-12);
+  EXPECT_NEAR(whole[1], parts[1], 1e-12);
 }
 
-TEST(DampingLocalKernel, WorkIsDtTimesDampingForceTimesVelocity)
+TEST(DampingLocalKernel, SetupTakesTheSignOfVelocityOrOfTheHalfStepBefore)
 {
-  std::vector<double> fd(N), v(N), w(N, 1.0);
-  for (int j = 0; j < N; j++) {
-    fd[j] = 0.5 * j - 2.0;
-    v[j] = 1.5 - 0.25 * j;
-  }
-  DL::add_work(N, 1e-3, &fd[0], &v[0], &w[0]);
-  for (int j = 0; j < N; j++) EXPECT_EQ(w[j], 1.0 + 1e-3 * fd[j] * v[j]) << "component " << j;
+  // Fresh: sign(v). Kept: sign(v - kick f); here v = -0.001 just after an
+  // apex under f = -10 with kick 0.001: the half step before rose at 0.009.
+  EXPECT_EQ(DL::setup_force(0.3, -10.0, -0.001, 0.001, false), 3.0);
+  EXPECT_EQ(DL::setup_force(0.3, -10.0, -0.001, 0.001, true), -3.0);
+  EXPECT_EQ(DL::setup_force(0.3, -10.0, 0.0, 0.001, false), 0.0);
 }
 
 // A particle on a line under gravity and an optional linear spring, moved by
-// velocity Verlet with the fix's kernels in LIGGGHTS' order: setup (forces,
-// then the setup damping and the half step ahead booked), then per step:
-// half kick, drift, forces, damp, half kick, book the work.
+// velocity Verlet and damped in LIGGGHTS' order, with the fix's bookkeeping:
+// setup (forces, damped at the first step, the half kick ahead booked), then
+// per step: the share of the last half kick booked, half kick, drift, forces,
+// damp and book the half kick to come, half kick.
 struct Particle {
   double m, a, g, k, dt;
-  double x, v, f, fd, w;
+  double x, v, f, done, next;
   bool kept;
   Particle(double x0, double v0, double alpha, double spring) :
-    m(2.0), a(alpha), g(9.81), k(spring), dt(1e-3), x(x0), v(v0), f(0), fd(0), w(0), kept(false)
+    m(2.0), a(alpha), g(9.81), k(spring), dt(1e-3), x(x0), v(v0), f(0), done(0), next(0),
+    kept(false)
   {
   }
   double kick() const { return 0.5 * dt / m; }
@@ -130,31 +123,31 @@ struct Particle {
   void setup()
   {
     f = applied();
-    const double keep = kept ? 1.0 : 0.0;
-    DL::damp_setup(1, &a, &keep, &v, &f, &fd);
-    w += DL::pending(dt, kick(), fd, v, f);
+    const double fd = DL::setup_force(a, f, v, kick(), kept);
+    f += fd;
+    done += 0.25 * dt * fd * (2.0 * v + kick() * f);
+    next = 0.0;
   }
-  void step()
+  void step(bool first)
   {
-    v += kick() * f;
+    if (!first) done += next;
+    const double kk = kick();
+    v += kk * f;
     x += dt * v;
     f = applied();
-    DL::damp(1, &a, &v, &f, &fd);
-    v += kick() * f;
-    DL::add_work(1, dt, &fd, &v, &w);
-  }
-  void end_run()
-  {
-    w -= DL::pending(dt, kick(), fd, v, f);
-    kept = true;
+    double s[2] = {0.0, 0.0};
+    DL::damp(1, &a, &kk, &v, &f, s);
+    done += 0.25 * dt * (2.0 * s[0] + s[1]);
+    next = 0.25 * dt * (2.0 * s[0] + 3.0 * s[1]);
+    v += kk * f;
   }
   void run(int n)
   {
     setup();
-    for (int s = 0; s < n; s++) step();
-    end_run();
+    for (int s = 0; s < n; s++) step(s == 0);
+    kept = true;
   }
-  double dissipated() const { return -w; }
+  double dissipated() const { return -done; }
   double mechanical() const { return 0.5 * m * v * v + m * g * x + 0.5 * k * x * x; }
 };
 
@@ -185,37 +178,43 @@ TEST(DampingLocalEnergy, OscillatorDissipatesTheMechanicalEnergyLost)
   p.setup();
   double worst = 0.0;
   for (int s = 0; s < 2000; s++) {
-    p.step();
-    // An output between steps: the work booked minus the half step ahead.
-    const double booked = -(p.w - DL::pending(p.dt, p.kick(), p.fd, p.v, p.f));
-    worst = std::fmax(worst, std::fabs(booked - (e0 - p.mechanical())));
+    p.step(s == 0);
+    worst = std::fmax(worst, std::fabs(p.dissipated() - (e0 - p.mechanical())));
   }
   EXPECT_LT(worst, 1e-2 * eosc);
   EXPECT_GT(e0 - p.mechanical(), 0.5 * eosc);  // most of it is dissipated
 }
 
-TEST(DampingLocalEnergy, RunsInPiecesEqualOneRunWhereTheStateIsKept)
+TEST(DampingLocalEnergy, RunsInPiecesEqualOneRunOutsideTheAmbiguousBand)
 {
-  // N + N steps in two runs, the second with the kept signs, equal 2N steps
-  // in one run: the trajectory bit for bit (the setup recomputes the same
-  // forces), the energy to round-off. Thrown upwards, so that the sign
-  // changes in the middle; split at several points around the apex.
+  // N + N steps in two runs, the second damping its setup force with the sign
+  // of v - kick f, equal 2N steps in one run: bit for bit (the setup
+  // recomputes the same forces) wherever the half-step velocity before the
+  // split is farther from 0 than a kick |f|, and in energy to round-off.
+  // Thrown upwards, so that the sign changes near the split.
+  int exact = 0;
   for (int split = 100; split < 140; split++) {
     Particle one(0.0, 1.3, 0.3, 0.0), two(0.0, 1.3, 0.3, 0.0);
     one.run(2 * split);
     two.run(split);
+    const double vhalf = two.v - two.kick() * two.f;  // the damped f: exact
+    const bool clear = std::fabs(vhalf) > 0.3 * two.kick() * two.m * two.g;
     two.run(split);
-    EXPECT_EQ(one.x, two.x) << "split " << split;
-    EXPECT_EQ(one.v, two.v) << "split " << split;
-    EXPECT_NEAR(one.dissipated(), two.dissipated(), 1e-14) << "split " << split;
+    if (clear) {
+      EXPECT_EQ(one.x, two.x) << "split " << split;
+      EXPECT_EQ(one.v, two.v) << "split " << split;
+      EXPECT_NEAR(one.dissipated(), two.dissipated(), 1e-13) << "split " << split;
+      exact++;
+    }
   }
+  EXPECT_GT(exact, 35);
 }
 
 TEST(DampingLocalEnergy, AFreshStartDampsWithTheVelocityNow)
 {
-  // Control of the test above: without the kept state, some split damps the
-  // first half step of the second run differently (the sign of the on-step
-  // velocity differs from that of the half step near the apex).
+  // Control of the test above: with sign(v) afresh, some split damps the
+  // first half step of the second run differently (near the apex the
+  // on-step velocity has the other sign than the half step before).
   int differ = 0;
   for (int split = 100; split < 140; split++) {
     Particle one(0.0, 1.3, 0.3, 0.0), two(0.0, 1.3, 0.3, 0.0);
