@@ -368,7 +368,13 @@ void ComputeEnergyBudget::compute_vector()
 double ComputeEnergyBudget::compute_scalar()
 {
   invoked_scalar = update->ntimestep;
-  if (invoked_vector != update->ntimestep) compute_vector();
+  // Reuse the vector only if it was evaluated in this round of evaluations
+  // (invoked_flag, cleared by Modify::clearstep_compute before each round):
+  // within one step `velocity` or `set` between two runs change the state.
+  if (!(invoked_flag & INVOKED_VECTOR) || invoked_vector != update->ntimestep) {
+    compute_vector();
+    invoked_flag |= INVOKED_VECTOR;
+  }
   scalar = 0.0;
   for (int k = 0; k < NFIXED; k++) scalar += vector[k];
   scalar += vector[roll_index_ + E_ROLL] + vector[roll_index_ + E_WALL_ROLL];

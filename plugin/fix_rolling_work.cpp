@@ -8,10 +8,11 @@
    the rolling springs: stored in them and dissipated when they slip).
    Global vector of 2: [1] contacts between spheres, [2] wall contacts.
 
-   Booked at end_of_step with the on-step angular velocity, dt M(t).w(t):
-   exactly the change of the rotational kinetic energy that M(t) causes
-   over the two half kicks of velocity Verlet around t (as fix
-   damping/local books its work).
+   Booked to t, as fix damping/local books its work: at end_of_step the
+   fix adds dt M(t).w(t), the change of the rotational kinetic energy that
+   M(t) causes over the two half kicks of velocity Verlet around t, and
+   reports it less the share of the half kick after t, not done yet:
+   dt/4 M.(2 w + dt/2 T / I) per sphere (T its total torque).
 ------------------------------------------------------------------------- */
 
 #include "fix_rolling_work.h"
@@ -37,8 +38,7 @@ using namespace FixConst;
 
 FixRollingWork::FixRollingWork(LAMMPS *lmp, int narg, char **arg) :
   Fix(lmp, narg, arg),
-  pair_(NULL),
-  sum_step_(-1)
+  pair_(NULL)
 {
   int iarg = 3;
   while (iarg < narg) {
@@ -61,8 +61,7 @@ FixRollingWork::FixRollingWork(LAMMPS *lmp, int narg, char **arg) :
   global_freq = 1;
   restart_global = 1;
   nevery = 1;
-  work_[0] = work_[1] = 0.0;
-  sum_[0] = sum_[1] = 0.0;
+  for (int k = 0; k < 4; k++) work_[k] = 0.0;
 }
 
 FixRollingWork::~FixRollingWork()
@@ -115,13 +114,18 @@ void FixRollingWork::end_of_step()
   const int nlocal = atom->nlocal;
   const double dt = update->dt;
   const double zero[3] = {0.0, 0.0, 0.0};
+  double **torque = atom->torque;
+  const double *radius = atom->radius, *rmass = atom->rmass;
+  // half kick per unit torque, dt/2 / I (solid sphere, as fix nve/sphere)
+  kick_.resize(nlocal);
+  for (int i = 0; i < nlocal; i++)
+    kick_[i] = 0.5 * dt * force->ftm2v / (0.4 * rmass[i] * radius[i] * radius[i]);
 
-  double p = 0.0;
+  double p = 0.0, q = 0.0;
   NeighList *list = pair_->list;
   NeighList *hist = pair_->listgranhistory;
   if (list && hist) {
     double **x = atom->x;
-    const double *radius = atom->radius;
     const int dnum = pair_->dnum();
     for (int ii = 0; ii < list->inum; ii++) {
       const int i = list->ilist[ii];
@@ -139,57 +143,67 @@ void FixRollingWork::end_of_step()
         // end_of_step. With newton off a pair across two ranks is in both
         // lists, each rank's sphere as i and the torque kept as seen from
         // it (-M on the other rank), so the two shares make the whole.
-        p += RollingWork::power(&h[dnum * jj + roll], omega[i], j < nlocal ? omega[j] : zero);
+        const double *h3 = &h[dnum * jj + roll];
+        p += RollingWork::power(h3, omega[i], j < nlocal ? omega[j] : zero);
+        for (int k = 0; k < 3; k++)  // a ghost j's share: on its own rank
+          q += h3[k] * (kick_[i] * torque[i][k] - (j < nlocal ? kick_[j] * torque[j][k] : 0.0));
       }
     }
   }
   work_[0] += dt * p;
+  work_[2] = 0.5 * dt * p + 0.25 * dt * q;
 
-  p = 0.0;
+  p = q = 0.0;
   for (size_t k = 0; k < wall_hist_.size(); k++) {
     double **h = wall_hist_[k]->array_atom;
     for (int i = 0; i < nlocal; i++)
-      if (mask[i] & groupbit) p += RollingWork::power(&h[i][roll], omega[i], zero);
+      if (mask[i] & groupbit) {
+        p += RollingWork::power(&h[i][roll], omega[i], zero);
+        for (int c = 0; c < 3; c++) q += h[i][roll + c] * kick_[i] * torque[i][c];
+      }
   }
   work_[1] += dt * p;
+  work_[3] = 0.5 * dt * p + 0.25 * dt * q;
 }
 
-void FixRollingWork::sum()
+// The work up to t, summed over the ranks at every call (no cache: a value
+// summed earlier in the step would miss this step's end_of_step).
+void FixRollingWork::sum(double *out)
 {
-  if (sum_step_ == update->ntimestep) return;
-  MPI_Allreduce(work_, sum_, 2, MPI_DOUBLE, MPI_SUM, world);
-  sum_step_ = update->ntimestep;
+  MPI_Allreduce(work_, out, 4, MPI_DOUBLE, MPI_SUM, world);
+  out[0] -= out[2];
+  out[1] -= out[3];
 }
 
 double FixRollingWork::compute_scalar()
 {
-  sum();
-  return sum_[0] + sum_[1];
+  double s[4];
+  sum(s);
+  return s[0] + s[1];
 }
 
 double FixRollingWork::compute_vector(int n)
 {
-  sum();
-  return sum_[n];
+  double s[4];
+  sum(s);
+  return s[n];
 }
 
-// The sums go to rank 0's share in the restart file, so that a continued
-// run keeps counting from where it stopped.
+// The sums (work to t + dt/2 and the half kick after t) go to rank 0's share
+// in the restart file, so that a continued run keeps counting.
 void FixRollingWork::write_restart(FILE *fp)
 {
-  sum_step_ = -1;
-  sum();
+  double s[4];
+  MPI_Allreduce(work_, s, 4, MPI_DOUBLE, MPI_SUM, world);
   if (comm->me == 0) {
-    const int size = 2 * sizeof(double);
+    const int size = 4 * sizeof(double);
     fwrite(&size, sizeof(int), 1, fp);
-    fwrite(sum_, sizeof(double), 2, fp);
+    fwrite(s, sizeof(double), 4, fp);
   }
 }
 
 void FixRollingWork::restart(char *buf)
 {
   const double *d = reinterpret_cast<const double *>(buf);
-  work_[0] = comm->me == 0 ? d[0] : 0.0;
-  work_[1] = comm->me == 0 ? d[1] : 0.0;
-  sum_step_ = -1;
+  for (int k = 0; k < 4; k++) work_[k] = comm->me == 0 ? d[k] : 0.0;
 }

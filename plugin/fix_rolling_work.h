@@ -53,10 +53,11 @@ class FixRollingWork : public Fix {
   std::vector<char *> wall_ids_;
   std::vector<class FixPropertyAtom *> wall_hist_;  // history_<wall ID>, per wall
   class PairGran *pair_;
-  double work_[2];   // this rank's share: [0] sphere-sphere, [1] walls (J)
-  double sum_[2];    // over all ranks, when sum_step_ is the current step
-  bigint sum_step_;
-  void sum();
+  // this rank's share (J): [0] sphere-sphere, [1] walls, to t + dt/2; [2],
+  // [3] of that, the half kick after t (the last end_of_step's)
+  double work_[4];
+  std::vector<double> kick_;  // dt/2 / I per local sphere
+  void sum(double *out);
 };
 
 }  // namespace LAMMPS_NS
