@@ -120,7 +120,7 @@ def test_spinning_spheres_close_the_budget(tmp_path, model):
     """Two spheres stacked on the slab, spinning, no sliding friction: the
     rolling torques stop the spin about horizontal axes; kinetic + potential
     + normal springs + (rolling work - rolling spring energy) stays what it
-    was, to first order in dt (the error halves with the step), and the
+    was, to round-off (the work is booked to t, as the energies are), and the
     compute's rolling springs are the dumped histories' |M|^2 / (2 kr)."""
     e, every = _spin(tmp_path / "a", 2e-5, model=model)
     cols = "step e_n e_wall ke_t ke_r pe e_roll e_wall_roll w_roll w_wall_roll e_cons".split()
@@ -143,7 +143,10 @@ def test_spinning_spheres_close_the_budget(tmp_path, model):
         assert c["e_wall_roll"][k] == pytest.approx(wall, rel=1e-9)
     e2, _ = _spin(tmp_path / "b", 1e-5, model=model)
     drift2 = abs(e2[-1, -1] - e2[0, -1])
-    assert 0.4 < drift2 / drift < 0.6                      # first order: half the step, half the error
+    # booked to t (issue 26), the work closes the budget to round-off at
+    # either step; booked to t + dt/2 it had a first-order drift (the half
+    # kick after the last output)
+    assert drift < 1e-10 * exchanged and drift2 < 1e-10 * exchanged
 
 
 def test_two_ranks_book_the_same_work(tmp_path):
