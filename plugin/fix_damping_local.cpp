@@ -6,6 +6,7 @@
    lost atoms keep theirs. A setup's forces are damped at the first step. */
 
 #include "fix_damping_local.h"
+#include <algorithm>
 #include <cstdlib>
 #include <cstring>
 #include "atom.h"
@@ -28,22 +29,30 @@ using namespace FixConst;
     !defined(DAMPING_LOCAL_NO_TARGET_CLONES)
 __attribute__((target_clones("avx2", "default")))
 #endif
-void DampingLocal::damp(int n, const double *__restrict c, const double *__restrict kick,
-                        const double *__restrict v, double *__restrict f, double *sums)
+int DampingLocal::damp(int n, const double *__restrict c, const double *__restrict kick,
+                       const double *__restrict v, double *__restrict f, double *sums,
+                       double *__restrict amb)
 {
   double p = 0.0, q = 0.0;
+  int64_t m = 0;
   for (int j = 0; j < n; j++) {
-    const double fd = force(c[j], f[j], v[j]), fn = (f[j] += fd);
+    const double f0 = f[j], fd = force(c[j], f0, v[j]), fn = (f[j] += fd);
     p += fd * v[j];
     q += fd * kick[j] * fn;
+    // v(t+dt) as fix nve/sphere will make it, setup_force's estimate from it
+    const double u = (v[j] + kick[j] * fn) - kick[j] * f0;
+    const double w = kick[j] * (c[j] * (f0 < 0.0 ? -f0 : f0));
+    amb[j] = static_cast<double>((u < 0.0 ? -u : u) < w + w);
+    m += amb[j] != 0.0;
   }
   sums[0] += p;
   sums[1] += q;
+  return static_cast<int>(m);
 }
 
 FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg) :
   Fix(lmp, narg, arg), ntypes_(atom->ntypes), setup_pending_(false), same_(false),
-  mark_step_(-1), mark_sum_(0), major_(0)
+  mark_step_(-1), mark_sum_(0), mine_step_(-1), major_(0)
 {
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     style_fail(lmp, FLERR, "Fix damping/local requires atom attributes radius, rmass, omega "
@@ -148,6 +157,8 @@ void FixDampingLocal::setup(int /*vflag*/)
 {
   setup_pending_ = true;
   next_.assign(next_.size(), 0.0);  // the new forces drive the next kick
+  signs_ = gather();  // atoms may have changed ranks since
+  if (mine_step_ != update->ntimestep || !same_) signs_.clear();
   rebuild();
 }
 
@@ -164,10 +175,16 @@ void FixDampingLocal::pre_initial_integrate()
       if (!(atom->mask[i] & groupbit)) continue;
       const int t = atom->type[i];
       const double kf = kf_[3 * i], km = km_[3 * i];  // 0 where not damped
-      double sf = 0.0, sm = 0.0;
+      double s[6] = {2, 2, 2, 2, 2, 2}, sf = 0.0, sm = 0.0;  // 2: not recorded
+      const int64_t key = static_cast<int64_t>(atom->tag[i]) << 5;
+      for (std::vector<int64_t>::iterator it = std::lower_bound(signs_.begin(), signs_.end(), key);
+           it != signs_.end() && (*it >> 5) == (key >> 5); ++it)
+        s[(*it >> 2) & 7] = static_cast<double>(*it & 3) - 1.0;
       for (int k = 0; k < 3; k++) {
-        const double fd = DampingLocal::setup_force(alpha_[t], f[i][k], v[i][k], kf, same_);
-        const double md = DampingLocal::setup_force(beta_[t], tq[i][k], w[i][k], km, same_);
+        const double fd = s[k] != 2 ? DampingLocal::force(alpha_[t], f[i][k], s[k]) :
+                          DampingLocal::setup_force(alpha_[t], f[i][k], v[i][k], kf, same_);
+        const double md = s[k + 3] != 2 ? DampingLocal::force(beta_[t], tq[i][k], s[k + 3]) :
+                          DampingLocal::setup_force(beta_[t], tq[i][k], w[i][k], km, same_);
         sf += fd * (2.0 * v[i][k] + kf * (f[i][k] += fd));
         sm += md * (2.0 * w[i][k] + km * (tq[i][k] += md));
       }
@@ -187,20 +204,51 @@ void FixDampingLocal::pre_final_integrate()
   // LIGGGHTS reorders atoms only where it builds the neighbour lists
   const int n = 3 * atom->nlocal;
   if (neighbor->ago == 0 || ca_.size() != static_cast<size_t>(n)) rebuild();
-  double s[4] = {0.0, 0.0, 0.0, 0.0};
+  double s[4] = {0.0, 0.0, 0.0, 0.0}, amb[3];
+  mine_.clear();
+  mine_step_ = update->ntimestep;
   if (major_ > 0) {
-    DampingLocal::damp(n, &ca_[0], &kf_[0], atom->v[0], atom->f[0], s);
-    DampingLocal::damp(n, &cb_[0], &km_[0], atom->omega[0], atom->torque[0], s + 2);
+    if (DampingLocal::damp(n, &ca_[0], &kf_[0], atom->v[0], atom->f[0], s, &amb_[0]))
+      note(0, n, 0, atom->v[0], &amb_[0]);
+    if (DampingLocal::damp(n, &cb_[0], &km_[0], atom->omega[0], atom->torque[0], s + 2, &amb_[0]))
+      note(0, n, 3, atom->omega[0], &amb_[0]);
     book(major_, s, s + 2);
   }
   for (size_t k = 0; k < others_.size(); k++) {
     const int i = others_[k], t = atom->type[i];
     const double a[3] = {alpha_[t], alpha_[t], alpha_[t]}, b[3] = {beta_[t], beta_[t], beta_[t]};
     s[0] = s[1] = s[2] = s[3] = 0.0;
-    DampingLocal::damp(3, a, &kf_[3 * i], atom->v[i], atom->f[i], s);
-    DampingLocal::damp(3, b, &km_[3 * i], atom->omega[i], atom->torque[i], s + 2);
+    if (DampingLocal::damp(3, a, &kf_[3 * i], atom->v[i], atom->f[i], s, amb))
+      note(i, 3, 0, atom->v[i], amb);
+    if (DampingLocal::damp(3, b, &km_[3 * i], atom->omega[i], atom->torque[i], s + 2, amb))
+      note(i, 3, 3, atom->omega[i], amb);
     book(t, s, s + 2);
   }
+}
+
+// Records the sign of v[j] where amb[j], j < n, of atom i0 + j / 3, component
+// comp + j % 3 (0-2 force, 3-5 moment).
+void FixDampingLocal::note(int i0, int n, int comp, const double *v, const double *amb)
+{
+  for (int j = 0; j < n; j++)
+    if (amb[j] != 0.0)
+      mine_.push_back(((static_cast<int64_t>(atom->tag[i0 + j / 3]) * 8 + comp + j % 3) << 2) +
+                      static_cast<int64_t>(DampingLocal::sign(v[j])) + 1);
+}
+
+// mine_ of all ranks, sorted.
+std::vector<int64_t> FixDampingLocal::gather()
+{
+  int n = static_cast<int>(mine_.size()), total = 0;
+  std::vector<int> counts(comm->nprocs), offsets(comm->nprocs);
+  MPI_Allgather(&n, 1, MPI_INT, &counts[0], 1, MPI_INT, world);
+  for (int p = 0; p < comm->nprocs; p++) offsets[p] = total, total += counts[p];
+  std::vector<int64_t> all(total + 1);
+  MPI_Allgatherv(mine_.empty() ? &all[0] : &mine_[0], n, MPI_INT64_T, &all[0], &counts[0],
+                 &offsets[0], MPI_INT64_T, world);
+  all.pop_back();
+  std::sort(all.begin(), all.end());
+  return all;
 }
 
 // The shares of the two half kicks of the damped force (DampingLocal::damp).
@@ -234,14 +282,15 @@ void FixDampingLocal::rebuild()
   for (int t = 1; t <= ntypes_; t++)
     if (n[t] > n[major_]) major_ = t;
   ca_.assign(3 * nlocal, 0.0);
-  cb_ = kf_ = km_ = ca_;
+  cb_ = kf_ = km_ = amb_ = ca_;
   others_.clear();
   for (int i = 0; i < nlocal; i++) {
     if (!(mask[i] & groupbit) || n[type[i]] == 0) continue;
     if (type[i] != major_) others_.push_back(i);
     const bool in = type[i] == major_;
-    const double kf = 0.5 * update->dt * force->ftm2v / atom->rmass[i];
-    const double r = atom->radius[i], km = kf / ((domain->dimension == 2 ? 0.5 : 0.4) * r * r);
+    // as fix nve/sphere computes them, to the last bit
+    const double dtf = 0.5 * update->dt * force->ftm2v, r = atom->radius[i], m = atom->rmass[i];
+    const double kf = dtf / m, km = dtf / (domain->dimension == 2 ? 0.5 : 0.4) / (r * r * m);
     for (int k = 3 * i; k < 3 * i + 3; k++) {
       ca_[k] = in ? alpha_[major_] : 0.0, cb_[k] = in ? beta_[major_] : 0.0;
       kf_[k] = kf, km_[k] = km;
@@ -288,26 +337,39 @@ double FixDampingLocal::compute_scalar()
 }
 
 // Global restart: ntypes, step and checksum of the last run that made steps
-// (of now, when written during a run), the work by type.
+// (of now, when written during a run), the work by type, the step of the
+// recorded signs, their number and the signs of all ranks.
 void FixDampingLocal::write_restart(FILE *fp)
 {
-  const int n = 2 * (ntypes_ + 1), size = (3 + n) * sizeof(double);
-  std::vector<double> list(3 + n);
+  const int n = 2 * (ntypes_ + 1);
+  const std::vector<int64_t> signs = gather();
+  std::vector<double> list(5 + n + signs.size());
   MPI_Allreduce(&done_[0], &list[3], n, MPI_DOUBLE, MPI_SUM, world);
   if (update->whichflag != 0 && !setup_pending_) post_run();
   list[0] = ntypes_;
   list[1] = static_cast<double>(mark_step_);
   memcpy(&list[2], &mark_sum_, sizeof(mark_sum_));
-  if (comm->me == 0) fwrite(&size, sizeof(int), 1, fp), fwrite(&list[0], sizeof(double), 3 + n, fp);
+  list[3 + n] = static_cast<double>(mine_step_);
+  list[4 + n] = static_cast<double>(signs.size());
+  if (!signs.empty()) memcpy(&list[5 + n], &signs[0], signs.size() * sizeof(int64_t));
+  const int size = static_cast<int>(list.size() * sizeof(double));
+  if (comm->me == 0)
+    fwrite(&size, sizeof(int), 1, fp), fwrite(&list[0], sizeof(double), list.size(), fp);
 }
 
+// Every rank reads all; rank 0 keeps the work and the signs, gathered again
+// at the setup.
 void FixDampingLocal::restart(char *buf)
 {
   const double *list = reinterpret_cast<double *>(buf);
   if (static_cast<int>(list[0]) != ntypes_)
     return style_warn(lmp, "Fix damping/local %s: restart file for %d atom types, the box has "
                       "%d; f_%s starts from 0", id, static_cast<int>(list[0]), ntypes_, id);
+  const size_t n = done_.size(), nsigns = static_cast<size_t>(list[4 + n]);
   mark_step_ = static_cast<bigint>(list[1]);
   memcpy(&mark_sum_, &list[2], sizeof(mark_sum_));
-  for (size_t k = 0; k < done_.size(); k++) done_[k] = comm->me == 0 ? list[3 + k] : 0.0;
+  for (size_t k = 0; k < n; k++) done_[k] = comm->me == 0 ? list[3 + k] : 0.0;
+  mine_step_ = static_cast<bigint>(list[3 + n]);
+  mine_.assign(comm->me == 0 ? nsigns : 0, 0);
+  if (!mine_.empty()) memcpy(&mine_[0], &list[5 + n], nsigns * sizeof(int64_t));
 }

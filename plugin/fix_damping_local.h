@@ -30,7 +30,11 @@ inline double setup_force(double a, double f, double v, double k, bool keep)
 // fd v and to sums[1] the sum of kick fd (f + fd): with v the half-step
 // velocity and kick = dt/2 / mass, the damping's share of the half kick ahead
 // (final_integrate) is dt/4 (2 s0 + s1), of the one after it dt/4 (2 s0 + 3 s1).
-void damp(int n, const double *c, const double *kick, const double *v, double *f, double *sums);
+// amb[j] = 1 where setup_force, given f and the on-step v + kick (f + fd) of
+// fix nve/sphere, could take another sign than v's: |v - kick f| < 2 kick |c f|
+// (docs, Restart), else 0; returns how many.
+int damp(int n, const double *c, const double *kick, const double *v, double *f, double *sums,
+         double *amb);
 }  // namespace DampingLocal
 
 class FixDampingLocal : public Fix {
@@ -57,9 +61,13 @@ class FixDampingLocal : public Fix {
   bool same_;           // nothing changed since the last run that made steps
   bigint mark_step_;    // its last step (-1: none)
   uint64_t mark_sum_;   // checksum() then
+  // The signs of the ambiguous components (amb of damp) of step mine_step_,
+  // as (tag * 8 + component) * 4 + sign + 1: this rank's, all ranks' sorted.
+  std::vector<int64_t> mine_, signs_;
+  bigint mine_step_;
   // Rebuilt where the atoms may have been reordered (rebuild()).
   int major_;
-  std::vector<double> ca_, cb_, kf_, km_;
+  std::vector<double> ca_, cb_, kf_, km_, amb_;
   std::vector<int> others_;
 
   int parse(int, char **, int, int, const char *, std::vector<double> &);
@@ -67,6 +75,8 @@ class FixDampingLocal : public Fix {
   void rebuild();
   uint64_t checksum();
   void book(int t, const double *sf, const double *sm);
+  void note(int i0, int n, int comp, const double *v, const double *amb);
+  std::vector<int64_t> gather();
 };
 }  // namespace LAMMPS_NS
 #endif

@@ -63,8 +63,8 @@ TEST(DampingLocalKernel, StepDampsEveryComponentAndSumsItsWork)
 {
   Components c;
   const std::vector<double> f0 = c.f;
-  double sums[2] = {1.0, 2.0};
-  DL::damp(N, &c.coef[0], &c.kick[0], &c.v[0], &c.f[0], sums);
+  double sums[2] = {1.0, 2.0}, amb[N];
+  DL::damp(N, &c.coef[0], &c.kick[0], &c.v[0], &c.f[0], sums, amb);
   double p = 0.0, q = 0.0;
   for (int j = 0; j < N; j++) {
     const double fd = -c.coef[j] * std::fabs(f0[j]) * DL::sign(c.v[j]);
@@ -84,11 +84,11 @@ TEST(DampingLocalKernel, SumsDoNotDependOnHowTheComponentsAreSplit)
 {
   // The fix calls the kernel on all components at once and atom by atom.
   Components a, b;
-  double whole[2] = {0.0, 0.0}, parts[2] = {0.0, 0.0};
-  DL::damp(N, &a.coef[0], &a.kick[0], &a.v[0], &a.f[0], whole);
+  double whole[2] = {0.0, 0.0}, parts[2] = {0.0, 0.0}, amb[N];
+  DL::damp(N, &a.coef[0], &a.kick[0], &a.v[0], &a.f[0], whole, amb);
   for (int j = 0; j < N; j += 3) {
     const int n = j + 3 <= N ? 3 : N - j;
-    DL::damp(n, &b.coef[j], &b.kick[j], &b.v[j], &b.f[j], parts);
+    DL::damp(n, &b.coef[j], &b.kick[j], &b.v[j], &b.f[j], parts, amb);
   }
   EXPECT_EQ(a.f, b.f);
   EXPECT_NEAR(whole[0], parts[0], 1e-12);
@@ -104,18 +104,55 @@ TEST(DampingLocalKernel, SetupTakesTheSignOfVelocityOrOfTheHalfStepBefore)
   EXPECT_EQ(DL::setup_force(0.3, -10.0, 0.0, 0.001, false), 0.0);
 }
 
+TEST(DampingLocalKernel, FlagsEveryComponentWhoseSignASetupWouldMistake)
+{
+  // Half-step velocities across the band |v| < a kick |f| around 0, both
+  // signs of f: where the kernel does not flag a component, setup_force on
+  // the on-step state (v + kick (f + fd), f) damps as the step did; it
+  // flags only components in or near the band, and counts them.
+  const double a = 0.3, kick = 1e-3;
+  int flagged = 0, mistaken = 0;
+  for (int j = -400; j <= 400; j++) {
+    for (double f0 : {-10.0, 7.0}) {
+      const double v = j * 1e-5, band = a * kick * std::fabs(f0);
+      double f = f0, sums[2] = {0.0, 0.0}, amb = -1.0;
+      const int n = DL::damp(1, &a, &kick, &v, &f, sums, &amb);
+      EXPECT_EQ(n, amb == 1.0 ? 1 : 0);
+      EXPECT_TRUE(amb == 0.0 || amb == 1.0);
+      const double vn = v + kick * f;
+      const bool wrong = DL::setup_force(a, f0, vn, kick, true) != DL::force(a, f0, v);
+      if (amb == 0.0) {
+        EXPECT_FALSE(wrong) << "v " << v << " f " << f0;
+      } else {
+        EXPECT_LE(std::fabs(v), 3.0 * band * (1 + 1e-12)) << "v " << v << " f " << f0;
+        flagged++;
+      }
+      mistaken += wrong;
+    }
+  }
+  EXPECT_GT(mistaken, 0);  // the band exists
+  EXPECT_GE(flagged, mistaken);
+  // Not damped (a = 0, or f = 0): never flagged.
+  double zero = 0.0, f = 5.0, v = 0.0, sums[2] = {0.0, 0.0}, amb = -1.0;
+  EXPECT_EQ(DL::damp(1, &zero, &kick, &v, &f, sums, &amb), 0);
+  f = 0.0;
+  EXPECT_EQ(DL::damp(1, &a, &kick, &v, &f, sums, &amb), 0);
+  EXPECT_EQ(amb, 0.0);
+}
+
 // A particle on a line under gravity and an optional linear spring, moved by
 // velocity Verlet and damped in LIGGGHTS' order, with the fix's bookkeeping:
 // setup (forces, damped at the first step, the half kick ahead booked), then
 // per step: the share of the last half kick booked, half kick, drift, forces,
-// damp and book the half kick to come, half kick.
+// damp and book the half kick to come, half kick. A continued run damps its
+// setup force with the sign recorded where the kernel flagged it.
 struct Particle {
   double m, a, g, k, dt;
-  double x, v, f, done, next;
+  double x, v, f, done, next, recorded;  // recorded: sign, or 2 if none
   bool kept;
   Particle(double x0, double v0, double alpha, double spring) :
     m(2.0), a(alpha), g(9.81), k(spring), dt(1e-3), x(x0), v(v0), f(0), done(0), next(0),
-    kept(false)
+    recorded(2), kept(false)
   {
   }
   double kick() const { return 0.5 * dt / m; }
@@ -123,7 +160,8 @@ struct Particle {
   void setup()
   {
     f = applied();
-    const double fd = DL::setup_force(a, f, v, kick(), kept);
+    const double fd = kept && recorded != 2 ? DL::force(a, f, recorded)
+                                            : DL::setup_force(a, f, v, kick(), kept);
     f += fd;
     done += 0.25 * dt * fd * (2.0 * v + kick() * f);
     next = 0.0;
@@ -135,8 +173,9 @@ struct Particle {
     v += kk * f;
     x += dt * v;
     f = applied();
-    double s[2] = {0.0, 0.0};
-    DL::damp(1, &a, &kk, &v, &f, s);
+    double s[2] = {0.0, 0.0}, amb;
+    DL::damp(1, &a, &kk, &v, &f, s, &amb);
+    recorded = amb != 0.0 ? DL::sign(v) : 2;
     done += 0.25 * dt * (2.0 * s[0] + s[1]);
     next = 0.25 * dt * (2.0 * s[0] + 3.0 * s[1]);
     v += kk * f;
@@ -185,29 +224,30 @@ TEST(DampingLocalEnergy, OscillatorDissipatesTheMechanicalEnergyLost)
   EXPECT_GT(e0 - p.mechanical(), 0.5 * eosc);  // most of it is dissipated
 }
 
-TEST(DampingLocalEnergy, RunsInPiecesEqualOneRunOutsideTheAmbiguousBand)
+TEST(DampingLocalEnergy, RunsInPiecesEqualOneRun)
 {
   // N + N steps in two runs, the second damping its setup force with the sign
-  // of v - kick f, equal 2N steps in one run: bit for bit (the setup
-  // recomputes the same forces) wherever the half-step velocity before the
-  // split is farther from 0 than a kick |f|, and in energy to round-off.
-  // Thrown upwards, so that the sign changes near the split.
-  int exact = 0;
-  for (int split = 100; split < 140; split++) {
-    Particle one(0.0, 1.3, 0.3, 0.0), two(0.0, 1.3, 0.3, 0.0);
-    one.run(2 * split);
-    two.run(split);
-    const double vhalf = two.v - two.kick() * two.f;  // the damped f: exact
-    const bool clear = std::fabs(vhalf) > 0.3 * two.kick() * two.m * two.g;
-    two.run(split);
-    if (clear) {
-      EXPECT_EQ(one.x, two.x) << "split " << split;
-      EXPECT_EQ(one.v, two.v) << "split " << split;
-      EXPECT_NEAR(one.dissipated(), two.dissipated(), 1e-13) << "split " << split;
-      exact++;
+  // of v - kick f or, where the kernel flagged it, with the recorded sign,
+  // equal 2N steps in one run: bit for bit (the setup recomputes the same
+  // forces), and in energy to round-off, also where the half-step velocity
+  // before the split lies within a kick a |f| of 0 (both signs consistent).
+  // Thrown upwards at 20 speeds, split around the apex (step ~100).
+  int banded = 0;
+  for (int i = 0; i < 20; i++) {
+    const double v0 = 1.25 + 0.005 * i;
+    for (int split = 90; split < 120; split++) {
+      Particle one(0.0, v0, 0.3, 0.0), two(0.0, v0, 0.3, 0.0);
+      one.run(2 * split);
+      two.run(split);
+      const double vhalf = two.v - two.kick() * two.f;  // the damped f: exact
+      banded += std::fabs(vhalf) <= 0.3 * two.kick() * two.m * two.g;
+      two.run(split);
+      EXPECT_EQ(one.x, two.x) << "v0 " << v0 << " split " << split;
+      EXPECT_EQ(one.v, two.v) << "v0 " << v0 << " split " << split;
+      EXPECT_NEAR(one.dissipated(), two.dissipated(), 1e-13) << "v0 " << v0 << " split " << split;
     }
   }
-  EXPECT_GT(exact, 35);
+  EXPECT_GT(banded, 0);  // the record was needed at some split
 }
 
 TEST(DampingLocalEnergy, AFreshStartDampsWithTheVelocityNow)
