@@ -157,42 +157,41 @@ void FixDampingLocal::setup(int /*vflag*/)
 {
   setup_pending_ = true;
   next_.assign(next_.size(), 0.0);  // the new forces drive the next kick
-  signs_ = gather();  // atoms may have changed ranks since
-  if (mine_step_ != update->ntimestep || !same_) signs_.clear();
+  mine_ = gather();                 // atoms may have changed ranks since
+  if (!same_ || mine_step_ != update->ntimestep) mine_.clear();
   rebuild();
 }
 
 // The forces of the last setup (a `run 0` leaves them for the next run, which
 // with `pre no` has none of its own), damped with sign(v), or if nothing has
-// changed since the last run that made steps with the sign of v - dt/2 F/m:
-// the half-step velocity before the setup as far as the on-step state tells.
+// changed since the last run that made steps with the sign recorded by its
+// last step or else of v - dt/2 F/m: the half-step velocity before the setup.
 void FixDampingLocal::pre_initial_integrate()
 {
-  if (setup_pending_) {
+  if (!setup_pending_) {
+    for (size_t k = 0; k < done_.size(); k++) done_[k] += next_[k];
+  } else {
     setup_pending_ = false;
-    double **v = atom->v, **w = atom->omega, **f = atom->f, **tq = atom->torque;
+    double **f[2] = {atom->f, atom->torque}, **v[2] = {atom->v, atom->omega};
     for (int i = 0; i < atom->nlocal; i++) {
       if (!(atom->mask[i] & groupbit)) continue;
       const int t = atom->type[i];
-      const double kf = kf_[3 * i], km = km_[3 * i];  // 0 where not damped
-      double s[6] = {2, 2, 2, 2, 2, 2}, sf = 0.0, sm = 0.0;  // 2: not recorded
-      const int64_t key = static_cast<int64_t>(atom->tag[i]) << 5;
-      for (std::vector<int64_t>::iterator it = std::lower_bound(signs_.begin(), signs_.end(), key);
-           it != signs_.end() && (*it >> 5) == (key >> 5); ++it)
+      const double c[2] = {alpha_[t], beta_[t]}, kick[2] = {kf_[3 * i], km_[3 * i]};
+      double s[6] = {2, 2, 2, 2, 2, 2}, sum[2] = {0.0, 0.0};  // 2: no sign recorded
+      const int64_t tag = atom->tag[i];
+      std::vector<int64_t>::iterator it = std::lower_bound(mine_.begin(), mine_.end(), tag << 5);
+      for (; it != mine_.end() && (*it >> 5) == tag; ++it)
         s[(*it >> 2) & 7] = static_cast<double>(*it & 3) - 1.0;
-      for (int k = 0; k < 3; k++) {
-        const double fd = s[k] != 2 ? DampingLocal::force(alpha_[t], f[i][k], s[k]) :
-                          DampingLocal::setup_force(alpha_[t], f[i][k], v[i][k], kf, same_);
-        const double md = s[k + 3] != 2 ? DampingLocal::force(beta_[t], tq[i][k], s[k + 3]) :
-                          DampingLocal::setup_force(beta_[t], tq[i][k], w[i][k], km, same_);
-        sf += fd * (2.0 * v[i][k] + kf * (f[i][k] += fd));
-        sm += md * (2.0 * w[i][k] + km * (tq[i][k] += md));
+      for (int k = 0; k < 6; k++) {
+        const int b = k / 3;
+        double &x = f[b][i][k % 3], u = v[b][i][k % 3];
+        const double d = s[k] != 2 ? DampingLocal::force(c[b], x, s[k]) :
+                         DampingLocal::setup_force(c[b], x, u, kick[b], same_);
+        sum[b] += d * (2.0 * u + kick[b] * (x += d));
       }
-      done_[t] += 0.25 * update->dt * sf;  // the share of the half kick ahead
-      done_[ntypes_ + 1 + t] += 0.25 * update->dt * sm;
+      done_[t] += 0.25 * update->dt * sum[0];  // the share of the half kick ahead
+      done_[ntypes_ + 1 + t] += 0.25 * update->dt * sum[1];
     }
-  } else {
-    for (size_t k = 0; k < done_.size(); k++) done_[k] += next_[k];
   }
   next_.assign(next_.size(), 0.0);
 }
@@ -204,39 +203,36 @@ void FixDampingLocal::pre_final_integrate()
   // LIGGGHTS reorders atoms only where it builds the neighbour lists
   const int n = 3 * atom->nlocal;
   if (neighbor->ago == 0 || ca_.size() != static_cast<size_t>(n)) rebuild();
-  double s[4] = {0.0, 0.0, 0.0, 0.0}, amb[3];
   mine_.clear();
   mine_step_ = update->ntimestep;
-  if (major_ > 0) {
-    if (DampingLocal::damp(n, &ca_[0], &kf_[0], atom->v[0], atom->f[0], s, &amb_[0]))
-      note(0, n, 0, atom->v[0], &amb_[0]);
-    if (DampingLocal::damp(n, &cb_[0], &km_[0], atom->omega[0], atom->torque[0], s + 2, &amb_[0]))
-      note(0, n, 3, atom->omega[0], &amb_[0]);
-    book(major_, s, s + 2);
-  }
+  double s[4] = {0.0, 0.0, 0.0, 0.0};
+  if (major_ > 0) damp_atoms(0, n, &ca_[0], &cb_[0], s), book(major_, s);
   for (size_t k = 0; k < others_.size(); k++) {
     const int i = others_[k], t = atom->type[i];
     const double a[3] = {alpha_[t], alpha_[t], alpha_[t]}, b[3] = {beta_[t], beta_[t], beta_[t]};
     s[0] = s[1] = s[2] = s[3] = 0.0;
-    if (DampingLocal::damp(3, a, &kf_[3 * i], atom->v[i], atom->f[i], s, amb))
-      note(i, 3, 0, atom->v[i], amb);
-    if (DampingLocal::damp(3, b, &km_[3 * i], atom->omega[i], atom->torque[i], s + 2, amb))
-      note(i, 3, 3, atom->omega[i], amb);
-    book(t, s, s + 2);
+    damp_atoms(i, 3, a, b, s);
+    book(t, s);
   }
 }
 
-// Records the sign of v[j] where amb[j], j < n, of atom i0 + j / 3, component
-// comp + j % 3 (0-2 force, 3-5 moment).
-void FixDampingLocal::note(int i0, int n, int comp, const double *v, const double *amb)
+// Damps the n force and n moment components from atom i0 on (coefficients
+// cf, cm), adds their sums to s[0..1] and s[2..3] and records, as (tag * 8 +
+// component) * 4 + sign + 1, the sign of those setup_force could mistake.
+void FixDampingLocal::damp_atoms(int i0, int n, const double *cf, const double *cm, double *s)
 {
-  for (int j = 0; j < n; j++)
-    if (amb[j] != 0.0)
-      mine_.push_back(((static_cast<int64_t>(atom->tag[i0 + j / 3]) * 8 + comp + j % 3) << 2) +
-                      static_cast<int64_t>(DampingLocal::sign(v[j])) + 1);
+  double **f[2] = {atom->f, atom->torque}, **v[2] = {atom->v, atom->omega}, *amb = &amb_[3 * i0];
+  const double *c[2] = {cf, cm}, *kick[2] = {&kf_[3 * i0], &km_[3 * i0]};
+  for (int b = 0; b < 2; b++)
+    if (DampingLocal::damp(n, c[b], kick[b], v[b][i0], f[b][i0], s + 2 * b, amb))
+      for (int j = 0; j < n; j++)
+        if (amb[j] != 0.0)
+          mine_.push_back((static_cast<int64_t>(atom->tag[i0 + j / 3]) * 8 + 3 * b + j % 3) * 4 +
+                          static_cast<int64_t>(DampingLocal::sign(v[b][i0][j])) + 1);
 }
 
-// mine_ of all ranks, sorted.
+// mine_ of all ranks, sorted, without duplicates (after a setup or a restart
+// every rank holds all).
 std::vector<int64_t> FixDampingLocal::gather()
 {
   int n = static_cast<int>(mine_.size()), total = 0;
@@ -248,17 +244,19 @@ std::vector<int64_t> FixDampingLocal::gather()
                  &offsets[0], MPI_INT64_T, world);
   all.pop_back();
   std::sort(all.begin(), all.end());
+  all.erase(std::unique(all.begin(), all.end()), all.end());
   return all;
 }
 
-// The shares of the two half kicks of the damped force (DampingLocal::damp).
-void FixDampingLocal::book(int t, const double *sf, const double *sm)
+// The shares of the two half kicks of the damped force and moment, s[0..1]
+// and s[2..3] (DampingLocal::damp).
+void FixDampingLocal::book(int t, const double *s)
 {
   const double q = 0.25 * update->dt;
-  done_[t] += q * (2.0 * sf[0] + sf[1]);
-  next_[t] += q * (2.0 * sf[0] + 3.0 * sf[1]);
-  done_[ntypes_ + 1 + t] += q * (2.0 * sm[0] + sm[1]);
-  next_[ntypes_ + 1 + t] += q * (2.0 * sm[0] + 3.0 * sm[1]);
+  for (int b = 0, k = t; b < 2; b++, k += ntypes_ + 1) {
+    done_[k] += q * (2.0 * s[2 * b] + s[2 * b + 1]);
+    next_[k] += q * (2.0 * s[2 * b] + 3.0 * s[2 * b + 1]);
+  }
 }
 
 // next_ stays for `run N pre no`. A run without steps changes nothing.
@@ -357,8 +355,7 @@ void FixDampingLocal::write_restart(FILE *fp)
     fwrite(&size, sizeof(int), 1, fp), fwrite(&list[0], sizeof(double), list.size(), fp);
 }
 
-// Every rank reads all; rank 0 keeps the work and the signs, gathered again
-// at the setup.
+// Every rank reads all; rank 0 keeps the work, every rank the signs.
 void FixDampingLocal::restart(char *buf)
 {
   const double *list = reinterpret_cast<double *>(buf);
@@ -370,6 +367,6 @@ void FixDampingLocal::restart(char *buf)
   memcpy(&mark_sum_, &list[2], sizeof(mark_sum_));
   for (size_t k = 0; k < n; k++) done_[k] = comm->me == 0 ? list[3 + k] : 0.0;
   mine_step_ = static_cast<bigint>(list[3 + n]);
-  mine_.assign(comm->me == 0 ? nsigns : 0, 0);
-  if (!mine_.empty()) memcpy(&mine_[0], &list[5 + n], nsigns * sizeof(int64_t));
+  mine_.resize(nsigns);
+  if (nsigns) memcpy(&mine_[0], &list[5 + n], nsigns * sizeof(int64_t));
 }

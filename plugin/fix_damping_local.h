@@ -61,9 +61,9 @@ class FixDampingLocal : public Fix {
   bool same_;           // nothing changed since the last run that made steps
   bigint mark_step_;    // its last step (-1: none)
   uint64_t mark_sum_;   // checksum() then
-  // The signs of the ambiguous components (amb of damp) of step mine_step_,
-  // as (tag * 8 + component) * 4 + sign + 1: this rank's, all ranks' sorted.
-  std::vector<int64_t> mine_, signs_;
+  // The signs of the components of step mine_step_ that a setup could not
+  // tell (damp_atoms): this rank's, after a setup or a restart all ranks'.
+  std::vector<int64_t> mine_;
   bigint mine_step_;
   // Rebuilt where the atoms may have been reordered (rebuild()).
   int major_;
@@ -74,8 +74,8 @@ class FixDampingLocal : public Fix {
   int count(int groupbits, bool in);
   void rebuild();
   uint64_t checksum();
-  void book(int t, const double *sf, const double *sm);
-  void note(int i0, int n, int comp, const double *v, const double *amb);
+  void book(int t, const double *s);
+  void damp_atoms(int i0, int n, const double *cf, const double *cm, double *s);
   std::vector<int64_t> gather();
 };
 }  // namespace LAMMPS_NS
