@@ -1,6 +1,5 @@
 // fix damping/local: PFC-style local non-viscous damping for LIGGGHTS 3.8
-// (docs/fix_damping_local.md). Drop-in for an upstream build: copy this file,
-// fix_damping_local.cpp and style_error.h to src/.
+// (docs/fix_damping_local.md); with style_error.h a drop-in for src/.
 
 #ifdef FIX_CLASS
 FixStyle(damping/local,FixDampingLocal)
@@ -21,32 +20,28 @@ inline double sign(double v) { return static_cast<double>(v > 0.0) - static_cast
 // Damping force of one component, -a |f| sign(v).
 inline double force(double a, double f, double v) { return -a * (f < 0.0 ? -f : f) * sign(v); }
 
-// At a setup: the sign of v, or (keep) of v - kick f, the half-step velocity
-// before the setup as far as the on-step state tells it.
-inline double setup_force(double a, double f, double v, double k, bool keep)
-{ return force(a, f, keep ? v - k * f : v); }
+// At the end of a step, v = v' + kick fn as fix nve/sphere made it (fn the damped
+// force): sign(v'), exactly (rounding is monotone; 0 if |v'| < ulp(kick fn) / 2).
+inline double half_step_sign(double v, double kick, double fn) { return sign(v - kick * fn); }
 
 // Damps f[0..n) (f += fd, fd = force(c, f, v)) and adds to sums[0] the sum of
 // fd v and to sums[1] the sum of kick fd (f + fd): with v the half-step
 // velocity and kick = dt/2 / mass, the damping's share of the half kick ahead
-// (final_integrate) is dt/4 (2 s0 + s1), of the one after it dt/4 (2 s0 + 3 s1).
-// amb[j] = 1 where setup_force, given f and the on-step v + kick (f + fd) of
-// fix nve/sphere, could take another sign than v's: |v - kick f| < 2 kick |c f|
-// (docs, Restart), else 0; returns how many.
-int damp(int n, const double *c, const double *kick, const double *v, double *f, double *sums,
-         double *amb);
+// is dt/4 (2 s0 + s1), of the one after it dt/4 (2 s0 + 3 s1).
+void damp(int n, double c, const double *kick, const double *v, double *f, double *sums);
 }  // namespace DampingLocal
 
 class FixDampingLocal : public Fix {
  public:
   FixDampingLocal(class LAMMPS *, int, char **);
-  int setmask();
+  int setmask()
+  { return FixConst::PRE_INITIAL_INTEGRATE | FixConst::PRE_FINAL_INTEGRATE | FixConst::POST_RUN; }
   void init();
   void setup(int);
   void pre_initial_integrate();
   void pre_final_integrate();
-  void post_run();
-  double compute_scalar();
+  void post_run() { if (!setup_pending_) record(); }  // a run without steps changes nothing
+  double compute_scalar() { return compute_vector(ntypes_) + compute_vector(ntypes_ + 1); }
   double compute_vector(int);
   void write_restart(FILE *);
   void restart(char *);
@@ -55,28 +50,19 @@ class FixDampingLocal : public Fix {
   int ntypes_;
   std::vector<double> alpha_, beta_;  // per type [1..N]
   // Work on this rank, [t] forces, [N+1+t] moments: booked, and the share of
-  // the next step's first half kick.
-  std::vector<double> done_, next_;
+  std::vector<double> done_, next_;  // the next step's first half kick
   bool setup_pending_;  // the forces of the last setup are not damped yet
-  bool same_;           // nothing changed since the last run that made steps
-  bigint mark_step_;    // its last step (-1: none)
-  uint64_t mark_sum_;   // checksum() then
-  // The signs of the components of step mine_step_ that a setup could not
-  // tell (damp_atoms): this rank's, after a setup or a restart all ranks'.
-  std::vector<int64_t> mine_;
-  bigint mine_step_;
-  // Rebuilt where the atoms may have been reordered (rebuild()).
-  int major_;
-  std::vector<double> ca_, cb_, kf_, km_, amb_;
-  std::vector<int> others_;
+  bigint mark_step_;    // the step of signs_: (hash() & ~31) | component << 2 |
+  std::vector<uint64_t> signs_;  // sign + 1 where v' and v had other signs (record())
+  std::vector<double> kf_, km_;  // rebuilt where atoms move (rebuild())
+  std::vector<int> runs_;
 
-  int parse(int, char **, int, int, const char *, std::vector<double> &);
+  int parse(int, char **, int, int, bool, std::vector<double> &);
   int count(int groupbits, bool in);
   void rebuild();
-  uint64_t checksum();
-  void book(int t, const double *s);
-  void damp_atoms(int i0, int n, const double *cf, const double *cm, double *s);
-  std::vector<int64_t> gather();
+  void record();
+  uint64_t hash(int i);
+  std::vector<uint64_t> gather();
 };
 }  // namespace LAMMPS_NS
 #endif

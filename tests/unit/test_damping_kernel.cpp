@@ -47,11 +47,10 @@ TEST(DampingLocalForce, LimitsOfAlpha)
 const int N = 11;
 
 struct Components {
-  std::vector<double> coef, kick, v, f;
-  Components() : coef(N), kick(N), v(N), f(N)
+  std::vector<double> kick, v, f;
+  Components() : kick(N), v(N), f(N)
   {
     for (int j = 0; j < N; j++) {
-      coef[j] = (j % 4) * 0.25;                 // 0, 0.25, 0.5, 0.75
       kick[j] = 0.01 * (1 + j % 3);
       v[j] = (j % 3 - 1) * (1.0 + j);           // -, 0, + in turn
       f[j] = (j % 2 ? 1.0 : -1.0) * (3.0 + j);  // both signs
@@ -61,83 +60,72 @@ struct Components {
 
 TEST(DampingLocalKernel, StepDampsEveryComponentAndSumsItsWork)
 {
-  Components c;
-  const std::vector<double> f0 = c.f;
-  double sums[2] = {1.0, 2.0}, amb[N];
-  DL::damp(N, &c.coef[0], &c.kick[0], &c.v[0], &c.f[0], sums, amb);
-  double p = 0.0, q = 0.0;
-  for (int j = 0; j < N; j++) {
-    const double fd = -c.coef[j] * std::fabs(f0[j]) * DL::sign(c.v[j]);
-    EXPECT_EQ(c.f[j], f0[j] + fd) << "component " << j;
-    if (c.coef[j] == 0.0 || c.v[j] == 0.0) {
-      EXPECT_EQ(c.f[j], f0[j]) << "untouched " << j;
+  for (double a : {0.0, 0.25, 0.75, 1.0}) {
+    Components c;
+    const std::vector<double> f0 = c.f;
+    double sums[2] = {1.0, 2.0};
+    DL::damp(N, a, &c.kick[0], &c.v[0], &c.f[0], sums);
+    double p = 0.0, q = 0.0;
+    for (int j = 0; j < N; j++) {
+      const double fd = -a * std::fabs(f0[j]) * DL::sign(c.v[j]);
+      EXPECT_EQ(c.f[j], f0[j] + fd) << "component " << j;
+      if (a == 0.0 || c.v[j] == 0.0) {
+        EXPECT_EQ(c.f[j], f0[j]) << "untouched " << j;
+      }
+      p += fd * c.v[j];
+      q += fd * c.kick[j] * c.f[j];
     }
-    p += fd * c.v[j];
-    q += fd * c.kick[j] * c.f[j];
+    EXPECT_EQ(sums[0], 1.0 + p);  // in the order of the components
+    EXPECT_EQ(sums[1], 2.0 + q);
+    if (a > 0.0) {
+      EXPECT_LT(p, 0.0);  // the damping force opposes the velocity
+    }
   }
-  EXPECT_NEAR(sums[0], 1.0 + p, 1e-12);
-  EXPECT_NEAR(sums[1], 2.0 + q, 1e-12);
-  EXPECT_LT(p, 0.0);  // the damping force opposes the velocity
 }
 
 TEST(DampingLocalKernel, SumsDoNotDependOnHowTheComponentsAreSplit)
 {
-  // The fix calls the kernel on all components at once and atom by atom.
+  // The fix calls the kernel on runs of atoms of one type, of any length.
   Components a, b;
-  double whole[2] = {0.0, 0.0}, parts[2] = {0.0, 0.0}, amb[N];
-  DL::damp(N, &a.coef[0], &a.kick[0], &a.v[0], &a.f[0], whole, amb);
+  double whole[2] = {0.0, 0.0}, parts[2] = {0.0, 0.0};
+  DL::damp(N, 0.3, &a.kick[0], &a.v[0], &a.f[0], whole);
   for (int j = 0; j < N; j += 3) {
     const int n = j + 3 <= N ? 3 : N - j;
-    DL::damp(n, &b.coef[j], &b.kick[j], &b.v[j], &b.f[j], parts, amb);
+    DL::damp(n, 0.3, &b.kick[j], &b.v[j], &b.f[j], parts);
   }
   EXPECT_EQ(a.f, b.f);
   EXPECT_NEAR(whole[0], parts[0], 1e-12);
   EXPECT_NEAR(whole[1], parts[1], 1e-12);
 }
 
-TEST(DampingLocalKernel, SetupTakesTheSignOfVelocityOrOfTheHalfStepBefore)
+TEST(DampingLocalKernel, HalfStepSignIsExactFromTheOnStepState)
 {
-  // Fresh: sign(v). Kept: sign(v - kick f); here v = -0.001 just after an
-  // apex under f = -10 with kick 0.001: the half step before rose at 0.009.
-  EXPECT_EQ(DL::setup_force(0.3, -10.0, -0.001, 0.001, false), 3.0);
-  EXPECT_EQ(DL::setup_force(0.3, -10.0, -0.001, 0.001, true), -3.0);
-  EXPECT_EQ(DL::setup_force(0.3, -10.0, 0.0, 0.001, false), 0.0);
-}
-
-TEST(DampingLocalKernel, FlagsEveryComponentWhoseSignASetupWouldMistake)
-{
-  // Half-step velocities across the band |v| < a kick |f| around 0, both
-  // signs of f: where the kernel does not flag a component, setup_force on
-  // the on-step state (v + kick (f + fd), f) damps as the step did; it
-  // flags only components in or near the band, and counts them.
-  const double a = 0.3, kick = 1e-3;
-  int flagged = 0, mistaken = 0;
-  for (int j = -400; j <= 400; j++) {
-    for (double f0 : {-10.0, 7.0}) {
-      const double v = j * 1e-5, band = a * kick * std::fabs(f0);
-      double f = f0, sums[2] = {0.0, 0.0}, amb = -1.0;
-      const int n = DL::damp(1, &a, &kick, &v, &f, sums, &amb);
-      EXPECT_EQ(n, amb == 1.0 ? 1 : 0);
-      EXPECT_TRUE(amb == 0.0 || amb == 1.0);
-      const double vn = v + kick * f;
-      const bool wrong = DL::setup_force(a, f0, vn, kick, true) != DL::force(a, f0, v);
-      if (amb == 0.0) {
-        EXPECT_FALSE(wrong) << "v " << v << " f " << f0;
-      } else {
-        EXPECT_LE(std::fabs(v), 3.0 * band * (1 + 1e-12)) << "v " << v << " f " << f0;
-        flagged++;
+  // v = v' + kick fn rounded as fix nve/sphere rounds it: half_step_sign
+  // gives sign(v') for half-step velocities down to 1e-300 of either sign
+  // and kicks of every size, except where v' is below half an ulp of kick fn
+  // (then v = kick fn, and it gives 0).
+  int checked = 0, tiny = 0;
+  for (double fn : {-7.3, 1e-9, 3.1e5}) {
+    for (double kick : {1e-7, 2.5e-4, 0.13}) {
+      for (int e = -300; e <= 2; e += 1) {
+        for (double m : {-1.7, -1.0, 1.0, 1.3}) {
+          const double vh = m * std::pow(10.0, e), d = kick * fn, v = vh + d;
+          const double s = DL::half_step_sign(v, kick, fn);
+          if (v == d) {
+            EXPECT_LE(std::fabs(vh), 0.5 * std::fabs(d) * 2.3e-16);
+            EXPECT_EQ(s, 0.0);
+            tiny++;
+          } else {
+            EXPECT_EQ(s, DL::sign(vh)) << "v' " << vh << " kick " << kick << " fn " << fn;
+          }
+          checked++;
+        }
       }
-      mistaken += wrong;
     }
   }
-  EXPECT_GT(mistaken, 0);  // the band exists
-  EXPECT_GE(flagged, mistaken);
-  // Not damped (a = 0, or f = 0): never flagged.
-  double zero = 0.0, f = 5.0, v = 0.0, sums[2] = {0.0, 0.0}, amb = -1.0;
-  EXPECT_EQ(DL::damp(1, &zero, &kick, &v, &f, sums, &amb), 0);
-  f = 0.0;
-  EXPECT_EQ(DL::damp(1, &a, &kick, &v, &f, sums, &amb), 0);
-  EXPECT_EQ(amb, 0.0);
+  EXPECT_EQ(DL::half_step_sign(0.0 + 0.01 * 5.0, 0.01, 5.0), 0.0);  // v' = 0
+  EXPECT_GT(checked - tiny, 500);
+  EXPECT_GT(tiny, 0);
 }
 
 // A particle on a line under gravity and an optional linear spring, moved by
@@ -145,14 +133,14 @@ TEST(DampingLocalKernel, FlagsEveryComponentWhoseSignASetupWouldMistake)
 // setup (forces, damped at the first step, the half kick ahead booked), then
 // per step: the share of the last half kick booked, half kick, drift, forces,
 // damp and book the half kick to come, half kick. A continued run damps its
-// setup force with the sign recorded where the kernel flagged it.
+// setup force with the sign of the last half-step velocity (post_run).
 struct Particle {
   double m, a, g, k, dt;
-  double x, v, f, done, next, recorded;  // recorded: sign, or 2 if none
+  double x, v, f, done, next, recorded;  // recorded: the last step's sign
   bool kept;
   Particle(double x0, double v0, double alpha, double spring) :
     m(2.0), a(alpha), g(9.81), k(spring), dt(1e-3), x(x0), v(v0), f(0), done(0), next(0),
-    recorded(2), kept(false)
+    recorded(0), kept(false)
   {
   }
   double kick() const { return 0.5 * dt / m; }
@@ -160,8 +148,7 @@ struct Particle {
   void setup()
   {
     f = applied();
-    const double fd = kept && recorded != 2 ? DL::force(a, f, recorded)
-                                            : DL::setup_force(a, f, v, kick(), kept);
+    const double fd = DL::force(a, f, kept ? recorded : v);
     f += fd;
     done += 0.25 * dt * fd * (2.0 * v + kick() * f);
     next = 0.0;
@@ -173,9 +160,8 @@ struct Particle {
     v += kk * f;
     x += dt * v;
     f = applied();
-    double s[2] = {0.0, 0.0}, amb;
-    DL::damp(1, &a, &kk, &v, &f, s, &amb);
-    recorded = amb != 0.0 ? DL::sign(v) : 2;
+    double s[2] = {0.0, 0.0};
+    DL::damp(1, a, &kk, &v, &f, s);
     done += 0.25 * dt * (2.0 * s[0] + s[1]);
     next = 0.25 * dt * (2.0 * s[0] + 3.0 * s[1]);
     v += kk * f;
@@ -184,6 +170,7 @@ struct Particle {
   {
     setup();
     for (int s = 0; s < n; s++) step(s == 0);
+    recorded = DL::half_step_sign(v, kick(), f);  // as post_run records it
     kept = true;
   }
   double dissipated() const { return -done; }
@@ -227,10 +214,10 @@ TEST(DampingLocalEnergy, OscillatorDissipatesTheMechanicalEnergyLost)
 TEST(DampingLocalEnergy, RunsInPiecesEqualOneRun)
 {
   // N + N steps in two runs, the second damping its setup force with the sign
-  // of v - kick f or, where the kernel flagged it, with the recorded sign,
-  // equal 2N steps in one run: bit for bit (the setup recomputes the same
-  // forces), and in energy to round-off, also where the half-step velocity
-  // before the split lies within a kick a |f| of 0 (both signs consistent).
+  // of the last half-step velocity told by the on-step state, equal 2N steps
+  // in one run: bit for bit (the setup recomputes the same forces), and in
+  // energy to round-off, also where the half-step velocity before the split
+  // and the on-step one have opposite signs.
   // Thrown upwards at 20 speeds, split around the apex (step ~100).
   int banded = 0;
   for (int i = 0; i < 20; i++) {
@@ -239,8 +226,7 @@ TEST(DampingLocalEnergy, RunsInPiecesEqualOneRun)
       Particle one(0.0, v0, 0.3, 0.0), two(0.0, v0, 0.3, 0.0);
       one.run(2 * split);
       two.run(split);
-      const double vhalf = two.v - two.kick() * two.f;  // the damped f: exact
-      banded += std::fabs(vhalf) <= 0.3 * two.kick() * two.m * two.g;
+      banded += DL::sign(two.v) != two.recorded;
       two.run(split);
       EXPECT_EQ(one.x, two.x) << "v0 " << v0 << " split " << split;
       EXPECT_EQ(one.v, two.v) << "v0 " << v0 << " split " << split;
