@@ -1,6 +1,6 @@
-/* fix damping/local (docs/fix_damping_local.md): at pre_final_integrate it damps the
-   complete F with the half-step velocity and books the work by type on the rank that
-   did it (deleted or lost atoms keep theirs); a setup's forces wait for the first step. */
+// fix damping/local (docs/fix_damping_local.md): at pre_final_integrate it damps the whole F
+// with the half-step velocity and books the work by type on the rank that did it (deleted or
+// lost atoms keep theirs); a setup's forces wait for the first step.
 
 #include "fix_damping_local.h"
 #include <algorithm>
@@ -19,8 +19,9 @@
 using namespace LAMMPS_NS;
 using namespace FixConst;
 
-// Sums in the order of the components: every build gives the same bits. The AVX2
-// variant, picked at load time, halves the loop's instructions (docs/benchmarks.md).
+// Sums by lanes (component j in lane j mod 4): the same bits from every build, four
+// components per operation in the AVX2 variant picked at load time (docs/benchmarks.md).
+typedef double lanes __attribute__((vector_size(32)));
 #if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && __GNUC__ >= 6 && \
     !defined(DAMPING_LOCAL_NO_TARGET_CLONES)
 __attribute__((target_clones("avx2", "default")))
@@ -28,34 +29,39 @@ __attribute__((target_clones("avx2", "default")))
 void DampingLocal::damp(int n, double c, const double *__restrict kick,
                         const double *__restrict v, double *__restrict f, double *sums)
 {
-  double p = 0.0, q = 0.0;
-  for (int j = 0; j < n; j++) {
-    const double fd = force(c, f[j], v[j]), fn = (f[j] += fd);
-    p += fd * v[j], q += fd * kick[j] * fn;
+  lanes p = {0.0, 0.0, 0.0, 0.0}, q = p;
+  const int n4 = n & ~3;
+  for (int j = 0; j < n4; j += 4) {
+    lanes fd, u, k, fn;
+    for (int l = 0; l < 4; l++)
+      fn[l] = f[j + l], u[l] = v[j + l], k[l] = kick[j + l], fd[l] = force(c, fn[l], u[l]);
+    fn += fd;
+    for (int l = 0; l < 4; l++) f[j + l] = fn[l];
+    p += fd * u, q += fd * k * fn;
   }
-  sums[0] += p, sums[1] += q;
+  for (int j = n4; j < n; j++) {
+    const double fd = force(c, f[j], v[j]), fn = (f[j] += fd);
+    p[j - n4] += fd * v[j], q[j - n4] += fd * kick[j] * fn;
+  }
+  sums[0] += (p[0] + p[1]) + (p[2] + p[3]), sums[1] += (q[0] + q[1]) + (q[2] + q[3]);
 }
 
 FixDampingLocal::FixDampingLocal(LAMMPS *lmp, int narg, char **arg) :
-  Fix(lmp, narg, arg), ntypes_(atom->ntypes), setup_pending_(false), mark_step_(-1)
+  Fix(lmp, narg, arg), ntypes_(atom->ntypes), alpha_(ntypes_ + 1, 0.0),
+  done_(2 * ntypes_ + 2, 0.0), next_(done_), setup_pending_(false), mark_step_(-1)
 {
   if (!atom->radius_flag || !atom->rmass_flag || !atom->omega_flag || !atom->torque_flag)
     style_fail(lmp, FLERR, "Fix damping/local requires atom attributes radius, rmass, omega "
                "and torque (atom_style sphere or granular)");
-  int iarg = 3, ntyp = ntypes_;  // [types M] a_1 .. a_M [rotation b_1 .. b_M]
-  if (narg > 3 && strcmp(arg[3], "types") == 0) {
-    char *end = NULL;
-    ntyp = narg > 4 ? static_cast<int>(strtol(arg[4], &end, 10)) : 0;
-    if (narg < 5 || *end != '\0' || ntyp < 1 || ntyp > ntypes_)
-      style_fail(lmp, FLERR, "Fix damping/local %s: types is '%s', not an integer in [1, %d]", id,
-                 narg > 4 ? arg[4] : "", ntypes_);
-    iarg = 5;
-  }
-  alpha_.assign(ntypes_ + 1, 0.0);
-  iarg = parse(narg, arg, iarg, ntyp, true, alpha_);
+  const bool types = narg > 3 && strcmp(arg[3], "types") == 0;  // [types M] a_1 .. a_M
+  char *end = NULL;                                                // [rotation b_1 .. b_M]
+  const int ntyp = !types ? ntypes_ : narg > 4 ? static_cast<int>(strtol(arg[4], &end, 10)) : 0;
+  if (types && (narg < 5 || *end != '\0' || ntyp < 1 || ntyp > ntypes_))
+    style_fail(lmp, FLERR, "Fix damping/local %s: types is '%s', not an integer in [1, %d]", id,
+               narg > 4 ? arg[4] : "", ntypes_);
+  const int iarg = parse(narg, arg, types ? 5 : 3, ntyp, true, alpha_);
   beta_ = alpha_;  // default: moments damped like forces
   if (iarg < narg) parse(narg, arg, iarg + 1, ntyp, false, beta_);
-  next_ = done_ = std::vector<double>(2 * (ntypes_ + 1), 0.0);
   scalar_flag = vector_flag = extscalar = extvector = global_freq = restart_global = 1;
   size_vector = ntypes_ + 2;
 }
@@ -83,22 +89,18 @@ int FixDampingLocal::parse(int narg, char **arg, int iarg, int ntyp, bool forces
   return iarg;
 }
 
-// Atoms of the group, over all ranks, in (in) or outside (!in) groupbits.
-int FixDampingLocal::count(int groupbits, bool in)
-{
-  int mine = 0, all = 0;
-  for (int i = 0; i < atom->nlocal; i++)
-    if ((atom->mask[i] & groupbit) && ((atom->mask[i] & groupbits) != 0) == in) mine++;
-  MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_SUM, world);
-  return all;
-}
-
-// The damping and its energy are those of velocity Verlet (fix nve/sphere)
-// sphere by sphere; PFC damps clumps as bodies.
+// The damping and its energy are those of fix nve/sphere, sphere by sphere (PFC: clumps).
 void FixDampingLocal::init()
 {
   if (strstr(update->integrate_style, "respa"))
     style_fail(lmp, FLERR, "Fix damping/local does not support run_style respa");
+  auto count = [this](int bits, bool in) {  // atoms of the group, all ranks, in (or not) bits
+    int mine = 0, all = 0;
+    for (int i = 0; i < atom->nlocal; i++)
+      mine += (atom->mask[i] & groupbit) && ((atom->mask[i] & bits) != 0) == in;
+    MPI_Allreduce(&mine, &all, 1, MPI_INT, MPI_SUM, world);
+    return all;
+  };
   int nve = 0, n;
   const int me = modify->find_fix(id);
   for (int k = 0; k < modify->nfix; k++) {
@@ -125,48 +127,43 @@ void FixDampingLocal::init()
 
 void FixDampingLocal::setup(int /*vflag*/)
 {
-  setup_pending_ = true;
-  next_.assign(next_.size(), 0.0);  // the new forces drive the next kick
-  signs_ = gather();                // atoms may have changed ranks since
+  setup_pending_ = true;  // the first step drops next_: the new forces drive the next kick
+  signs_ = gather();      // atoms may have changed ranks since
   if (mark_step_ != update->ntimestep) signs_.clear();
   rebuild();
 }
 
-// The forces of the last setup (a `run 0` leaves them for the next run, which
-// with `pre no` has none of its own), damped with sign(v), or for an atom
-// unchanged since the last step the sign it was damped with (record()).
+// The forces of the last setup (`run 0` leaves them to the next run), damped with sign(v),
+// or for an atom unchanged since the end of the last run with the sign of then (post_run).
 void FixDampingLocal::pre_initial_integrate()
 {
+  double **f[2] = {atom->f, atom->torque}, **v[2] = {atom->v, atom->omega};
   for (size_t k = 0; !setup_pending_ && k < done_.size(); k++) done_[k] += next_[k];
-  if (setup_pending_) {
-    setup_pending_ = false;
-    double **f[2] = {atom->f, atom->torque}, **v[2] = {atom->v, atom->omega};
-    for (int i = 0; i < atom->nlocal; i++) {
-      if (!(atom->mask[i] & groupbit)) continue;
-      const int t = atom->type[i];
-      const double c[2] = {alpha_[t], beta_[t]}, kick[2] = {kf_[3 * i], km_[3 * i]};
-      double s[6], sum[2] = {0.0, 0.0};
-      for (int k = 0; k < 6; k++) s[k] = DampingLocal::sign(v[k / 3][i][k % 3]);
-      const uint64_t key = signs_.empty() ? 0 : hash(i) & ~31ULL;
-      std::vector<uint64_t>::iterator it = std::lower_bound(signs_.begin(), signs_.end(), key);
-      for (; key && it != signs_.end() && (*it & ~31ULL) == key; ++it)
-        s[(*it >> 2) & 7] = static_cast<double>(*it & 3) - 1.0;
-      for (int k = 0; k < 6; k++) {
-        double &x = f[k / 3][i][k % 3], d = DampingLocal::force(c[k / 3], x, s[k]);
-        sum[k / 3] += d * (2.0 * v[k / 3][i][k % 3] + kick[k / 3] * (x += d));
-      }
-      for (int b = 0; b < 2; b++)  // the share of the half kick ahead
-        done_[b * (ntypes_ + 1) + t] += 0.25 * update->dt * sum[b];
+  for (int i = 0; setup_pending_ && i < atom->nlocal; i++) {
+    if (!(atom->mask[i] & groupbit)) continue;
+    const int t = atom->type[i];
+    const double c[2] = {alpha_[t], beta_[t]}, kick[2] = {kf_[3 * i], km_[3 * i]};
+    double s[6], sum[2] = {0.0, 0.0};
+    for (int k = 0; k < 6; k++) s[k] = DampingLocal::sign(v[k / 3][i][k % 3]);
+    const uint64_t key = signs_.empty() ? 0 : hash(i) & ~31ULL;
+    std::vector<uint64_t>::iterator it = std::lower_bound(signs_.begin(), signs_.end(), key);
+    for (; key && it != signs_.end() && (*it & ~31ULL) == key; ++it)
+      s[(*it >> 2) & 7] = static_cast<double>(*it & 3) - 1.0;
+    for (int k = 0; k < 6; k++) {
+      double &x = f[k / 3][i][k % 3], d = DampingLocal::force(c[k / 3], x, s[k]);
+      sum[k / 3] += d * (2.0 * v[k / 3][i][k % 3] + kick[k / 3] * (x += d));
     }
+    for (int b = 0; b < 2; b++)  // the share of the half kick ahead
+      done_[b * (ntypes_ + 1) + t] += 0.25 * update->dt * sum[b];
   }
+  setup_pending_ = false;
   next_.assign(next_.size(), 0.0);
 }
 
-// Flat loops over the force and moment components of each run of damped atoms of
-// one type (vectorised).
+// Flat loops over the force and moment components of each run of damped atoms of one type
+// (rebuilt where LIGGGHTS may have reordered atoms: where it builds neighbour lists).
 void FixDampingLocal::pre_final_integrate()
 {
-  // LIGGGHTS reorders atoms only where it builds the neighbour lists
   if (neighbor->ago == 0 || kf_.size() != 3 * static_cast<size_t>(atom->nlocal)) rebuild();
   for (size_t r = 0; r < runs_.size(); r += 3) {
     const int i = runs_[r], n = 3 * runs_[r + 1], t = runs_[r + 2];
@@ -180,10 +177,11 @@ void FixDampingLocal::pre_final_integrate()
   }
 }
 
-// The step, and the damped components whose half-step velocity had another
-// sign than v now (the damped forces are still in atom->f).
-void FixDampingLocal::record()
+// The step, and the damped components whose half-step velocity had another sign than v now
+// (the damped forces are still in atom->f). A run without steps changes nothing.
+void FixDampingLocal::post_run()
 {
+  if (setup_pending_) return;
   mark_step_ = update->ntimestep;
   signs_.clear();
   double **f[2] = {atom->f, atom->torque}, **v[2] = {atom->v, atom->omega};
@@ -207,17 +205,16 @@ std::vector<uint64_t> FixDampingLocal::gather()
   std::vector<int> counts(comm->nprocs), offsets(comm->nprocs);
   MPI_Allgather(&n, 1, MPI_INT, &counts[0], 1, MPI_INT, world);
   for (int p = 0; p < comm->nprocs; p++) offsets[p] = total, total += counts[p];
-  std::vector<uint64_t> all(total + 1), mine(signs_);
-  mine.push_back(0);  // never empty
-  MPI_Allgatherv(&mine[0], n, MPI_UINT64_T, &all[0], &counts[0], &offsets[0], MPI_UINT64_T, world);
-  all.pop_back();
-  std::sort(all.begin(), all.end());
-  all.erase(std::unique(all.begin(), all.end()), all.end());
+  std::vector<uint64_t> all(total + 1);  // never empty
+  MPI_Allgatherv(n ? &signs_[0] : &all[0], n, MPI_UINT64_T, &all[0], &counts[0], &offsets[0],
+                 MPI_UINT64_T, world);
+  std::sort(all.begin(), all.end() - 1);
+  all.erase(std::unique(all.begin(), all.end() - 1), all.end());
   return all;
 }
 
-// The runs of damped atoms of one type (first atom, atoms, type) and per component
-// of damped atoms the half kicks dt/2 / m and dt/2 / I as fix nve/sphere makes them.
+// Runs of damped atoms of one type (first atom, atoms, type); per component of damped atoms
+// the half kicks dt/2 / m and dt/2 / I as fix nve/sphere makes them.
 void FixDampingLocal::rebuild()
 {
   km_ = kf_ = std::vector<double>(3 * atom->nlocal, 0.0);
@@ -226,17 +223,15 @@ void FixDampingLocal::rebuild()
     if (!(atom->mask[i] & groupbit) || (alpha_[t = atom->type[i]] == 0.0 && beta_[t] == 0.0))
       continue;
     const size_t r = runs_.size();
-    if (r == 0 || runs_[r - 3] + runs_[r - 2] != i || runs_[r - 1] != t)
-      runs_.push_back(i), runs_.push_back(0), runs_.push_back(t);
-    runs_[runs_.size() - 2]++;
+    if (r > 0 && runs_[r - 3] + runs_[r - 2] == i && runs_[r - 1] == t) runs_[r - 2]++;
+    else runs_.push_back(i), runs_.push_back(1), runs_.push_back(t);
     const double dtf = 0.5 * update->dt * force->ftm2v, rad = atom->radius[i], m = atom->rmass[i];
     for (int j = 3 * i; j < 3 * i + 3; j++)
       kf_[j] = dtf / m, km_[j] = dtf / (domain->dimension == 2 ? 0.5 : 0.4) / (rad * rad * m);
   }
 }
 
-// A hash of v, omega and x (in non-periodic dimensions: a setup wraps x): an
-// edit between two runs changes it.
+// A hash of v, omega and x (in non-periodic dimensions: a setup wraps x): edits change it.
 uint64_t FixDampingLocal::hash(int i)
 {
   uint64_t h = 0x2545F4914F6CDD1DULL, bits;
@@ -249,8 +244,8 @@ uint64_t FixDampingLocal::hash(int i)
   return h;
 }
 
-// Minus the work of the damping, summed over the ranks at every call: of type n+1
-// (forces and moments), or for n = N of the forces, N+1 of the moments.
+// Minus the work summed over the ranks at every call: of type n+1 (forces and moments), or
+// for n = N of the forces, N+1 of the moments.
 double FixDampingLocal::compute_vector(int n)
 {
   std::vector<double> all(done_.size());
@@ -262,12 +257,11 @@ double FixDampingLocal::compute_vector(int n)
   return sum;
 }
 
-// Global restart: ntypes, the step of the record (now, when written during a
-// run), the work by type, the number of recorded signs and the signs.
+// Global restart: ntypes, step of the signs (now, during a run), work by type, the signs.
 void FixDampingLocal::write_restart(FILE *fp)
 {
   const int n = 2 * (ntypes_ + 1);
-  if (update->whichflag != 0 && !setup_pending_) record();
+  if (update->whichflag != 0) post_run();
   std::vector<uint64_t> signs = gather();
   std::vector<double> list(3 + n + signs.size());
   MPI_Allreduce(&done_[0], &list[2], n, MPI_DOUBLE, MPI_SUM, world);

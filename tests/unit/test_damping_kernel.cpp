@@ -65,20 +65,20 @@ TEST(DampingLocalKernel, StepDampsEveryComponentAndSumsItsWork)
     const std::vector<double> f0 = c.f;
     double sums[2] = {1.0, 2.0};
     DL::damp(N, a, &c.kick[0], &c.v[0], &c.f[0], sums);
-    double p = 0.0, q = 0.0;
+    double p[4] = {0.0, 0.0, 0.0, 0.0}, q[4] = {0.0, 0.0, 0.0, 0.0};
     for (int j = 0; j < N; j++) {
       const double fd = -a * std::fabs(f0[j]) * DL::sign(c.v[j]);
       EXPECT_EQ(c.f[j], f0[j] + fd) << "component " << j;
       if (a == 0.0 || c.v[j] == 0.0) {
         EXPECT_EQ(c.f[j], f0[j]) << "untouched " << j;
       }
-      p += fd * c.v[j];
-      q += fd * c.kick[j] * c.f[j];
+      p[j % 4] += fd * c.v[j];  // lane j mod 4, in order
+      q[j % 4] += fd * c.kick[j] * c.f[j];
     }
-    EXPECT_EQ(sums[0], 1.0 + p);  // in the order of the components
-    EXPECT_EQ(sums[1], 2.0 + q);
+    EXPECT_EQ(sums[0], 1.0 + ((p[0] + p[1]) + (p[2] + p[3])));
+    EXPECT_EQ(sums[1], 2.0 + ((q[0] + q[1]) + (q[2] + q[3])));
     if (a > 0.0) {
-      EXPECT_LT(p, 0.0);  // the damping force opposes the velocity
+      EXPECT_LT(sums[0], 1.0);  // the damping force opposes the velocity
     }
   }
 }
