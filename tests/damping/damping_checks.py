@@ -571,6 +571,11 @@ def check_edits(runner):
     one = [float(v) for v in proc.stdout.split("FIRST ")[1].split()[:1]][0]
     expect(vz_none == one, "no edit: %d + 1 steps = %d steps in one run, bit for bit (vz = %.17g)"
            % (n1, n1 + 1, vz_none))
+    # Deleting another atom (and renumbering: the sphere's id goes 2 -> 1) is
+    # no edit of this one: it keeps the sign of its last half step.
+    (_, _, _), (vz_del, _, _) = two_runs(runner, 5, v0, n1, "edits_5")
+    expect(vz_del == one, "delete_atoms of a twin sphere at the apex, 1 step: the kept sign, "
+           "%d + 1 steps = %d steps in one run bit for bit (vz = %.17g)" % (n1, n1 + 1, vz_del))
     for edit, name in ((3, "displace_atoms all move 1 0 0"), (4, "set atom 1 omegax 5")):
         (vz1, _, _), (vz2, _, _) = two_runs(runner, edit, v0, n1, "edits_%d" % edit)
         exact = vz1 - (1 - a) * G * dt
