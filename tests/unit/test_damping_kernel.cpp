@@ -1,7 +1,7 @@
 // Unit tests of fix damping/local's arithmetic (plugin/fix_damping_local.h):
-// the per-component formulas, the kernels of a step and of a setup, and the
-// energy they book, on a one-dimensional velocity-Verlet particle driven the
-// way LIGGGHTS drives the fix. Milliseconds, no LIGGGHTS run.
+// the per-component formulas, the kernel of a step, the damping of a setup,
+// and the energy they book, on a one-dimensional velocity-Verlet particle
+// driven the way LIGGGHTS drives the fix. Milliseconds, no LIGGGHTS run.
 
 #include <gtest/gtest.h>
 
@@ -42,87 +42,105 @@ TEST(DampingLocalForce, LimitsOfAlpha)
   EXPECT_EQ(DL::force(1.0, 55.0, 0.0), 0.0);
 }
 
-// 11 components: not a multiple of any vector width, so the remainder loop of
-// the vectorised kernel is exercised too.
+// 11 components: not a multiple of the 4 lanes, so the remainder loop of
+// the kernel is exercised too.
 const int N = 11;
 
 struct Components {
-  std::vector<double> coef, v, f, fd;
-  Components() : coef(N), v(N), f(N), fd(N, 99.0)
+  std::vector<double> kick, v, f;
+  Components() : kick(N), v(N), f(N)
   {
     for (int j = 0; j < N; j++) {
-      coef[j] = (j % 4) * 0.25;                 // 0, 0.25, 0.5, 0.75
+      kick[j] = 0.01 * (1 + j % 3);
       v[j] = (j % 3 - 1) * (1.0 + j);           // -, 0, + in turn
       f[j] = (j % 2 ? 1.0 : -1.0) * (3.0 + j);  // both signs
     }
   }
 };
 
-TEST(DampingLocalKernel, StepDampsEveryComponentAndKeepsTheDampingForce)
+TEST(DampingLocalKernel, StepDampsEveryComponentAndSumsItsWork)
 {
-  Components c;
-  const std::vector<double> f0 = c.f;
-  DL::damp(N, &c.coef[0], &c.v[0], &c.f[0], &c.fd[0]);
-  for (int j = 0; j < N; j++) {
-    const double expected = -c.coef[j] * std::fabs(f0[j]) * DL::sign(c.v[j]);
-    EXPECT_EQ(c.fd[j], expected) << "component " << j;
-    EXPECT_EQ(c.f[j], f0[j] + expected) << "component " << j;
-    if (c.coef[j] == 0.0 || c.v[j] == 0.0) {
-      EXPECT_EQ(c.f[j], f0[j]) << "untouched " << j;
+  for (double a : {0.0, 0.25, 0.75, 1.0}) {
+    Components c;
+    const std::vector<double> f0 = c.f;
+    double sums[2] = {1.0, 2.0};
+    DL::damp(N, a, &c.kick[0], &c.v[0], &c.f[0], sums);
+    double p[4] = {0.0, 0.0, 0.0, 0.0}, q[4] = {0.0, 0.0, 0.0, 0.0};
+    for (int j = 0; j < N; j++) {
+      const double fd = -a * std::fabs(f0[j]) * DL::sign(c.v[j]);
+      EXPECT_EQ(c.f[j], f0[j] + fd) << "component " << j;
+      if (a == 0.0 || c.v[j] == 0.0) {
+        EXPECT_EQ(c.f[j], f0[j]) << "untouched " << j;
+      }
+      p[j % 4] += fd * c.v[j];  // lane j mod 4, in order
+      q[j % 4] += fd * c.kick[j] * c.f[j];
+    }
+    EXPECT_EQ(sums[0], 1.0 + ((p[0] + p[1]) + (p[2] + p[3])));
+    EXPECT_EQ(sums[1], 2.0 + ((q[0] + q[1]) + (q[2] + q[3])));
+    if (a > 0.0) {
+      EXPECT_LT(sums[0], 1.0);  // the damping force opposes the velocity
     }
   }
 }
 
-TEST(DampingLocalKernel, SetupUsesTheKeptSignWhereKeptAndTheVelocityElsewhere)
+TEST(DampingLocalKernel, SumsDoNotDependOnHowTheComponentsAreSplit)
 {
-  Components c;
-  const std::vector<double> f0 = c.f;
-  // Kept damping forces: opposing a half-step velocity of either sign, and 0
-  // where that velocity was exactly 0.
-  std::vector<double> kept(N), keep(N);
-  for (int j = 0; j < N; j++) {
-    kept[j] = j % 3 == 0 ? 0.0 : (j % 3 == 1 ? -2.0 : 2.0);
-    keep[j] = j < N / 2 ? 1.0 : 0.0;
+  // The fix calls the kernel on runs of atoms of one type, of any length.
+  Components a, b;
+  double whole[2] = {0.0, 0.0}, parts[2] = {0.0, 0.0};
+  DL::damp(N, 0.3, &a.kick[0], &a.v[0], &a.f[0], whole);
+  for (int j = 0; j < N; j += 3) {
+    const int n = j + 3 <= N ? 3 : N - j;
+    DL::damp(n, 0.3, &b.kick[j], &b.v[j], &b.f[j], parts);
   }
-  std::vector<double> fd = kept;
-  DL::damp_setup(N, &c.coef[0], &keep[0], &c.v[0], &c.f[0], &fd[0]);
-  for (int j = 0; j < N; j++) {
-    // Kept: the sign of the half-step velocity, -sign(fd), 0 included (a
-    // half-step velocity of 0 is not "no state"); else the sign of v now.
-    const double s = keep[j] != 0.0 ? -DL::sign(kept[j]) : DL::sign(c.v[j]);
-    const double expected = -c.coef[j] * std::fabs(f0[j]) * s;
-    EXPECT_EQ(fd[j], expected) << "component " << j;
-    EXPECT_EQ(c.f[j], f0[j] + expected) << "component " << j;
-  }
-  // Component 3: kept sign 0 while v > 0 there; component 6 (not kept) is
-  // damped by its v.
-  EXPECT_EQ(keep[3], 1.0);
-  EXPECT_EQ(kept[3], 0.0);
-  EXPECT_NE(c.v[3], 0.0);
-  EXPECT_EQ(fd[3], 0.0);
+  EXPECT_EQ(a.f, b.f);
+  EXPECT_NEAR(whole[0], parts[0], 1e-12);
+  EXPECT_NEAR(whole[1], parts[1], 1e-12);
 }
 
-TEST(DampingLocalKernel, WorkIsDtTimesDampingForceTimesVelocity)
+TEST(DampingLocalKernel, HalfStepSignIsExactFromTheOnStepState)
 {
-  std::vector<double> fd(N), v(N), w(N, 1.0);
-  for (int j = 0; j < N; j++) {
-    fd[j] = 0.5 * j - 2.0;
-    v[j] = 1.5 - 0.25 * j;
+  // v = v' + kick fn rounded as fix nve/sphere rounds it: half_step_sign
+  // gives sign(v') for half-step velocities down to 1e-300 of either sign
+  // and kicks of every size, except where v' is below half an ulp of kick fn
+  // (then v = kick fn, and it gives 0).
+  int checked = 0, tiny = 0;
+  for (double fn : {-7.3, 1e-9, 3.1e5}) {
+    for (double kick : {1e-7, 2.5e-4, 0.13}) {
+      for (int e = -300; e <= 2; e += 1) {
+        for (double m : {-1.7, -1.0, 1.0, 1.3}) {
+          const double vh = m * std::pow(10.0, e), d = kick * fn, v = vh + d;
+          const double s = DL::half_step_sign(v, kick, fn);
+          if (v == d) {
+            EXPECT_LE(std::fabs(vh), 0.5 * std::fabs(d) * 2.3e-16);
+            EXPECT_EQ(s, 0.0);
+            tiny++;
+          } else {
+            EXPECT_EQ(s, DL::sign(vh)) << "v' " << vh << " kick " << kick << " fn " << fn;
+          }
+          checked++;
+        }
+      }
+    }
   }
-  DL::add_work(N, 1e-3, &fd[0], &v[0], &w[0]);
-  for (int j = 0; j < N; j++) EXPECT_EQ(w[j], 1.0 + 1e-3 * fd[j] * v[j]) << "component " << j;
+  EXPECT_EQ(DL::half_step_sign(0.0 + 0.01 * 5.0, 0.01, 5.0), 0.0);  // v' = 0
+  EXPECT_GT(checked - tiny, 500);
+  EXPECT_GT(tiny, 0);
 }
 
 // A particle on a line under gravity and an optional linear spring, moved by
-// velocity Verlet with the fix's kernels in LIGGGHTS' order: setup (forces,
-// then the setup damping and the half step ahead booked), then per step:
-// half kick, drift, forces, damp, half kick, book the work.
+// velocity Verlet and damped in LIGGGHTS' order, with the fix's bookkeeping:
+// setup (forces, damped at the first step, the half kick ahead booked), then
+// per step: the share of the last half kick booked, half kick, drift, forces,
+// damp and book the half kick to come, half kick. A continued run damps its
+// setup force with the sign of the last half-step velocity (post_run).
 struct Particle {
   double m, a, g, k, dt;
-  double x, v, f, fd, w;
+  double x, v, f, done, next, recorded;  // recorded: the last step's sign
   bool kept;
   Particle(double x0, double v0, double alpha, double spring) :
-    m(2.0), a(alpha), g(9.81), k(spring), dt(1e-3), x(x0), v(v0), f(0), fd(0), w(0), kept(false)
+    m(2.0), a(alpha), g(9.81), k(spring), dt(1e-3), x(x0), v(v0), f(0), done(0), next(0),
+    recorded(0), kept(false)
   {
   }
   double kick() const { return 0.5 * dt / m; }
@@ -130,31 +148,32 @@ struct Particle {
   void setup()
   {
     f = applied();
-    const double keep = kept ? 1.0 : 0.0;
-    DL::damp_setup(1, &a, &keep, &v, &f, &fd);
-    w += DL::pending(dt, kick(), fd, v, f);
+    const double fd = DL::force(a, f, kept ? recorded : v);
+    f += fd;
+    done += 0.25 * dt * fd * (2.0 * v + kick() * f);
+    next = 0.0;
   }
-  void step()
+  void step(bool first)
   {
-    v += kick() * f;
+    if (!first) done += next;
+    const double kk = kick();
+    v += kk * f;
     x += dt * v;
     f = applied();
-    DL::damp(1, &a, &v, &f, &fd);
-    v += kick() * f;
-    DL::add_work(1, dt, &fd, &v, &w);
-  }
-  void end_run()
-  {
-    w -= DL::pending(dt, kick(), fd, v, f);
-    kept = true;
+    double s[2] = {0.0, 0.0};
+    DL::damp(1, a, &kk, &v, &f, s);
+    done += 0.25 * dt * (2.0 * s[0] + s[1]);
+    next = 0.25 * dt * (2.0 * s[0] + 3.0 * s[1]);
+    v += kk * f;
   }
   void run(int n)
   {
     setup();
-    for (int s = 0; s < n; s++) step();
-    end_run();
+    for (int s = 0; s < n; s++) step(s == 0);
+    recorded = DL::half_step_sign(v, kick(), f);  // as post_run records it
+    kept = true;
   }
-  double dissipated() const { return -w; }
+  double dissipated() const { return -done; }
   double mechanical() const { return 0.5 * m * v * v + m * g * x + 0.5 * k * x * x; }
 };
 
@@ -185,37 +204,43 @@ TEST(DampingLocalEnergy, OscillatorDissipatesTheMechanicalEnergyLost)
   p.setup();
   double worst = 0.0;
   for (int s = 0; s < 2000; s++) {
-    p.step();
-    // An output between steps: the work booked minus the half step ahead.
-    const double booked = -(p.w - DL::pending(p.dt, p.kick(), p.fd, p.v, p.f));
-    worst = std::fmax(worst, std::fabs(booked - (e0 - p.mechanical())));
+    p.step(s == 0);
+    worst = std::fmax(worst, std::fabs(p.dissipated() - (e0 - p.mechanical())));
   }
   EXPECT_LT(worst, 1e-2 * eosc);
   EXPECT_GT(e0 - p.mechanical(), 0.5 * eosc);  // most of it is dissipated
 }
 
-TEST(DampingLocalEnergy, RunsInPiecesEqualOneRunWhereTheStateIsKept)
+TEST(DampingLocalEnergy, RunsInPiecesEqualOneRun)
 {
-  // N + N steps in two runs, the second with the kept signs, equal 2N steps
-  // in one run: the trajectory bit for bit (the setup recomputes the same
-  // forces), the energy to round-off. Thrown upwards, so that the sign
-  // changes in the middle; split at several points around the apex.
-  for (int split = 100; split < 140; split++) {
-    Particle one(0.0, 1.3, 0.3, 0.0), two(0.0, 1.3, 0.3, 0.0);
-    one.run(2 * split);
-    two.run(split);
-    two.run(split);
-    EXPECT_EQ(one.x, two.x) << "split " << split;
-    EXPECT_EQ(one.v, two.v) << "split " << split;
-    EXPECT_NEAR(one.dissipated(), two.dissipated(), 1e-14) << "split " << split;
+  // N + N steps in two runs, the second damping its setup force with the sign
+  // of the last half-step velocity told by the on-step state, equal 2N steps
+  // in one run: bit for bit (the setup recomputes the same forces), and in
+  // energy to round-off, also where the half-step velocity before the split
+  // and the on-step one have opposite signs.
+  // Thrown upwards at 20 speeds, split around the apex (step ~100).
+  int banded = 0;
+  for (int i = 0; i < 20; i++) {
+    const double v0 = 1.25 + 0.005 * i;
+    for (int split = 90; split < 120; split++) {
+      Particle one(0.0, v0, 0.3, 0.0), two(0.0, v0, 0.3, 0.0);
+      one.run(2 * split);
+      two.run(split);
+      banded += DL::sign(two.v) != two.recorded;
+      two.run(split);
+      EXPECT_EQ(one.x, two.x) << "v0 " << v0 << " split " << split;
+      EXPECT_EQ(one.v, two.v) << "v0 " << v0 << " split " << split;
+      EXPECT_NEAR(one.dissipated(), two.dissipated(), 1e-13) << "v0 " << v0 << " split " << split;
+    }
   }
+  EXPECT_GT(banded, 0);  // the record was needed at some split
 }
 
 TEST(DampingLocalEnergy, AFreshStartDampsWithTheVelocityNow)
 {
-  // Control of the test above: without the kept state, some split damps the
-  // first half step of the second run differently (the sign of the on-step
-  // velocity differs from that of the half step near the apex).
+  // Control of the test above: with sign(v) afresh, some split damps the
+  // first half step of the second run differently (near the apex the
+  // on-step velocity has the other sign than the half step before).
   int differ = 0;
   for (int split = 100; split < 140; split++) {
     Particle one(0.0, 1.3, 0.3, 0.0), two(0.0, 1.3, 0.3, 0.0);
