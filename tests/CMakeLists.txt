@@ -85,9 +85,13 @@ set_tests_properties(cluster.slurm PROPERTIES LABELS cluster TIMEOUT 1200 COST 1
 # that ctest -j2 runs them beside the rest of the scene tests.
 add_pytest(scene.pytest ${PROJECT_SOURCE_DIR}/tests/scene
   --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py
-  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_reference.py)
+  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_reference.py
+  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_platetest.py)
 add_pytest(scene.extremes ${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py)
-set_tests_properties(scene.pytest scene.extremes PROPERTIES LABELS scene TIMEOUT 1200)
+# The plate-load test (run_platetest.sh) on one sphere and on the tiny bed
+# (about 40 s), beside the others under ctest -j2.
+add_pytest(scene.platetest ${PROJECT_SOURCE_DIR}/tests/scene/test_platetest.py)
+set_tests_properties(scene.pytest scene.extremes scene.platetest PROPERTIES LABELS scene TIMEOUT 1200)
 # The full reference case on 2 ranks (several minutes): skipped, and shown
 # as skipped, unless ROCKSHED_LONG=1 is in the environment:
 #   ROCKSHED_LONG=1 ctest --test-dir build -L long --output-on-failure

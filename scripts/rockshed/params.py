@@ -385,6 +385,53 @@ def max_ranks(environ=None):
     return 2 * cores, f"twice the {cores} cores of this machine; more ranks only slow a case down"
 
 
+# The groups of defaults.lmp that do nothing in a command (refused there),
+# and the command each belongs to.
+USELESS = {"drop": ("calib", "plate"), "calibration": ("drop", "out", "plate"),
+           "platetest": ("drop", "out", "calib")}
+GROUP_COMMAND = {"calib": ("the calibration test", "scripts/run_calibration.sh"),
+                 "plate": ("the plate-load test", "scripts/run_platetest.sh"),
+                 "drop": ("the drop", "scripts/run_case.sh"), "out": ("the drop", "scripts/run_case.sh")}
+
+
+def bed_errors(v):
+    """What a settled bed of these parameters cannot be."""
+    errors = []
+    if v["thickness"] < 2 * v["r_min"]:
+        errors.append(f"thickness ({v['thickness']:g} m) must be at least one layer of the smallest spheres, "
+                      f"2 r_min = {2 * v['r_min']:g} m: the bed keeps only the spheres whose centre lies below "
+                      "thickness after the first settling, so a thinner bed holds a partial layer or none; "
+                      "raise thickness or lower r_min and r_max")
+    return errors
+
+
+def plate_errors(v):
+    """What makes a plate-load test (scripts/run_platetest.sh) meaningless:
+    a plate the side walls hold, a seat above the first load level, a
+    secant of M_E whose ends are not load levels (docs/platetest.md)."""
+    errors = []
+    step = v["plate_p_max"] / v["plate_steps"]
+    if v["plate_diameter"] > 0.5 * v["L"]:
+        errors.append(f"plate_diameter ({v['plate_diameter']:g} m) must be at most L/2 = {0.5 * v['L']:g} m: "
+                      f"the side walls of the {v['L']:g} m bed are symmetry planes, and a wider plate is held "
+                      "by its mirror images")
+    if v["plate_p0"] >= step:
+        errors.append(f"plate_p0 ({v['plate_p0']:g} Pa) must be below the first load level plate_p_max / "
+                      f"plate_steps = {step:g} Pa: the seat comes before the first loading")
+    for n in ("plate_p_lo", "plate_p_hi"):
+        k = v[n] / step
+        if abs(k - round(k)) > 1e-9 * max(1.0, k) or not 1 <= round(k) <= v["plate_steps"]:
+            levels = ", ".join(f"{step * j:g}" for j in range(1, int(v["plate_steps"]) + 1))
+            errors.append(f"{n} ({v[n]:g} Pa) must be a load level, plate_p_max k / plate_steps ({levels} Pa): "
+                          "the secant of M_E joins two held levels")
+    if v["plate_p_lo"] >= v["plate_p_hi"]:
+        errors.append(f"plate_p_lo ({v['plate_p_lo']:g} Pa) must be below plate_p_hi ({v['plate_p_hi']:g} Pa)")
+    if v["plate_hold"] > v["plate_step_tmax"]:
+        errors.append(f"plate_hold ({v['plate_hold']:g} s) must be at most plate_step_tmax "
+                      f"({v['plate_step_tmax']:g} s): a level is held for plate_hold within plate_step_tmax")
+    return errors
+
+
 def check_together(values, assignments, command="drop", environ=None):
     """(errors, warnings) about what only makes sense together: the block
     and the sensors on the bed, the sampling against t_max, the ranks against
@@ -393,11 +440,10 @@ def check_together(values, assignments, command="drop", environ=None):
     errors, warnings = [], []
     params = read_defaults()
     given = {n for n in assignments if n not in RUN_CONTROL}
-    useless = {"drop": ("calib",), "calibration": ("drop", "out")}[command]
     for n in sorted(given):
-        if params.get(n, {}).get("group") in useless:
-            what = "the calibration test" if params[n]["group"] == "calib" else "the drop"
-            other = "scripts/run_calibration.sh" if command == "drop" else "scripts/run_case.sh"
+        group = params.get(n, {}).get("group")
+        if group in USELESS[command]:
+            what, other = GROUP_COMMAND[group]
             errors.append(f"argument '{n}={assignments[n][1]}': {n} is a parameter of {what} "
                           f"({other}), it does nothing here")
     if values.get("mu_soil", 0) != 0:
@@ -419,11 +465,9 @@ def check_together(values, assignments, command="drop", environ=None):
     warnings += far_from_defaults(v, command)
     if command == "calibration":
         return errors, warnings
-    if v["thickness"] < 2 * v["r_min"]:
-        errors.append(f"thickness ({v['thickness']:g} m) must be at least one layer of the smallest spheres, "
-                      f"2 r_min = {2 * v['r_min']:g} m: the bed keeps only the spheres whose centre lies below "
-                      "thickness after the first settling, so a thinner bed holds a partial layer or none; "
-                      "raise thickness or lower r_min and r_max")
+    errors += bed_errors(v)
+    if command == "platetest":
+        return errors + plate_errors(v), warnings
     half = 0.5 * v["L"]
     if v["block_radius"] > 0.25 * v["L"]:
         errors.append(f"block_radius ({v['block_radius']:g} m) must be at most L/4 = {0.25 * v['L']:g} m "

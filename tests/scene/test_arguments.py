@@ -31,6 +31,7 @@ from rockshed import params as P
     ("block_radius=5", ["block_radius (5 m) must be at most L/4"]),
     ("sensor_x0=5", ["every sensor lies off the slab"]),
     ("cal_size=1", ["'cal_size=1'", "run_calibration.sh", "does nothing here"]),
+    ("plate_diameter=0.6", ["'plate_diameter=0.6'", "run_platetest.sh", "does nothing here"]),
     ("out_dt=0.05", ["out_dt (0.05 s) must be at most", "resolve the impact"]),
     ("seed_psd=10007", ["'seed_psd=10007'", "set by run_case.sh"]),
     ("h", ["'h' is not NAME=VALUE"]),
@@ -134,7 +135,8 @@ def test_a_folder_that_is_not_a_case_is_kept(tmp_path):
     assert sorted(x.name for x in d.iterdir()) == ["figures", "notes.txt", "summary.json"]
 
 
-SCRIPTS = ["run_case.sh", "sweep.sh", "sweep_case.sh", "run_study.sh", "run_calibration.sh", "setup.sh"]
+SCRIPTS = ["run_case.sh", "sweep.sh", "sweep_case.sh", "run_study.sh", "run_calibration.sh", "run_platetest.sh",
+           "setup.sh"]
 
 
 @pytest.mark.parametrize("script", SCRIPTS)
@@ -172,7 +174,7 @@ def test_defaults_file_is_the_one_list():
     for name in ("h", "np", "seed", "dt", "kn", "ks", "mu_soil", "mu_block", "alpha_soil", "alpha_block"):
         assert name in params or name in P.RUN_CONTROL, name
     for name, p in params.items():
-        assert p["group"] in ("bed", "drop", "out", "calib", "internal"), name
+        assert p["group"] in ("bed", "drop", "out", "calib", "plate", "internal"), name
         assert p["description"], name
     # Table 1 of the seed paper
     d = {n: p["default"] for n, p in params.items()}

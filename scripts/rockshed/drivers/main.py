@@ -3,6 +3,7 @@
   case ARGS           scripts/run_case.sh ARGS
   calibration ARGS    scripts/run_calibration.sh ARGS
   calibrations ARGS   scripts/run_calibrations.sh ARGS
+  platetest ARGS      scripts/run_platetest.sh ARGS
   sweep ARGS          scripts/sweep.sh ARGS
   sweep-case ARGS     scripts/sweep_case.sh ARGS
   study ARGS          scripts/run_study.sh ARGS
@@ -19,6 +20,7 @@ COMMANDS = {  # command -> (module, function)
     "case": ("rockshed.drivers.case", "main"),
     "calibration": ("rockshed.drivers.calibration", "main_one"),
     "calibrations": ("rockshed.drivers.calibration", "main_table"),
+    "platetest": ("rockshed.drivers.platetest", "main"),
     "sweep": ("rockshed.drivers.sweep", "main_sweep"),
     "sweep-case": ("rockshed.drivers.sweep", "main_case"),
     "study": ("rockshed.drivers.sweep", "main_study"),
