@@ -102,6 +102,7 @@ def wait_for_pids(folder, n, timeout=20):
 
 @pytest.mark.parametrize("args, words", [
     (["h=3"], ["'h=3'", "does nothing here"]),
+    (["plate_diameter=0.6"], ["'plate_diameter=0.6'", "run_platetest.sh", "does nothing here"]),
     (["mu_roll=3"], ["'mu_roll=3'", "[0, 1]"]),
     (["mu_roll"], ["'mu_roll' is not NAME=VALUE"]),
 ])
