@@ -45,7 +45,8 @@ def levels_by_hand(path):
     head = [f.split("[")[0] for f in lines[0][1:]]
     col = {n: i for i, n in enumerate(head)}
     return [(r[col["stage"]], float(r[col["plate_fz"]]), float(r[col["plate_z"]]), float(r[col["target_fz"]]),
-             float(r[col["slab_fz"]]), float(r[col["ke_soil"]])) for r in lines[1:] if r]
+             float(r[col["slab_fz"]]), float(r[col["ke_soil"]]), int(float(r[col["plate_contacts"]])))
+            for r in lines[1:] if r]
 
 
 def secant_by_hand(rows, stage, p_lo, p_hi, D):
@@ -90,8 +91,9 @@ def test_single_sphere_modulus_is_the_two_springs(single_sphere):
     D = v["plate_diameter"]
     exact = D * kn_sw / (2.0 * math.pi * D * D / 4.0)
     rows = levels_by_hand(single_sphere / "platetest_levels.txt")
-    for st, f, z, target, *_ in rows:
+    for st, f, z, target, *_, contacts in rows:
         assert abs(f - target) <= v["plate_tol"] * target, (st, f, target)
+        assert contacts == 1, (st, contacts)
     for stage in ("load1", "load2"):
         # exact once the servo has converged (the held force is the target
         # to 1e-12 here); 1e-6 leaves room for the round-off of the positions
@@ -131,6 +133,7 @@ def test_tiny_bed_moduli_recomputed_by_hand(tiny_test):
             secant_by_hand(rows, stage, v["plate_p_lo"], v["plate_p_hi"], D), rel=1e-12)
     assert s["seed"] == int(v["seed"]) and s["git_commit"] and s["liggghts_version"]
     assert [lv["settlement_m"] for lv in s["levels"]] == pytest.approx([rows[0][2] - r[2] for r in rows], abs=1e-15)
+    assert [lv["plate_contacts"] for lv in s["levels"]] == [r[-1] for r in rows]
     assert f"M_E1 = {s['plate_modulus_ME1_Pa'] / 1e6:.4g} MPa" in proc.stdout
 
 
@@ -140,8 +143,9 @@ def test_tiny_bed_is_in_equilibrium_at_every_level(tiny_test):
     weight = s["bed"]["soil_weight_N"]
     rows = levels_by_hand(out / "raw" / "platetest_levels.txt")
     v = P.case_parameters(P.parse_assignments(TINY_BED))
-    for st, f, z, target, slab, ke in rows:
+    for st, f, z, target, slab, ke, contacts in rows:
         assert abs(f - target) <= v["plate_tol"] * target
+        assert contacts >= 1
         # the soil at rest on frictionless side walls: slab = weight + plate
         # force, within 1 % of the weight (settle_f holds the bed to 0.1 %;
         # a level is taken when the plate force is held, not the slab's)

@@ -222,7 +222,8 @@ class PlateTest:
                               "form": "[[p_lo, s(p_lo)], [p_hi, s(p_hi)]] in Pa and m"},
             "levels": [{"level": int(lv["level"]), "stage": st, "target_p_Pa": lv["target_p"],
                         "p_Pa": p, "force_N": lv["plate_fz"], "plate_z_m": lv["plate_z"], "settlement_m": s_,
-                        "time_s": lv["time"], "ke_soil_J": lv["ke_soil"], "slab_fz_N": lv["slab_fz"]}
+                        "time_s": lv["time"], "ke_soil_J": lv["ke_soil"], "slab_fz_N": lv["slab_fz"],
+                        "plate_contacts": int(lv["plate_contacts"])}
                        for lv, (st, p, s_) in zip(levels, res["points"])],
             "seed": int(v["seed"]),
             "seed_psd": int(v["seed_psd"]),
