@@ -135,6 +135,11 @@ def test_tiny_bed_moduli_recomputed_by_hand(tiny_test):
     assert [lv["settlement_m"] for lv in s["levels"]] == pytest.approx([rows[0][2] - r[2] for r in rows], abs=1e-15)
     assert [lv["plate_contacts"] for lv in s["levels"]] == [r[-1] for r in rows]
     assert f"M_E1 = {s['plate_modulus_ME1_Pa'] / 1e6:.4g} MPa" in proc.stdout
+    # the spheres on the plate over the secants' levels, and the warning when few
+    lo, hi = v["plate_p_lo"], v["plate_p_hi"]
+    few = [r[-1] for r in rows if r[0] in ("load1", "load2") and lo - 1e-6 <= r[3] / (math.pi * D * D / 4) <= hi + 1e-6]
+    assert s["plate_contacts_in_range"] == [min(few), max(few)]
+    assert ("the plate rested on" in proc.stderr) == (min(few) < 3), proc.stderr
 
 
 def test_tiny_bed_is_in_equilibrium_at_every_level(tiny_test):

@@ -61,6 +61,10 @@ Environment: LIGGGHTS_PFC, ROCKSHED_BED_CACHE, ROCKSHED_PYTHON,
 ROCKSHED_MPIRUN, ROCKSHED_QUIET=1.
 """
 
+# Fewer spheres than this under the plate over the range of M_E: a rigid
+# flat plate free to tilt would need three to rest on; with fewer, the
+# moduli are the grains' (warned).
+FEW_CONTACTS = 3
 # What run_platetest.sh writes into OUTDIR: all of it is replaced by a new run.
 OURS = ("raw", "DONE", "FAILED", "summary.json", "figures")
 
@@ -200,6 +204,14 @@ class PlateTest:
             raise ValueError(f"raw/platetest_levels.txt holds {len(levels)} levels that are not the test's "
                              f"{len(expected)} (inputs/platetest.lmp and rockshed/platetest.py disagree)")
         res = pt.moduli(levels, v)
+        # the levels of the secants: how many spheres carry the plate there
+        in_range = [int(lv["plate_contacts"]) for lv in levels
+                    if lv["stage"] in ("load1", "load2") and v["plate_p_lo"] * (1 - 1e-9) <= lv["target_p"]
+                    <= v["plate_p_hi"] * (1 + 1e-9)]
+        if min(in_range) < FEW_CONTACTS:
+            warn(f"the plate rested on {min(in_range)} to {max(in_range)} sphere(s) over the range of M_E: the "
+                 "moduli are those of the grains under it more than of the cushion (docs/platetest.md, "
+                 "\"The plate rests on the highest spheres\")")
         figures = self.out / "figures"
         figures.mkdir(exist_ok=True)
         pt.figure(figures / "load_settlement.png", res, v)
@@ -218,6 +230,7 @@ class PlateTest:
             "plate_Ev_range_Pa": [0.3 * v["plate_p_max"], 0.7 * v["plate_p_max"]],
             "plate_Ev_fit": {"first": res["fit1"], "second": res["fit2"],
                              "form": "s = a0 + a1 p + a2 p^2 [m, Pa], least squares over the loading's levels"},
+            "plate_contacts_in_range": [min(in_range), max(in_range)],
             "plate_secants": {"first": res["secant1"], "second": res["secant2"],
                               "form": "[[p_lo, s(p_lo)], [p_hi, s(p_hi)]] in Pa and m"},
             "levels": [{"level": int(lv["level"]), "stage": st, "target_p_Pa": lv["target_p"],
