@@ -424,6 +424,9 @@ def plate_errors(v):
             levels = ", ".join(f"{step * j:g}" for j in range(1, int(v["plate_steps"]) + 1))
             errors.append(f"{n} ({v[n]:g} Pa) must be a load level, plate_p_max k / plate_steps ({levels} Pa): "
                           "the secant of M_E joins two held levels")
+    if 0 < v["plate_bed_p"] <= v["plate_p0"]:
+        errors.append(f"plate_bed_p ({v['plate_bed_p']:g} Pa) must be 0 (no bedding) or above plate_p0 "
+                      f"({v['plate_p0']:g} Pa): the plate is pressed in before it is unloaded to the seat")
     if v["plate_p_lo"] >= v["plate_p_hi"]:
         errors.append(f"plate_p_lo ({v['plate_p_lo']:g} Pa) must be below plate_p_hi ({v['plate_p_hi']:g} Pa)")
     if v["plate_hold"] > v["plate_step_tmax"]:

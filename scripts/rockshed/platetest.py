@@ -16,7 +16,7 @@ import numpy as np
 # corners lie a little outside it), so that the mean stress under the plate
 # is exactly force / (pi D^2 / 4).
 DISC_SEGMENTS = 96
-STAGES = ("seat", "load1", "unload", "load2")
+STAGES = ("bed", "seat", "load1", "unload", "load2")
 
 
 def polygon_radius(diameter, segments=DISC_SEGMENTS):
@@ -44,13 +44,13 @@ def write_plate_stl(path, diameter, segments=DISC_SEGMENTS):
     return area
 
 
-def load_levels(plate_p0, p_max, steps):
+def load_levels(plate_p0, p_max, steps, bed_p=0.0):
     """[(stage, target stress)] in the order the deck holds them
-    (inputs/platetest.lmp): the seat, the first loading in STEPS equal
-    steps to P_MAX, the unloading to 0.5 and 0.25 P_MAX and the seat, the
-    second loading as the first."""
+    (inputs/platetest.lmp): the bedding (BED_P > 0), the seat, the first
+    loading in STEPS equal steps to P_MAX, the unloading to 0.5 and 0.25
+    P_MAX and the seat, the second loading as the first."""
     loads = [p_max * k / steps for k in range(1, int(steps) + 1)]
-    return ([("seat", plate_p0)] + [("load1", p) for p in loads]
+    return ([("bed", bed_p)] * (bed_p > 0) + [("seat", plate_p0)] + [("load1", p) for p in loads]
             + [("unload", 0.5 * p_max), ("unload", 0.25 * p_max), ("unload", plate_p0)]
             + [("load2", p) for p in loads])
 
@@ -83,10 +83,12 @@ def settlements(levels):
     """(stage, stress, settlement) of each level: the stress the plate
     force gives (force / area is the target within plate_tol; the force
     itself is used), the settlement from the seat, positive downwards."""
-    if not levels or levels[0]["stage"] != "seat":
-        raise ValueError("the first level is not the seat")
-    z0 = levels[0]["plate_z"]
-    area = levels[0]["target_fz"] / levels[0]["target_p"]
+    stages = [lv["stage"] for lv in levels]
+    first = stages.index("seat") if "seat" in stages else -1
+    if first < 0 or any(st != "bed" for st in stages[:first]):
+        raise ValueError("the levels do not begin with the seat (after the bedding, if any)")
+    z0 = levels[first]["plate_z"]
+    area = levels[first]["target_fz"] / levels[first]["target_p"]
     return [(lv["stage"], lv["plate_fz"] / area, z0 - lv["plate_z"]) for lv in levels]
 
 
@@ -161,10 +163,11 @@ def figure(path, result, values, title=""):
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     p = np.array([q for _, q, _ in pts]) / 1e3
     s = np.array([x for _, _, x in pts]) * 1e3
-    ax.plot(p, s, "-", color="0.6", lw=1, zorder=1)
+    test = np.array([t != "bed" for t, _, _ in pts])    # the bedding is off the test's scale
+    ax.plot(p[test], s[test], "-", color="0.6", lw=1, zorder=1)
     marks = {"seat": ("k", "s"), "load1": ("C0", "o"), "unload": ("C2", "v"), "load2": ("C1", "^")}
     labels = {"seat": "seat", "load1": "first loading", "unload": "unloading", "load2": "second loading"}
-    for st in STAGES:
+    for st in STAGES[1:]:
         sel = [i for i, (t, _, _) in enumerate(pts) if t == st]
         if sel:
             ax.plot(p[sel], s[sel], marks[st][1], color=marks[st][0], label=labels[st], zorder=2)

@@ -104,3 +104,15 @@ def test_plate_disc_has_the_circle_area(tmp_path):
         assert area == pytest.approx(math.pi * d * d / 4, rel=1e-12)
         text = (tmp_path / "p.stl").read_text()
         assert text.count("facet normal 0 0 1") == pt.DISC_SEGMENTS and text.startswith("solid plate")
+
+
+def test_bedding_comes_first_and_settlements_count_from_the_seat():
+    assert pt.load_levels(250.0, 2000.0, 4, 2e4)[:3] == [("bed", 2e4), ("seat", 250.0), ("load1", 500.0)]
+    assert pt.load_levels(250.0, 2000.0, 4)[0] == ("seat", 250.0)
+    area = math.pi * D * D / 4
+    rows = [{"stage": st, "target_p": p, "target_fz": p * area, "plate_fz": p * area, "plate_z": z}
+            for st, p, z in (("bed", 2e4, 0.40), ("seat", 250.0, 0.41), ("load1", 500.0, 0.405))]
+    pts = pt.settlements(rows)
+    assert [round(x, 12) for _, _, x in pts] == [0.01, 0.0, 0.005]
+    with pytest.raises(ValueError, match="do not begin with the seat"):
+        pt.settlements(rows[2:])

@@ -167,7 +167,8 @@ def test_refused_before_anything_runs(tmp_path):
                         (["plate_p_lo=1200"], ["plate_p_lo (1200 Pa) must be a load level", "500, 1000, 1500, 2000"]),
                         (["plate_p0=600"], ["plate_p0 (600 Pa) must be below the first load level"]),
                         (["plate_p_lo=2000"], ["plate_p_lo (2000 Pa) must be below plate_p_hi (2000 Pa)"]),
-                        (["plate_steps=2.5"], ["plate_steps must be a whole number"])):
+                        (["plate_steps=2.5"], ["plate_steps must be a whole number"]),
+                        (["plate_bed_p=100"], ["plate_bed_p (100 Pa) must be 0 (no bedding) or above plate_p0"])):
         out = tmp_path / "t"
         p = run_platetest(out, args, tmp_path / "beds")
         assert p.returncode == 2, (args, p.stderr)

@@ -198,7 +198,7 @@ class PlateTest:
     def analyse(self, raw, wall_run):
         v = self.setup.values
         levels = pt.read_levels(raw / "platetest_levels.txt")
-        expected = pt.load_levels(v["plate_p0"], v["plate_p_max"], v["plate_steps"])
+        expected = pt.load_levels(v["plate_p0"], v["plate_p_max"], v["plate_steps"], v["plate_bed_p"])
         if [lv["stage"] for lv in levels] != [st for st, _ in expected] or any(
                 abs(lv["target_p"] - p) > 1e-9 * p for lv, (_, p) in zip(levels, expected)):
             raise ValueError(f"raw/platetest_levels.txt holds {len(levels)} levels that are not the test's "
