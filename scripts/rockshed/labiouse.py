@@ -125,7 +125,11 @@ def t975(dof):
 
 
 def mean_sd(x):
+    """Mean, SD and count of the finite values (NaN, NaN, 0 if none)."""
     x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if not len(x):
+        return math.nan, math.nan, 0
     return float(np.mean(x)), (float(np.std(x, ddof=1)) if len(x) > 1 else math.nan), len(x)
 
 
@@ -172,11 +176,15 @@ def compare(drops, plates, modulus="ME1", plate_diameter=0.3):
     rows, unmatched = [], []
     for d in drops:
         tests = by_bed.get(d["bed"])
-        if not tests:
+        # a drop without a plate test of its bed keeps its own measures (the
+        # fitted exponents and the slab load need no M_E); only the formula's
+        # columns are undefined
+        me = f = math.nan
+        if tests:
+            me = float(np.mean([t[key] for t in tests]))
+            f = labiouse_peak_force_N(me, d["radius_m"], d["mass_kg"], d["h_m"], d["g"])
+        else:
             unmatched.append(d["case"])
-            continue
-        me = float(np.mean([t[key] for t in tests]))
-        f = labiouse_peak_force_N(me, d["radius_m"], d["mass_kg"], d["h_m"], d["g"])
         rows.append(dict(d, ME_Pa=me, formula_N=f, ratio=d["impact_force_N"] / f if f > 0 else math.nan,
                          slab_over_block=d["peak_slab_force_N"] / d["impact_force_N"]))
     return rows, unmatched
@@ -195,6 +203,8 @@ def _kn(v):
 
 
 def _pm(m, s, digits=2):
+    if not math.isfinite(m):
+        return "-"
     return f"{m:.{digits}f} ± {s:.{digits}f}" if math.isfinite(s) else f"{m:.{digits}f}"
 
 
@@ -227,10 +237,11 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched):
         ff = mean_sd([r["formula_N"] / 1e3 for r in rs])[0]
         q = mean_sd([r["ratio"] for r in rs])
         sb = mean_sd([r["slab_over_block"] for r in rs])
-        out.append(f"| {fmt(m)} | {fmt(h)} | {n} | {_pm(fm, fs, 0)} | {ff:.0f} | {_pm(*q[:2])} | {_pm(*sb[:2])} |")
+        out.append(f"| {fmt(m)} | {fmt(h)} | {n} | {_pm(fm, fs, 0)} | {_pm(ff, math.nan, 0)} | {_pm(*q[:2])} | "
+                   f"{_pm(*sb[:2])} |")
     q = mean_sd([r["ratio"] for r in matrix])
-    if matrix:
-        lo, hi = min(r["ratio"] for r in matrix), max(r["ratio"] for r in matrix)
+    if q[2]:
+        lo, hi = np.nanmin([r["ratio"] for r in matrix]), np.nanmax([r["ratio"] for r in matrix])
         out += ["", f"All {q[2]} cases of the matrix: model / formula = {_pm(q[0], q[1])} "
                     f"(from {lo:.2f} to {hi:.2f})."]
     if fit:
@@ -255,10 +266,11 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched):
             q = mean_sd([r["ratio"] for r in rs])
             sl = mean_sd([r["peak_slab_force_N"] / 1e3 for r in rs])
             sb = mean_sd([r["slab_over_block"] for r in rs])
-            out.append(f"| {fmt(th)} | {fm[2]} | {_pm(*me[:2])} | {_pm(fm[0], fm[1], 0)} | {ff[0]:.0f} | "
+            out.append(f"| {fmt(th)} | {fm[2]} | {_pm(*me[:2])} | {_pm(fm[0], fm[1], 0)} | {_pm(ff[0], math.nan, 0)} | "
                        f"{_pm(*q[:2])} | {_pm(sl[0], sl[1], 0)} | {_pm(*sb[:2])} |")
     if unmatched:
-        out += ["", f"Left out, no plate test of their bed: {', '.join(unmatched)}."]
+        out += ["", f"No plate test of their bed (no formula value; their own measures are in): "
+                    f"{', '.join(unmatched)}."]
     return "\n".join(out) + "\n"
 
 
@@ -285,23 +297,29 @@ def figure(rows, fit, path, modulus):
         fm = [mean_sd([r["impact_force_N"] / 1e3 for r in rs if r["h_m"] == h]) for h in hs]
         ax1.errorbar(hs, [f[0] for f in fm], yerr=[0 if not math.isfinite(f[1]) else f[1] for f in fm],
                      fmt="o", color=colours[m], capsize=3, label=f"model, {fmt(m)} kg")
-        me = float(np.mean([r["ME_Pa"] for r in rs]))
+        me = mean_sd([r["ME_Pa"] for r in rs])[0]
         hh = np.geomspace(min(hs) * 0.8, max(hs) * 1.25, 50)
-        ax1.plot(hh, labiouse_peak_force_N(me, rs[0]["radius_m"], m, hh, rs[0]["g"]) / 1e3, "--",
-                 color=colours[m], label=f"formula, {fmt(m)} kg, M_E = {me / 1e6:.2f} MPa")
+        if math.isfinite(me):
+            ax1.plot(hh, labiouse_peak_force_N(me, rs[0]["radius_m"], m, hh, rs[0]["g"]) / 1e3, "--",
+                     color=colours[m], label=f"formula, {fmt(m)} kg, M_E = {me / 1e6:.2f} MPa")
     ax1.set(xscale="log", yscale="log", xlabel="drop height H [m]", ylabel="peak impact force [kN]",
             title=f"cushion {fmt(t_ref)} m: model (mean ± SD over packings) and formula")
     ax1.legend(fontsize=7)
+    rows = [r for r in rows if math.isfinite(r["formula_N"])]
     for r in rows:
         marker = "o" if r["thickness_m"] == t_ref else ("v" if r["thickness_m"] < t_ref else "^")
         ax2.plot(r["formula_N"] / 1e3, r["impact_force_N"] / 1e3, marker, ms=4,
                  color=colours.get(r["mass_kg"], "k"), alpha=0.7)
-    lim = [min(min(r["formula_N"], r["impact_force_N"]) for r in rows) / 1e3 * 0.8,
-           max(max(r["formula_N"], r["impact_force_N"]) for r in rows) / 1e3 * 1.25]
-    ax2.plot(lim, lim, "k-", lw=1, label="model = formula")
-    ax2.set(xscale="log", yscale="log", xlim=lim, ylim=lim, xlabel=f"formula with the bed's {modulus} [kN]",
-            ylabel="model [kN]", title="case by case (▼ thinner, ▲ thicker cushion)")
-    ax2.legend(fontsize=7)
+    if not rows:
+        ax2.text(0.5, 0.5, "no plate test of these beds", ha="center", transform=ax2.transAxes)
+        lim = None
+    else:
+        lim = [min(min(r["formula_N"], r["impact_force_N"]) for r in rows) / 1e3 * 0.8,
+               max(max(r["formula_N"], r["impact_force_N"]) for r in rows) / 1e3 * 1.25]
+        ax2.plot(lim, lim, "k-", lw=1, label="model = formula")
+        ax2.set(xscale="log", yscale="log", xlim=lim, ylim=lim, xlabel=f"formula with the bed's {modulus} [kN]",
+                ylabel="model [kN]", title="case by case (▼ thinner, ▲ thicker cushion)")
+        ax2.legend(fontsize=7)
     if fit:
         fig.suptitle(f"fitted exponents: weight {fit['a']:.2f} ± {fit['a_ci']:.2f}, "
                      f"height {fit['b']:.2f} ± {fit['b_ci']:.2f} (formula 0.6, 0.6; 95 %)", fontsize=9)
@@ -317,7 +335,7 @@ def run(sweepdir, platedir, out=None, modulus="ME1", plate_diameter=0.3):
     drops = read_drops(sweepdir)
     plates = read_plate_tests(platedir)
     rows, unmatched = compare(drops, plates, modulus, plate_diameter)
-    if not rows:
+    if len(unmatched) == len(rows):
         raise InputFileError(Path(platedir), f"no plate test of {plate_diameter * 1e3:.0f} mm with a positive "
                                              f"{modulus} on the bed of any case of {sweepdir}")
     t_ref = reference_thickness(rows)

@@ -73,9 +73,11 @@ def test_each_drop_takes_the_modulus_of_its_own_bed():
     drops.append(_drop(SEEDS[2], 500, 10, 1e5))  # its bed has no plate test
     plates = [_plate(s, 0.5, me[s]) for s in me] + [_plate(SEEDS[0], 0.5, 1e9, diameter=0.6)]
     rows, unmatched = L.compare(drops, plates)
-    assert [r["ratio"] for r in rows] == pytest.approx([1.25, 1.25], rel=1e-12)
-    assert [r["ME_Pa"] for r in rows] == [2e6, 8e6]  # the 600 mm plate is not the 300 mm one
+    assert [r["ratio"] for r in rows[:2]] == pytest.approx([1.25, 1.25], rel=1e-12)
+    assert [r["ME_Pa"] for r in rows[:2]] == [2e6, 8e6]  # the 600 mm plate is not the 300 mm one
+    # the drop without a plate test keeps its own measures, not a formula value
     assert unmatched == [f"m500_h10_s{SEEDS[2]}"]
+    assert math.isnan(rows[2]["ratio"]) and rows[2]["slab_over_block"] == pytest.approx(0.8)
     rows2, _ = L.compare(drops, plates, modulus="ME2")
     assert rows2[0]["ratio"] == pytest.approx(1.25 / 3 ** 0.4, rel=1e-12)
 
@@ -121,11 +123,14 @@ def test_command_from_a_summary_csv_and_plate_folders(tmp_path):
     md = (sweep / "validation" / "labiouse.md").read_text()
     assert "model / formula = 1.50 ± 0.00" in md
     assert "| on the height H | 0.600 ± 0.000 | 0.6 |" in md
-    assert "Left out, no plate test of their bed: thick." in md
+    assert "No plate test of their bed (no formula value; their own measures are in): thick." in md
+    # the thick cushion's row is in the thickness table, with no formula value
+    assert "| 1 | 1 | - | 200 ± nan | - | - |" not in md and "| 1 | 1 | - | 200 | - | - | 140 | 0.70 |" in md
     assert (sweep / "validation" / "labiouse.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     table = list(csv.DictReader(open(sweep / "validation" / "labiouse.csv")))
-    assert len(table) == len(SEEDS) * len(MASSES) * len(HEIGHTS)
-    assert {float(r["ratio"]) for r in table} == {1.5}
+    assert len(table) == len(SEEDS) * len(MASSES) * len(HEIGHTS) + 1
+    ratios = [float(r["ratio"]) for r in table]
+    assert {x for x in ratios if math.isfinite(x)} == {1.5} and sum(map(math.isnan, ratios)) == 1
 
 
 def test_command_refuses_a_folder_without_plate_tests(tmp_path, capsys):
