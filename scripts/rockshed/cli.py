@@ -174,13 +174,16 @@ def cmd_reference(args):
     _destination_folder(dest)
     (dest / "summary.json").write_text(_portable(src.read_text(), rundir, "RUNDIR"))
     summary = json.loads(src.read_text())
-    meta = json.loads((rundir / "metadata.json").read_text())
+    # a drop keeps its provenance in metadata.json; a plate test
+    # (scripts/run_platetest.sh) writes it into its summary.json itself
+    drop = (rundir / "metadata.json").is_file()
+    meta = json.loads((rundir / "metadata.json").read_text()) if drop else summary
     prov = {
         "run_command": meta.get("command"),
         "run_git_commit": meta.get("git_commit"),
         "liggghts_version": meta.get("liggghts_version"),
         "np": meta.get("np"),
-        "postprocessing_command": f"scripts/rockshed-post summarize {rundir.name}",
+        "postprocessing_command": f"scripts/rockshed-post summarize {rundir.name}" if drop else None,
         "postprocessing_git_commit": paths.git_commit(),
         "postprocessing_versions": software_versions(),
         "case": summary.get("case"),

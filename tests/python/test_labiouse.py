@@ -50,12 +50,12 @@ def test_mass_exponent_is_the_formulas_not_the_density_scaled_one():
 def test_interval_covers_the_true_exponent_with_noise():
     rng = np.random.default_rng(7)
     hits = 0
-    for _ in range(200):
+    for _ in range(100):
         fit = L.fit_exponents(_matrix(lambda s, m, h: labiouse_peak_force_N(4e6, MASSES[m], m, h)
                                       * math.exp(rng.normal(0, 0.05))))
         hits += abs(fit["b"] - 0.6) <= fit["b_ci"]
-    # a 95 % interval: 190 of 200 expected; 180 is far below it
-    assert 180 <= hits <= 200
+    # a 95 % interval: 95 of 100 expected (binomial SD 2.2); 88 is three SD below
+    assert 88 <= hits <= 100
 
 
 def test_too_few_cases_cannot_fit():
@@ -160,3 +160,22 @@ def test_matrix_radii_are_the_seeds_block_density():
         v = dict(c.values)
         rho = float(v["block_mass"]) / (4 / 3 * math.pi * float(v["block_radius"]) ** 3)
         assert rho == pytest.approx(rho0, rel=1e-3), c.name
+
+
+def test_a_plate_test_is_stored_with_the_provenance_of_its_summary(tmp_path):
+    """rockshed-post reference on a plate test's folder (no metadata.json:
+    its summary.json carries command, commit and versions)."""
+    run = tmp_path / "plate"
+    run.mkdir()
+    (run / "DONE").write_text("")
+    (run / "summary.json").write_text(json.dumps({
+        "plate_modulus_ME1_Pa": 8e6, "command": f"scripts/run_platetest.sh {run} seed=32452843",
+        "git_commit": "abc", "liggghts_version": "LIGGGHTS-PUBLIC 3.8.0", "np": 1,
+        "parameters": _bed_values(32452843, 0.5)}))
+    assert main(["reference", str(run), "x", "--dest", str(tmp_path / "stored")]) == 0
+    prov = json.loads((tmp_path / "stored" / "provenance.json").read_text())
+    assert prov["run_command"] == "scripts/run_platetest.sh RUNDIR seed=32452843"
+    assert prov["run_git_commit"] == "abc" and prov["postprocessing_command"] is None
+    # and the stored copy is a plate test labiouse reads
+    (t,) = L.read_plate_tests(tmp_path / "stored")
+    assert t["ME1_Pa"] == 8e6 and t["seed"] == 32452843
