@@ -87,7 +87,8 @@ set_tests_properties(cluster.slurm PROPERTIES LABELS cluster TIMEOUT 1200 COST 1
 add_pytest(scene.pytest ${PROJECT_SOURCE_DIR}/tests/scene
   --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py
   --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_reference.py
-  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_platetest.py)
+  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_platetest.py
+  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_reference_run.py)
 add_pytest(scene.extremes ${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py)
 # The plate-load test (run_platetest.sh) on one sphere and on the tiny bed
 # (about 40 s), beside the others under ctest -j2.
@@ -97,6 +98,10 @@ set_tests_properties(scene.pytest scene.extremes scene.platetest PROPERTIES LABE
 # as skipped, unless ROCKSHED_LONG=1 is in the environment:
 #   ROCKSHED_LONG=1 ctest --test-dir build -L long --output-on-failure
 add_pytest(scene.reference ${PROJECT_SOURCE_DIR}/tests/scene/test_reference.py)
+# runs/reference (README.md's first command, run by .ci/run before the
+# tests) against results-ref/h10-reference; skipped, and shown, without it.
+add_pytest(scene.reference_run ${PROJECT_SOURCE_DIR}/tests/scene/test_reference_run.py)
+set_tests_properties(scene.reference_run PROPERTIES LABELS scene TIMEOUT 300)
 set_tests_properties(scene.reference PROPERTIES LABELS "scene;long" TIMEOUT 3600)
 # The long tests first, so that ctest -j2 on a fresh build (no timing data
 # yet) does not leave one of them running alone at the end.

@@ -102,7 +102,7 @@ def read_drops(sweepdir):
         except ValueError as e:
             raise InputFileError(path, f"case {r.get('case')}: {e}") from None
         need = ("block_mass_kg", "block_radius_m", "drop_height_m", "peak_block_acceleration_m_s2",
-                "peak_slab_force_N", "gravity_m_s2")
+                "peak_slab_force_N", "static_slab_force_N", "gravity_m_s2")
         missing = [k for k in need if not isinstance(r.get(k), (int, float))]
         if missing:
             raise InputFileError(path, f"case {r.get('case')}: no number for {', '.join(missing)}")
@@ -111,7 +111,8 @@ def read_drops(sweepdir):
                       "radius_m": r["block_radius_m"], "h_m": r["drop_height_m"], "g": r["gravity_m_s2"],
                       "impact_force_N": r["block_mass_kg"] * r["peak_block_acceleration_m_s2"],
                       "peak_block_force_N": r.get("peak_block_force_N"),
-                      "peak_slab_force_N": r["peak_slab_force_N"]})
+                      "peak_slab_force_N": r["peak_slab_force_N"],
+                      "static_slab_force_N": r["static_slab_force_N"]})
     if not drops:
         raise InputFileError(path, "no finished case (status done)")
     return drops
@@ -186,7 +187,9 @@ def compare(drops, plates, modulus="ME1", plate_diameter=0.3):
         else:
             unmatched.append(d["case"])
         rows.append(dict(d, ME_Pa=me, formula_N=f, ratio=d["impact_force_N"] / f if f > 0 else math.nan,
-                         slab_over_block=d["peak_slab_force_N"] / d["impact_force_N"]))
+                         # what the impact adds to the slab: the DEM total less
+                         # the soil's (and resting block's) static load
+                         slab_over_block=(d["peak_slab_force_N"] - d["static_slab_force_N"]) / d["impact_force_N"]))
     return rows, unmatched
 
 
@@ -213,7 +216,8 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched):
     out = [f"Formula: Labiouse et al. (1996), F = 1.765 M_E^0.4 R^0.2 (m g)^0.6 H^0.6 (kN, kPa, m), "
            f"with M_E = {modulus} of a {plate_diameter * 1e3:.0f} mm plate test on each case's own bed. "
            "Model: block mass x peak deceleration. Ratio = model / formula; ± one standard deviation "
-           "over packings.", ""]
+           "over packings. Slab's rise: the peak slab load (DEM total) less its static value before the "
+           "impact (the soil's weight), what the impact adds.", ""]
     # plate moduli per thickness
     out += ["| cushion [m] | plate tests | M_E1 [MPa] | M_E2 [MPa] |", "|---|---|---|---|"]
     for th in sorted({t["thickness_m"] for t in plates}):
@@ -228,7 +232,7 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched):
     # the matrix
     matrix = [r for r in rows if r["thickness_m"] == t_ref]
     out += [f"Cushion {fmt(t_ref)} m:", "",
-            "| block [kg] | H [m] | packings | model [kN] | formula [kN] | model / formula | slab / block |",
+            "| block [kg] | H [m] | packings | model [kN] | formula [kN] | model / formula | slab's rise / model |",
             "|---|---|---|---|---|---|---|"]
     cells = sorted({(r["mass_kg"], r["h_m"]) for r in matrix})
     for m, h in cells:
@@ -257,7 +261,7 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched):
     if len(ths) > 1:
         out += ["", "500 kg from 10 m on three cushions:", "",
                 "| cushion [m] | packings | M_E [MPa] | model [kN] | formula [kN] | model / formula | "
-                "peak slab load [kN] | slab / block |", "|---|---|---|---|---|---|---|---|"]
+                "peak slab load [kN] | slab's rise / model |", "|---|---|---|---|---|---|---|---|"]
         for th in ths:
             rs = [r for r in series if r["thickness_m"] == th]
             me = mean_sd([r["ME_Pa"] / 1e6 for r in rs])
@@ -276,7 +280,7 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched):
 
 def write_csv(path, rows):
     cols = ["case", "seed", "thickness_m", "mass_kg", "radius_m", "h_m", "ME_Pa", "impact_force_N",
-            "formula_N", "ratio", "peak_slab_force_N", "slab_over_block"]
+            "formula_N", "ratio", "peak_slab_force_N", "static_slab_force_N", "slab_over_block"]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(cols)

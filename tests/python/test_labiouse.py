@@ -22,7 +22,7 @@ def _drop(seed, m, h, force, thickness=0.5, slab=None):
     return {"case": f"m{m}_h{h}_s{seed}", "bed": (("seed", seed), ("thickness", thickness)), "seed": seed,
             "thickness_m": thickness, "mass_kg": m, "radius_m": MASSES[m], "h_m": h, "g": 9.81,
             "impact_force_N": force, "peak_block_force_N": force,
-            "peak_slab_force_N": slab if slab is not None else 0.8 * force}
+            "peak_slab_force_N": slab if slab is not None else 0.8 * force + 1e4, "static_slab_force_N": 1e4}
 
 
 def _matrix(make_force):
@@ -107,12 +107,12 @@ def test_command_from_a_summary_csv_and_plate_folders(tmp_path):
         w = csv.writer(fh)
         w.writerow(["case", "status"] + [f"param.{n}" for n in names]
                    + ["block_mass_kg", "block_radius_m", "drop_height_m", "peak_block_acceleration_m_s2",
-                      "peak_block_force_N", "peak_slab_force_N", "gravity_m_s2"])
+                      "peak_block_force_N", "peak_slab_force_N", "static_slab_force_N", "gravity_m_s2"])
         for name, s, th, m, h, f in rows:
             v = _bed_values(s, th)
             v.update(block_mass=m, block_radius=MASSES[m], h=h)
             w.writerow([name, "done" if f else "failed"] + [v[n] for n in names]
-                       + [m, MASSES[m], h, (f or 0) / m, f or "", (f or 0) * 0.7, 9.81])
+                       + [m, MASSES[m], h, (f or 0) / m, f or "", (f or 0) * 0.7 + 5e4, 5e4, 9.81])
     for s in SEEDS:
         d = plates / f"plate_{s}"
         d.mkdir()
@@ -125,7 +125,7 @@ def test_command_from_a_summary_csv_and_plate_folders(tmp_path):
     assert "| on the height H | 0.600 ± 0.000 | 0.6 |" in md
     assert "No plate test of their bed (no formula value; their own measures are in): thick." in md
     # the thick cushion's row is in the thickness table, with no formula value
-    assert "| 1 | 1 | - | 200 ± nan | - | - |" not in md and "| 1 | 1 | - | 200 | - | - | 140 | 0.70 |" in md
+    assert "| 1 | 1 | - | 200 ± nan | - | - |" not in md and "| 1 | 1 | - | 200 | - | - | 190 | 0.70 |" in md
     assert (sweep / "validation" / "labiouse.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     table = list(csv.DictReader(open(sweep / "validation" / "labiouse.csv")))
     assert len(table) == len(SEEDS) * len(MASSES) * len(HEIGHTS) + 1
