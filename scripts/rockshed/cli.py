@@ -333,7 +333,8 @@ def cmd_reference_sweep(args):
 
 def cmd_labiouse(args):
     from . import labiouse
-    written, unmatched = labiouse.run(args.sweepdir, args.platetest, args.out, args.modulus, args.plate_diameter)
+    written, unmatched = labiouse.run(args.sweepdir, args.platetest, args.out, args.modulus, args.plate_diameter,
+                                      args.plate_bed_p)
     if unmatched:
         print(f"rockshed-post: warning: {len(unmatched)} case(s) left out, no plate test of their bed: "
               f"{' '.join(unmatched)}", file=sys.stderr)
@@ -496,6 +497,9 @@ def build_parser():
                    help="the plate modulus the formula takes: first (ME1, default) or second loading")
     p.add_argument("--plate-diameter", type=_positive, default=0.3, metavar="M",
                    help="the plate tests used, by plate diameter in m (default 0.3, the standard's)")
+    p.add_argument("--plate-bed-p", type=float, default=0.0, metavar="PA",
+                   help="the plate tests used, by the stress they were pressed in at first (plate_bed_p; "
+                   "default 0, the command's default test)")
     p.add_argument("--out", default=None, help="where labiouse.md/.csv/.png go (default SWEEPDIR/validation)")
     p.set_defaults(func=cmd_labiouse)
 

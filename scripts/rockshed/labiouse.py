@@ -76,7 +76,7 @@ def read_plate_tests(folder):
         except ValueError as e:
             raise InputFileError(sj, str(e)) from None
         tests.append({"bed": bed, "seed": par.get("seed"), "thickness_m": par.get("thickness"),
-                      "plate_diameter_m": par.get("plate_diameter"),
+                      "plate_diameter_m": par.get("plate_diameter"), "plate_bed_p": par.get("plate_bed_p", 0),
                       "ME1_Pa": s.get(MODULI["ME1"]), "ME2_Pa": s.get(MODULI["ME2"]), "path": d})
     if not tests:
         raise InputFileError(folder, f"no plate test found (a summary.json with {MODULI['ME1']} in it "
@@ -163,13 +163,20 @@ def fit_exponents(drops):
 
 # ---------------------------------------------------------------- comparison
 
-def compare(drops, plates, modulus="ME1", plate_diameter=0.3):
-    """Each drop with the formula at the M_E of its own bed. Returns
-    (rows, unmatched case names)."""
+def _procedure(t, plate_diameter, plate_bed_p):
+    """Is plate test t of the given diameter and bedding stress?"""
+    return (t["plate_diameter_m"] is not None and abs(t["plate_diameter_m"] - plate_diameter) <= 1e-9
+            and abs((t.get("plate_bed_p") or 0) - plate_bed_p) <= 1e-9 * max(1.0, plate_bed_p))
+
+
+def compare(drops, plates, modulus="ME1", plate_diameter=0.3, plate_bed_p=0.0):
+    """Each drop with the formula at the M_E of its own bed, from the plate
+    tests of one procedure (diameter, bedding stress). Returns (rows,
+    unmatched case names)."""
     key = {"ME1": "ME1_Pa", "ME2": "ME2_Pa"}[modulus]
     by_bed = {}
     for t in plates:
-        if t["plate_diameter_m"] is not None and abs(t["plate_diameter_m"] - plate_diameter) > 1e-9:
+        if not _procedure(t, plate_diameter, plate_bed_p):
             continue
         if not isinstance(t[key], (int, float)) or not t[key] > 0:
             continue
@@ -211,23 +218,28 @@ def _pm(m, s, digits=2):
     return f"{m:.{digits}f} ± {s:.{digits}f}" if math.isfinite(s) else f"{m:.{digits}f}"
 
 
-def markdown(rows, plates, fit, modulus, plate_diameter, unmatched):
+def markdown(rows, plates, fit, modulus, plate_diameter, unmatched, plate_bed_p=0.0):
     t_ref = reference_thickness(rows)
     out = [f"Formula: Labiouse et al. (1996), F = 1.765 M_E^0.4 R^0.2 (m g)^0.6 H^0.6 (kN, kPa, m), "
-           f"with M_E = {modulus} of a {plate_diameter * 1e3:.0f} mm plate test on each case's own bed. "
+           f"with M_E = {modulus} of a {plate_diameter * 1e3:.0f} mm plate test on each case's own bed"
+           + (f" (pressed in at {plate_bed_p / 1e3:g} kPa first). " if plate_bed_p else " (the command's defaults). ")
+           +
            "Model: block mass x peak deceleration. Ratio = model / formula; ± one standard deviation "
            "over packings. Slab's rise: the peak slab load (DEM total) less its static value before the "
            "impact (the soil's weight), what the impact adds.", ""]
     # plate moduli per thickness
-    out += ["| cushion [m] | plate tests | M_E1 [MPa] | M_E2 [MPa] |", "|---|---|---|---|"]
-    for th in sorted({t["thickness_m"] for t in plates}):
-        ts = [t for t in plates if t["thickness_m"] == th and t["plate_diameter_m"] is not None
-              and abs(t["plate_diameter_m"] - plate_diameter) <= 1e-9]
-        if not ts:
-            continue
-        m1 = mean_sd([t["ME1_Pa"] / 1e6 for t in ts if isinstance(t["ME1_Pa"], (int, float))])
-        m2 = mean_sd([t["ME2_Pa"] / 1e6 for t in ts if isinstance(t["ME2_Pa"], (int, float))])
-        out.append(f"| {fmt(th)} | {len(ts)} | {_pm(m1[0], m1[1])} | {_pm(m2[0], m2[1])} |")
+    # every plate test found, by procedure: the size effect beside the one used
+    out += ["| cushion [m] | plate [mm] | pressed in at [kPa] | plate tests | M_E1 [MPa] | M_E2 [MPa] |",
+            "|---|---|---|---|---|---|"]
+    procs = sorted({(t["thickness_m"], t["plate_diameter_m"], t.get("plate_bed_p") or 0) for t in plates
+                    if t["plate_diameter_m"] is not None})
+    for th, dia, bp in procs:
+        ts = [t for t in plates if t["thickness_m"] == th and _procedure(t, dia, bp)]
+        num = lambda k: [t[k] / 1e6 for t in ts if isinstance(t[k], (int, float))]  # noqa: E731
+        m1, m2 = mean_sd(num("ME1_Pa")), mean_sd(num("ME2_Pa"))
+        used = " (used)" if dia == plate_diameter and bp == plate_bed_p else ""
+        out.append(f"| {fmt(th)} | {dia * 1e3:.0f}{used} | {fmt(bp / 1e3)} | {len(ts)} | {_pm(m1[0], m1[1])} | "
+                   f"{_pm(m2[0], m2[1])} |")
     out.append("")
     # the matrix
     matrix = [r for r in rows if r["thickness_m"] == t_ref]
@@ -333,21 +345,22 @@ def figure(rows, fit, path, modulus):
     return path
 
 
-def run(sweepdir, platedir, out=None, modulus="ME1", plate_diameter=0.3):
+def run(sweepdir, platedir, out=None, modulus="ME1", plate_diameter=0.3, plate_bed_p=0.0):
     """Writes OUT/labiouse.md, labiouse.csv, labiouse.png (OUT defaults to
     SWEEPDIR/validation); returns their paths."""
     drops = read_drops(sweepdir)
     plates = read_plate_tests(platedir)
-    rows, unmatched = compare(drops, plates, modulus, plate_diameter)
+    rows, unmatched = compare(drops, plates, modulus, plate_diameter, plate_bed_p)
     if len(unmatched) == len(rows):
-        raise InputFileError(Path(platedir), f"no plate test of {plate_diameter * 1e3:.0f} mm with a positive "
-                                             f"{modulus} on the bed of any case of {sweepdir}")
+        raise InputFileError(Path(platedir), f"no plate test of {plate_diameter * 1e3:.0f} mm, pressed in at "
+                                             f"{plate_bed_p:g} Pa, with a positive {modulus} on the bed of any "
+                                             f"case of {sweepdir}")
     t_ref = reference_thickness(rows)
     fit = fit_exponents([r for r in rows if r["thickness_m"] == t_ref])
     out = Path(out) if out else Path(sweepdir) / "validation"
     out.mkdir(parents=True, exist_ok=True)
     md = out / "labiouse.md"
-    md.write_text(markdown(rows, plates, fit, modulus, plate_diameter, unmatched))
+    md.write_text(markdown(rows, plates, fit, modulus, plate_diameter, unmatched, plate_bed_p))
     write_csv(out / "labiouse.csv", rows)
     fig = figure(rows, fit, out / "labiouse.png", modulus)
     return [md, out / "labiouse.csv", fig], unmatched

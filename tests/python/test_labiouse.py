@@ -62,16 +62,17 @@ def test_too_few_cases_cannot_fit():
     assert L.fit_exponents([_drop(SEEDS[0], 500, 10, 1e5), _drop(SEEDS[0], 100, 1, 1e4)]) is None
 
 
-def _plate(seed, thickness, me1, diameter=0.3):
+def _plate(seed, thickness, me1, diameter=0.3, bed_p=0):
     return {"bed": (("seed", seed), ("thickness", thickness)), "seed": seed, "thickness_m": thickness,
-            "plate_diameter_m": diameter, "ME1_Pa": me1, "ME2_Pa": 3 * me1, "path": None}
+            "plate_diameter_m": diameter, "plate_bed_p": bed_p, "ME1_Pa": me1, "ME2_Pa": 3 * me1, "path": None}
 
 
 def test_each_drop_takes_the_modulus_of_its_own_bed():
     me = {SEEDS[0]: 2e6, SEEDS[1]: 8e6}
     drops = [_drop(s, 500, 10, 1.25 * labiouse_peak_force_N(me[s], 0.36, 500, 10)) for s in me]
     drops.append(_drop(SEEDS[2], 500, 10, 1e5))  # its bed has no plate test
-    plates = [_plate(s, 0.5, me[s]) for s in me] + [_plate(SEEDS[0], 0.5, 1e9, diameter=0.6)]
+    plates = [_plate(s, 0.5, me[s]) for s in me] + [_plate(SEEDS[0], 0.5, 1e9, diameter=0.6),
+                                                    _plate(SEEDS[0], 0.5, 3e9, bed_p=4e4)]
     rows, unmatched = L.compare(drops, plates)
     assert [r["ratio"] for r in rows[:2]] == pytest.approx([1.25, 1.25], rel=1e-12)
     assert [r["ME_Pa"] for r in rows[:2]] == [2e6, 8e6]  # the 600 mm plate is not the 300 mm one
@@ -80,6 +81,9 @@ def test_each_drop_takes_the_modulus_of_its_own_bed():
     assert math.isnan(rows[2]["ratio"]) and rows[2]["slab_over_block"] == pytest.approx(0.8)
     rows2, _ = L.compare(drops, plates, modulus="ME2")
     assert rows2[0]["ratio"] == pytest.approx(1.25 / 3 ** 0.4, rel=1e-12)
+    # the pressed-in test is another procedure: chosen by its stress, alone
+    rows3, unmatched3 = L.compare(drops, plates, plate_bed_p=4e4)
+    assert rows3[0]["ME_Pa"] == 3e9 and len(unmatched3) == 2
 
 
 def _bed_values(seed, thickness):
