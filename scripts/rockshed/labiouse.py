@@ -69,8 +69,11 @@ def read_plate_tests(folder):
         if not isinstance(s, dict) or MODULI["ME1"] not in s:
             continue  # a drop or something else: not a plate test
         par = s.get("parameters")
-        if not isinstance(par, dict):
-            raise InputFileError(sj, "no 'parameters' object (not written by scripts/run_platetest.sh?)")
+        # run_platetest.sh writes {"bed": {...}, "plate": {...}}
+        if not (isinstance(par, dict) and isinstance(par.get("bed"), dict) and isinstance(par.get("plate"), dict)):
+            raise InputFileError(sj, "no 'parameters' object with 'bed' and 'plate' (not written by "
+                                     "scripts/run_platetest.sh?)")
+        par = dict(par["bed"], **par["plate"])
         try:
             bed = _bed_of(par)
         except ValueError as e:
@@ -208,6 +211,12 @@ def reference_thickness(rows):
     return max(counts, key=lambda k: (counts[k], -k)) if counts else None
 
 
+def _ratio(q, cases):
+    """mean ± SD of the ratios, with their count when fewer cases have one."""
+    text = _pm(*q[:2])
+    return text if q[2] == cases or not q[2] else f"{text} (of {q[2]})"
+
+
 def _kn(v):
     return f"{v / 1e3:.0f}"
 
@@ -244,7 +253,7 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched, plate_bed_p=
     # the matrix
     matrix = [r for r in rows if r["thickness_m"] == t_ref]
     out += [f"Cushion {fmt(t_ref)} m:", "",
-            "| block [kg] | H [m] | packings | model [kN] | formula [kN] | model / formula | slab's rise / model |",
+            "| block [kg] | H [m] | cases | model [kN] | formula [kN] | model / formula | slab's rise / model |",
             "|---|---|---|---|---|---|---|"]
     cells = sorted({(r["mass_kg"], r["h_m"]) for r in matrix})
     for m, h in cells:
@@ -253,7 +262,7 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched, plate_bed_p=
         ff = mean_sd([r["formula_N"] / 1e3 for r in rs])[0]
         q = mean_sd([r["ratio"] for r in rs])
         sb = mean_sd([r["slab_over_block"] for r in rs])
-        out.append(f"| {fmt(m)} | {fmt(h)} | {n} | {_pm(fm, fs, 0)} | {_pm(ff, math.nan, 0)} | {_pm(*q[:2])} | "
+        out.append(f"| {fmt(m)} | {fmt(h)} | {n} | {_pm(fm, fs, 0)} | {_pm(ff, math.nan, 0)} | {_ratio(q, n)} | "
                    f"{_pm(*sb[:2])} |")
     q = mean_sd([r["ratio"] for r in matrix])
     if q[2]:
@@ -272,7 +281,7 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched, plate_bed_p=
     ths = sorted({r["thickness_m"] for r in series})
     if len(ths) > 1:
         out += ["", "500 kg from 10 m on three cushions:", "",
-                "| cushion [m] | packings | M_E [MPa] | model [kN] | formula [kN] | model / formula | "
+                "| cushion [m] | cases | M_E [MPa] | model [kN] | formula [kN] | model / formula | "
                 "peak slab load [kN] | slab's rise / model |", "|---|---|---|---|---|---|---|---|"]
         for th in ths:
             rs = [r for r in series if r["thickness_m"] == th]
@@ -283,7 +292,7 @@ def markdown(rows, plates, fit, modulus, plate_diameter, unmatched, plate_bed_p=
             sl = mean_sd([r["peak_slab_force_N"] / 1e3 for r in rs])
             sb = mean_sd([r["slab_over_block"] for r in rs])
             out.append(f"| {fmt(th)} | {fm[2]} | {_pm(*me[:2])} | {_pm(fm[0], fm[1], 0)} | {_pm(ff[0], math.nan, 0)} | "
-                       f"{_pm(*q[:2])} | {_pm(sl[0], sl[1], 0)} | {_pm(*sb[:2])} |")
+                       f"{_ratio(q, fm[2])} | {_pm(sl[0], sl[1], 0)} | {_pm(*sb[:2])} |")
     if unmatched:
         out += ["", f"No plate test of their bed (no formula value; their own measures are in): "
                     f"{', '.join(unmatched)}."]

@@ -122,7 +122,7 @@ def test_command_from_a_summary_csv_and_plate_folders(tmp_path):
         d.mkdir()
         (d / "summary.json").write_text(json.dumps({
             "plate_modulus_ME1_Pa": me[s], "plate_modulus_ME2_Pa": 2 * me[s],
-            "parameters": dict(_bed_values(s, 0.5), plate_diameter=0.3)}))
+            "parameters": {"bed": _bed_values(s, 0.5), "plate": {"plate_diameter": 0.3, "plate_bed_p": 0.0}}}))
     assert main(["labiouse", str(sweep), "--platetest", str(plates)]) == 0
     md = (sweep / "validation" / "labiouse.md").read_text()
     assert "model / formula = 1.50 ± 0.00" in md
@@ -175,7 +175,7 @@ def test_a_plate_test_is_stored_with_the_provenance_of_its_summary(tmp_path):
     (run / "summary.json").write_text(json.dumps({
         "plate_modulus_ME1_Pa": 8e6, "command": f"scripts/run_platetest.sh {run} seed=32452843",
         "git_commit": "abc", "liggghts_version": "LIGGGHTS-PUBLIC 3.8.0", "np": 1,
-        "parameters": _bed_values(32452843, 0.5)}))
+        "parameters": {"bed": _bed_values(32452843, 0.5), "plate": {"plate_diameter": 0.3}}}))
     assert main(["reference", str(run), "x", "--dest", str(tmp_path / "stored")]) == 0
     prov = json.loads((tmp_path / "stored" / "provenance.json").read_text())
     assert prov["run_command"] == "scripts/run_platetest.sh RUNDIR seed=32452843"
