@@ -72,7 +72,7 @@ def test_progress_lines_arrive_while_the_case_runs(tmp_path, cache, tiny):
 def test_quiet_switch(tmp_path, cache, tiny):
     out = tmp_path / "quiet"
     p = subprocess.run([str(RUN_CASE), str(out)] + TINY_BED + BLOCK + ["h=1", "t_max=0.05", "vtk=0",
-                                                                       "progress_dt=0.05"],
+                                                                       "progress_dt=0.005"],
                        env=_env(cache, ROCKSHED_QUIET="1"), capture_output=True, text=True, timeout=600, cwd="/")
     assert p.returncode == 0, p.stderr[-2000:]
     assert "Progress" not in p.stdout and "Progress" not in p.stderr
