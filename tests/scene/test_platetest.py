@@ -59,11 +59,9 @@ def secant_by_hand(rows, stage, p_lo, p_hi, D):
     return D * (hi[0] - lo[0]) / (hi[1] - lo[1])
 
 
-@pytest.fixture(scope="module")
-def single_sphere(tmp_path_factory):
-    """The plate test of inputs/platetest.lmp on a bed of one sphere."""
-    d = tmp_path_factory.mktemp("plate_one")
-    args = ["-var", "inputs", str(INPUTS), "-var", "L", "0.8", "-var", "seed_psd", "32452867"]
+def one_sphere_test(d, extra=()):
+    """The plate test of inputs/platetest.lmp on a bed of one sphere, in D."""
+    args = ["-var", "inputs", str(INPUTS), "-var", "L", "0.8", "-var", "seed_psd", "32452867", *extra]
     (d / "one.lmp").write_text(f"""
 include {INPUTS}/defaults.lmp
 include {INPUTS}/lib/setup.lmp
@@ -78,11 +76,36 @@ write_restart {d}/one.restart
                        text=True, cwd=d, timeout=120)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
     pt.write_plate_stl(d / "plate.stl", 0.3)
-    p = subprocess.run([str(LMP), "-in", str(INPUTS / "platetest.lmp"), "-var", "out", str(d),
-                        "-var", "bed", str(d / "one.restart"), "-var", "plate", str(d / "plate.stl"),
-                        "-log", "none", *args], capture_output=True, text=True, cwd=d, timeout=300)
+    return subprocess.run([str(LMP), "-in", str(INPUTS / "platetest.lmp"), "-var", "out", str(d),
+                           "-var", "bed", str(d / "one.restart"), "-var", "plate", str(d / "plate.stl"),
+                           "-log", "none", *args], capture_output=True, text=True, cwd=d, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def single_sphere(tmp_path_factory):
+    d = tmp_path_factory.mktemp("plate_one")
+    p = one_sphere_test(d)
     assert p.returncode == 0 and "ROCKSHED-END" in p.stdout, p.stdout[-3000:] + p.stderr[-2000:]
     return d
+
+
+def test_servo_settles_where_its_uncapped_gain_would_oscillate(tmp_path):
+    # A 50 Pa seat is 3.5 N: at plate_v_max the servo's gain per step
+    # vel_max dt K / F (K = Kn_sw / 2, the two springs) is about 4, above the
+    # 2 where a proportional control stops converging; without the deck's
+    # cap on vel_max the plate jumps in and out of contact every step and
+    # the seat is never held (the failure of a 0.35 m bed at 250 Pa).
+    v = P.case_parameters(P.parse_assignments(["L=0.8", "plate_p0=50"]))
+    kn_sw = v["kn"] * v["kn"] * v["k_wall_ratio"] / (v["kn"] + v["kn"] * v["k_wall_ratio"])
+    F_seat = 50 * math.pi * 0.3 ** 2 / 4
+    p = one_sphere_test(tmp_path, ["-var", "plate_p0", "50"])
+    assert p.returncode == 0 and "ROCKSHED-END" in p.stdout, p.stdout[-3000:] + p.stderr[-2000:]
+    dt = float(p.stdout.split("dt = ")[1].split()[0])
+    assert v["plate_v_max"] * dt * 0.5 * kn_sw / F_seat > 2      # the case is one the cap must rescue
+    rows = levels_by_hand(tmp_path / "platetest_levels.txt")
+    assert rows[0][0] == "seat" and abs(rows[0][1] - F_seat) <= v["plate_tol"] * F_seat
+    exact = 0.3 * kn_sw / (2.0 * math.pi * 0.3 ** 2 / 4.0)
+    assert secant_by_hand(rows, "load1", v["plate_p_lo"], v["plate_p_hi"], 0.3) == pytest.approx(exact, rel=1e-6)
 
 
 def test_single_sphere_modulus_is_the_two_springs(single_sphere):

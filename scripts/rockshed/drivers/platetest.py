@@ -175,7 +175,11 @@ class PlateTest:
                                        "-log", str(raw / "log.platetest.lammps")], cwd=raw)
         if status != 0:
             reason = process.failure_reason(screen, status)
-            if "not held" in reason:
+            if "not held" in reason and "force was 0 N" in reason:
+                # no sphere under the plate when time ran out: the servo, not the soil
+                reason += (" (the plate was out of contact: the servo overshot the small overlap the target "
+                           "needs; lower plate_v_max, docs/platetest.md \"The servo\")")
+            elif "not held" in reason:
                 reason += (" (the soil under the plate kept yielding: a load above its bearing capacity; lower "
                            "plate_p_max, docs/platetest.md \"Departures\")")
             raise Failed(f"plate test failed: {reason}", screen)
