@@ -252,7 +252,15 @@ def test_headline_measures_defined_in_every_stored_case():
             n += 1
             assert s["schema"] == "rockshed-summary/2", f
             assert s["penetration_end_of_deceleration_m"] > 0, (f, r.name)
-            assert 0 < s["impact_duration_s"] < 0.1, (f, r.name)
+            # Kinematics, not a fixed bound (a 1000 kg block from 1 m decelerates
+            # for 0.19 s): in the soil the block is slower than it arrived
+            # (stored: 1.6 to 5.1 x penetration / impact speed), and the
+            # deceleration ends long before the rest (stored: by 13 % of the
+            # rest time at most), not in the slow sink as a first stop may.
+            pen_over_v0 = s["penetration_end_of_deceleration_m"] / s["impact_velocity_m_s"]
+            assert pen_over_v0 < s["impact_duration_s"], (f, r.name)
+            if s["came_to_rest"]:
+                assert s["time_of_end_of_deceleration_s"] < 0.5 * s["rest_time_s"], (f, r.name)
             assert s["time_of_end_of_deceleration_s"] == pytest.approx(
                 s["time_of_first_contact_s"] + s["impact_duration_s"], abs=1e-12), (f, r.name)
             assert s["end_of_deceleration_by"] in ("first stop", "force back to weight")

@@ -167,6 +167,9 @@ def _signal_all(pids, sig):
             pass
 
 
+KILL_WAIT_S = 5.0       # KILL, then the wait for the killed to be gone (a loaded machine is slow to tear them down)
+
+
 def stop_tree(proc, grace=GRACE_S):
     """End PROC (a Popen started in a session of its own) and all its
     descendants: TERM to each and to its process group, KILL to what is left
@@ -192,7 +195,14 @@ def stop_tree(proc, grace=GRACE_S):
     except (ProcessLookupError, PermissionError):
         pass
     _signal_all([p for p in pids if _alive(p)], signal.SIGKILL)
-    return proc.wait()
+    rc = proc.wait()
+    # A killed process lives on until the kernel has torn it down, longer on
+    # a loaded machine; a caller that removes files or releases a lock next
+    # must not race its last writes. KILL cannot be ignored: a few seconds.
+    deadline = time.monotonic() + KILL_WAIT_S
+    while any(_alive(p) for p in pids) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return rc
 
 
 def exit_status(returncode):
