@@ -7,6 +7,7 @@ Exit status: 0 success, 1 a comparison outside tolerance, 2 unusable input
 import argparse
 import json
 import re
+import shutil
 import sys
 from pathlib import Path
 
@@ -190,6 +191,13 @@ def cmd_reference(args):
         "parameters": summary.get("parameters"),
     }
     (dest / "provenance.json").write_text(_portable(json.dumps(prov, indent=2) + "\n", rundir, "RUNDIR"))
+    if not drop:
+        # a plate test is small: its held levels (the curve's data) and its
+        # load-settlement figure go with it
+        for rel in ("raw/platetest_levels.txt", "figures/load_settlement.png"):
+            if (rundir / rel).is_file():
+                (dest / rel).parent.mkdir(exist_ok=True)
+                shutil.copyfile(rundir / rel, dest / rel)
     print(dest)
     return 0
 

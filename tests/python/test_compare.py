@@ -150,3 +150,25 @@ def test_reference_to_an_existing_file_is_refused_in_one_line(pair, tmp_path, ca
     err = capsys.readouterr().err
     assert f"rockshed-post: error: {dest}: exists and is not a folder" in err and "Traceback" not in err, err
     assert dest.read_text() == "mine\n"
+
+
+def test_reference_of_a_plate_test_keeps_its_levels_and_figure(tmp_path):
+    # a plate test's provenance is in its summary.json; its held levels and
+    # its load-settlement figure are stored with it (docs/platetest.md)
+    run = tmp_path / "plate"
+    (run / "raw").mkdir(parents=True)
+    (run / "figures").mkdir()
+    (run / "DONE").write_text("done\n")
+    summary = {"test": "plate-load test", "command": "scripts/run_platetest.sh RUN seed=1", "git_commit": "abc",
+               "liggghts_version": "LIGGGHTS-PUBLIC 3.8.0", "np": 1, "parameters": {"bed": {}, "plate": {}}}
+    (run / "summary.json").write_text(json.dumps(summary))
+    (run / "raw" / "platetest_levels.txt").write_text("# level stage\n1 seat\n")
+    (run / "figures" / "load_settlement.png").write_bytes(b"\x89PNG fake")
+    (run / "raw" / "platetest_timeseries.txt").write_text("# large, not stored\n")
+    dest = tmp_path / "stored"
+    assert main(["reference", str(run), "x", "--dest", str(dest)]) == 0
+    prov = json.loads((dest / "provenance.json").read_text())
+    assert prov["run_command"] == "scripts/run_platetest.sh RUN seed=1" and prov["run_git_commit"] == "abc"
+    assert (dest / "raw" / "platetest_levels.txt").read_text() == "# level stage\n1 seat\n"
+    assert (dest / "figures" / "load_settlement.png").read_bytes() == b"\x89PNG fake"
+    assert not (dest / "raw" / "platetest_timeseries.txt").exists()
