@@ -1,4 +1,5 @@
-"""Time step limits and the stop on instability; MPI; calibration smoke test."""
+"""Time step limits and the stop on instability; calibration smoke test. (The
+drop on two MPI ranks: test_two_ranks.py.)"""
 
 import json
 
@@ -36,18 +37,6 @@ def test_blow_up_is_diagnosed(cache, tmp_path):
     p = run_case(out, SHORT + ["blowup=0.01"], cache, check=False)
     assert p.returncode != 0
     assert "unstable at t =" in (out / "FAILED").read_text()
-
-
-def test_two_mpi_ranks(tiny, cache, tmp_path):
-    out = tmp_path / "np2"
-    run_case(out, TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=0.05", "np=2"], cache)
-    meta = json.loads((out / "metadata.json").read_text())
-    ts, _ = read_table(out / "raw" / "timeseries.txt")
-    assert meta["np"] == 2 and meta["bed"]["reused"] is True
-    assert abs(ts["slab_fz"][0] / (meta["soil_mass_kg"] * 9.81) - 1) < 0.01
-    # the same start as the serial run (same bed, same release)
-    assert np.isclose(ts["block_z"][0], tiny.ts["block_z"][0], rtol=1e-12)
-    assert ts["block_fz"].max() > 0
 
 
 def test_calibration_smoke(tmp_path):
