@@ -1,7 +1,7 @@
 """The tiny drop on one rank against two (issue 29): the same bed, the same
 parameters; the values of summary.json (peaks, penetrations, impact
-duration, energies, rest) and every column of raw/timeseries.txt within the
-tolerances stated below.
+duration, energies, rest) and every column of raw/timeseries.txt and
+raw/sensors.txt within the tolerances stated below.
 
 On two ranks the forces on a sphere are summed in another order: the runs
 differ by round-off, and the collisions amplify it. Measured on the tiny drop,
@@ -13,14 +13,14 @@ changed by 1e-12 relative):
   rows) the columns agree to 1.9e-12 of their scale (np=2; 3.2e-11 at most
   for the others) and the impact's values of summary.json to 1.9e-12
   relative (1.5e-11);
-- afterwards the difference grows about tenfold every 7-10 ms (np=2: 1e-10 of
-  the scale at 33 ms, 1e-6 at 62 ms, 1e-2 at 0.1 s): the sink to rest is
+- afterwards the difference grows about tenfold every 7-10 ms (np=2: 1e-10
+  of the scale at 33 ms, 1e-6 at 62 ms, 1e-2 at 0.1 s): the sink to rest is
   chaotic, and the runs part like two drops on two beds. There a column
-  differs by up to 0.10 of its scale (slab_fz, block_fz), the penetrations
-  and the energies by up to 2.7 % (the friction's share), the first stop by
-  1.6 %, and the rest comes up to 24 % later (np=2: at 1.54 s against
-  1.24 s, so the runs end at other rows: they are compared on their common
-  time rows).
+  differs by up to 0.10 of its scale (slab_fz, block_fz; a sensor's by
+  0.18), the penetrations and the energies by up to 2.7 % (the friction's
+  share), the first stop by 1.6 %, and the rest comes up to 24 % later
+  (np=2: at 1.54 s against 1.24 s, so the runs end at other rows: they are
+  compared on their common time rows).
 
 A real difference shows in the impact at once: a soil damping 1 % higher
 (alpha_soil 0.303) moves block_fz by 1.1e-2 of its scale and the peak slab
@@ -36,7 +36,7 @@ import json
 import numpy as np
 import pytest
 
-from conftest import TINY_BED, TINY_DROP, Case, run_case
+from conftest import TINY_BED, TINY_DROP, Case, read_table, run_case
 
 # Up to the end of the impact: 1e-7 of each column's scale and 1e-8 relative
 # for summary.json's values of the impact; 3000 and 700 times the largest
@@ -47,6 +47,9 @@ IMPACT_REL = 1e-8
 # measured; half or twice a force or an energy in the sink (a sum over the
 # ranks gone wrong on the sink's longer step) still shows.
 LATE_TOL = 0.3
+# A sensor (0.09 m^2 of the slab, a few contacts) parts more: 0.18 of its
+# scale measured, 0.5 allowed.
+SENSOR_LATE_TOL = 0.5
 # summary.json's values after the impact, relative: 8 %, three times the
 # measured 2.7 % (penetrations, first stop, energies); the rest time 60 %,
 # 2.5 times the measured 24 % (it ends a creep of 0.1-0.6 mm/s, which
@@ -61,7 +64,7 @@ IMPACT_KEYS = ("time_of_first_contact_s", "contact_height_m", "impact_velocity_m
                "peak_block_acceleration_from_force_m_s2", "time_of_force_back_to_weight_s",
                "time_of_end_of_deceleration_s", "penetration_end_of_deceleration_m",
                "velocity_end_of_deceleration_m_s", "impact_duration_s", "contact_impulse_N_s", "sink_time_s",
-               "peak_slab_force_from_sensors_N", "time_of_peak_slab_force_from_sensors_s",
+               "peak_sensor_force_N", "peak_slab_force_from_sensors_N", "time_of_peak_slab_force_from_sensors_s",
                "static_slab_force_from_sensors_N", "slab_map_time_s", "slab_map_total_force_N", "soil_weight_N")
 # ... and those of the sink to rest (chaotic). Not compared: the block's sink
 # rate and the soil's kinetic energy at the rest (a creep of a few 0.1 mm/s:
@@ -103,7 +106,8 @@ def differences(a, b, t_impact):
     scale = _scales(a.ts, b.ts, ia, ib)
     for c in a.ts:
         d = np.abs(a.ts[c][ia] - b.ts[c][ib])
-        for rows, tol, where in ((impact, IMPACT_TOL, "in the impact"), (None, LATE_TOL, "")):
+        late = SENSOR_LATE_TOL if c.startswith("sensor ") else LATE_TOL
+        for rows, tol, where in ((impact, IMPACT_TOL, "in the impact"), (None, late, "")):
             idx = np.flatnonzero(rows) if where else np.arange(len(d))
             k = int(idx[np.argmax(d[idx])])
             worst = float(d[k])
@@ -130,8 +134,14 @@ def differences(a, b, t_impact):
 
 
 def _case(path, proc=None):
+    """The case at PATH, its summary.json, and the sensors' columns of
+    raw/sensors.txt (rows at the times of the time series) beside the
+    time series' columns."""
     c = Case(path, proc)
     c.summary = json.loads((c.path / "summary.json").read_text())
+    sens, _ = read_table(c.path / "raw" / "sensors.txt")
+    assert np.array_equal(sens["time"], c.ts["time"])
+    c.ts.update({f"sensor {k}": v for k, v in sens.items() if k != "time"})
     return c
 
 
