@@ -73,17 +73,24 @@ def test_first_argument_is_the_folder(tmp_path):
     assert p.returncode == 2 and "'h=x'" in p.stderr and "output folder" not in p.stderr, p.stderr
 
 
-def test_sampling_that_cannot_resolve_the_impact_is_refused(tmp_path):
+def test_sampling_that_cannot_resolve_the_impact_is_refused(tmp_path, monkeypatch):
     """out_dt = t_max = 0.02 s ran 0.04 s, kept 3 rows and gave a peak block
     force of 131 kN against 556 kN (issue 15): refused now."""
     p = run_case(tmp_path / "c", ["t_max=0.02", "out_dt=0.02"], tmp_path / "beds", check=False)
     assert p.returncode == 2
     assert "at least 10 rows within t_max" in p.stderr and "resolve the impact" in p.stderr, p.stderr
-    # a 16-digit prime is refused at once, not after seconds of trial division
-    import time
-    t0 = time.time()
-    p = run_case(tmp_path / "c", ["seed=1000000000000037"], tmp_path / "beds", check=False)
-    assert p.returncode == 2 and time.time() - t0 < 5
+    # a 16-digit prime is refused by its range, before any trial division
+    # (seconds on it): no number beyond SEED_MAX is ever tried for a prime
+    p = run_case(tmp_path / "c", ["seed=1000000000000037"], tmp_path / "beds", check=False, timeout=120)
+    assert p.returncode == 2 and "from 10067 to 2147483629" in p.stderr, p.stderr
+    tried = []
+    is_prime = P.is_prime
+    monkeypatch.setattr(P, "is_prime", lambda n: tried.append(n) or is_prime(n))
+    with pytest.raises(P.ParameterError, match="seed=1000000000000037"):
+        P.parse_assignments(["seed=1000000000000037"])
+    assert [n for n in tried if n > P.SEED_MAX] == [], tried
+    P.parse_assignments(["seed=2147483629"])          # the check itself still runs on a seed in range
+    assert tried == [2147483629], tried
 
 
 def test_ranges_in_words():

@@ -14,7 +14,10 @@ import pytest
 
 from conftest import LMP, RUN_CASE, TINY_BED, run_case
 
-LONG = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=1", "t_max=5", "rest_v=1e-9"]
+# Never at rest (rest_v): a LIGGGHTS left running by the stop would go on to
+# t_max = 20 s of drop, minutes of wall time, far beyond the wait of
+# _left_running (the test stops it within its first 0.1 s).
+LONG = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=1", "t_max=20", "rest_v=1e-9"]
 
 
 def _start(out, cache, cwd):
@@ -37,6 +40,16 @@ def _liggghts_in(out):
     return r.stdout.split()
 
 
+def _left_running(out, timeout=10):
+    """The pids of processes running in OUT's raw/ (LIGGGHTS) once none is
+    left, or TIMEOUT s have passed ([] at once where the case's driver
+    waited for its tree)."""
+    deadline = time.time() + timeout
+    while _liggghts_in(out) and time.time() < deadline:
+        time.sleep(0.1)
+    return _liggghts_in(out)
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
 def test_a_signal_ends_the_case_and_everything_it_started(tiny, cache, tmp_path, sig):
     cwd = tmp_path / "cwd"
@@ -51,8 +64,7 @@ def test_a_signal_ends_the_case_and_everything_it_started(tiny, cache, tmp_path,
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode != 0
-    time.sleep(0.5)
-    assert _liggghts_in(out) == [], "LIGGGHTS was left running"
+    assert _left_running(out) == [], "LIGGGHTS was left running"
     name = "INT" if sig == signal.SIGINT else "TERM"
     assert (out / "FAILED").read_text().startswith(f"interrupted (SIG{name}) while running the drop")
     assert not (out / "DONE").exists()

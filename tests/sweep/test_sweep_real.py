@@ -59,8 +59,10 @@ def test_ctrl_c_of_a_real_sweep_leaves_nothing_behind(tmp_path):
     import signal
     import time
     table = tmp_path / "long.txt"
+    # never at rest: a process left running would go on for t_max = 20 s of
+    # drop, minutes, far beyond the wait for the processes to end below
     table.write_text("case  L    block_radius  block_mass  t_max  h  rest_v\n"
-                     "long  0.8  0.15          36          5      1  1e-9\n")
+                     "long  0.8  0.15          36          20     1  1e-9\n")
     cwd = tmp_path / "cwd"
     cwd.mkdir()
     out = tmp_path / "sweep"
@@ -76,9 +78,14 @@ def test_ctrl_c_of_a_real_sweep_leaves_nothing_behind(tmp_path):
     os.killpg(proc.pid, signal.SIGINT)
     text = proc.communicate(timeout=120)[0]
     assert proc.returncode != 0, text
-    time.sleep(0.5)
-    left = subprocess.run(["pgrep", "-f", str(out)], stdout=subprocess.PIPE, universal_newlines=True)
-    assert left.stdout == "", "processes left running: " + left.stdout
+
+    def left():
+        return subprocess.run(["pgrep", "-f", str(out)], stdout=subprocess.PIPE, universal_newlines=True).stdout
+
+    deadline = time.time() + 10        # none at once where the sweep waited for its cases' trees
+    while left() and time.time() < deadline:
+        time.sleep(0.1)
+    assert left() == "", "processes left running: " + left()
     assert list(cwd.iterdir()) == [], list(cwd.iterdir())
     assert not list(out.rglob("restart_forced*"))
     assert (out / "long" / "FAILED").exists() and not (out / "long" / "DONE").exists()
