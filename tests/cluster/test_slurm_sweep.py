@@ -21,6 +21,7 @@ Run: /usr/bin/python3 -m pytest tests/cluster -q   (as root; about a minute)
 """
 
 import csv
+import fcntl
 import json
 import os
 import re
@@ -120,6 +121,23 @@ def wait(cluster, what):
         pytest.fail("the jobs of %s did not end in 600 s: %s" % (what, cluster.run(["squeue"]).stdout))
 
 
+def bed_gate(bed_cache, env, cwd):
+    """Take the lock of the tiny bed (the flock that run_case.sh takes on
+    BED_CACHE/KEY.lock, KEY as run_case.sh --check says it): every case on
+    that soil waits until the descriptor returned is closed."""
+    r = run([RUN_CASE, "--check"] + TINY + ["h=1"], env, cwd)
+    m = re.search(r"bed\s+not cached: built first into (\S+) \(", r.stdout)
+    assert r.returncode == 0 and m, r.stdout
+    fd = os.open(m.group(1) + ".lock", os.O_WRONLY | os.O_CREAT, 0o644)
+    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    return fd
+
+
+def waiting_logs(out):
+    """How many cases of the sweep OUT said they wait on the bed's lock."""
+    return sum(WAITING in f.read_text(errors="replace") for f in out.glob("*/run_case.log"))
+
+
 def read_summary(path):
     with open(path) as f:
         rows = list(csv.DictReader(f))
@@ -146,15 +164,31 @@ def test_slurm_sweep_matches_the_local_sweep(cluster, bed_cache, tmp_path):
     assert not out.exists() and not cluster.run(["squeue", "-h"]).stdout.strip()
 
     # 1. Submit: an array of three tasks and a post job that waits for it.
-    r = run([SUBMIT, table, out, "--ntasks=1"], env, tmp_path)
-    assert r.returncode == 0, r.stdout
-    array, post = submitted(r.stdout)
-    assert "3 cases; 0 done before" in r.stdout and "squeue -j %s,%s" % (array, post) in r.stdout
-    (p,) = jobs(cluster, post)
-    assert p["JobState"] == "PENDING" and p["Dependency"].startswith("afterany:%s_*" % array), p
-    # not twice at once: two tasks of one case would remove each other's folder
-    again = run([SUBMIT, table, out, "--ntasks=1"], env, tmp_path)
-    assert again.returncode == 2 and "still queued or running" in again.stdout, again.stdout
+    # The test holds the bed's lock until the tasks that the node runs at
+    # once (two on two CPUs) all wait on it: then one builds the bed while
+    # the other waits, however slowly Slurm starts the second task (the
+    # tiny bed takes seconds to build; without the gate the second task had
+    # to start within them).
+    gate = bed_gate(bed_cache, env, tmp_path)
+    try:
+        r = run([SUBMIT, table, out, "--ntasks=1"], env, tmp_path)
+        assert r.returncode == 0, r.stdout
+        array, post = submitted(r.stdout)
+        assert "3 cases; 0 done before" in r.stdout and "squeue -j %s,%s" % (array, post) in r.stdout
+        (p,) = jobs(cluster, post)
+        assert p["JobState"] == "PENDING" and p["Dependency"].startswith("afterany:%s_*" % array), p
+        # not twice at once: two tasks of one case would remove each other's folder
+        again = run([SUBMIT, table, out, "--ntasks=1"], env, tmp_path)
+        assert again.returncode == 2 and "still queued or running" in again.stdout, again.stdout
+        at_once = min(2, cluster.cpus)
+        deadline = time.time() + 300
+        while waiting_logs(out) < at_once:
+            if time.time() > deadline:
+                pytest.fail("%d array tasks did not wait on the bed's lock within 300 s: %s" % (
+                    at_once, cluster.run(["squeue"]).stdout))
+            time.sleep(0.2)
+    finally:
+        os.close(gate)                  # releases the lock: a task takes it and builds the bed
     wait(cluster, "the sweep")
 
     tasks = {int(t["ArrayTaskId"]): t for t in jobs(cluster, array)}
@@ -176,11 +210,15 @@ def test_slurm_sweep_matches_the_local_sweep(cluster, bed_cache, tmp_path):
     # one bed for the one soil, built by one task while another waited on the lock
     beds = [d for d in bed_cache.iterdir() if d.is_dir() and d.name != "failed"]
     assert len(beds) == 1, beds
-    built = [json.loads((out / c / "metadata.json").read_text())["bed"]["reused"] for c in ("h1", "h2")]
-    assert sorted(built) == [False, True], built
-    if cluster.cpus >= 2:  # the node then runs two tasks at once
-        logs = [(out / c / "run_case.log").read_text() for c in CASES]
-        assert sum(WAITING in log for log in logs) >= 1, logs
+    # after the gate one task built it (whichever took the lock first, 'broken'
+    # too), every other waited on the builder's lock or came later and reused it
+    logs = {c: (out / c / "run_case.log").read_text() for c in CASES}
+    assert sum(WAITING in log for log in logs.values()) >= min(2, cluster.cpus), logs
+    builders = [c for c in CASES if "building the settled bed" in logs[c]]
+    assert len(builders) == 1, logs
+    assert all("reusing the settled bed" in logs[c] for c in CASES if c not in builders), logs
+    for c in ("h1", "h2"):   # ('broken' fails before its metadata.json)
+        assert json.loads((out / c / "metadata.json").read_text())["bed"]["reused"] is (c not in builders), c
 
     # 2. Submit again, while the local sweep runs the same table beside it on
     # the same bed: only the case without DONE runs again.
@@ -236,18 +274,24 @@ def test_np2_in_a_slurm_allocation_takes_its_ranks(cluster, bed_cache, tmp_path)
     env = base_env(bed_cache, cluster, ROCKSHED_MPIRUN="mpirun --display-allocation")
     # np=2 in an allocation of one task: refused (the allocation, not the machine, sets the ranks)
     one = tmp_path / "one-slot"
-    r1 = run(["sbatch", "--parsable", "--ntasks=1", "-o", tmp_path / "one-slot.out",
-              # (the sleep keeps it queued or running while the array's dependency is read)
-              "--wrap", "sleep 10; " + " ".join([str(RUN_CASE), str(one)] + TINY + ["h=1", "np=2"])],
+    # held (--hold) until the array's dependency on it has been read: a job
+    # that has ended no longer shows in the array's Dependency
+    r1 = run(["sbatch", "--parsable", "--hold", "--ntasks=1", "-o", tmp_path / "one-slot.out",
+              "--wrap", " ".join([str(RUN_CASE), str(one)] + TINY + ["h=1", "np=2"])],
              env, tmp_path)
     assert r1.returncode == 0, r1.stdout
-    # the sweep after it: a --dependency of the user's holds the array
-    r = run([SUBMIT, table, out, "--ntasks=2", "--dependency=afterany:%s" % r1.stdout.strip()],
-            env, tmp_path)
-    assert r.returncode == 0, r.stdout
-    array, _ = submitted(r.stdout)
-    (a,) = jobs(cluster, array)
-    assert a["Dependency"].startswith("afterany:%s" % r1.stdout.strip()), a
+    first = r1.stdout.strip()
+    try:
+        # the sweep after it: a --dependency of the user's holds the array
+        r = run([SUBMIT, table, out, "--ntasks=2", "--dependency=afterany:%s" % first], env, tmp_path)
+        assert r.returncode == 0, r.stdout
+        array, _ = submitted(r.stdout)
+        (a,) = jobs(cluster, array)
+        assert a["Dependency"].startswith("afterany:%s" % first), a
+        assert a["JobState"] == "PENDING", a
+    finally:
+        released = cluster.run(["scontrol", "release", first])
+    assert released.returncode == 0, released.stdout
     wait(cluster, "the np=2 case")
 
     meta = json.loads((out / "np2" / "metadata.json").read_text())
