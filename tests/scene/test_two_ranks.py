@@ -28,7 +28,12 @@ load by 1.8e-3 relative before 15.5 ms; a block mass 1 % higher by 3e-2 and
 2.5e-3 (the negative control below runs the first). After the impact such
 changes drown in the chaos (1 % more soil damping moves the final
 penetration by 0.46 %, less than round-off does): the comparison is tight
-where the drop is deterministic, and loose but bounded where it is not.
+where the drop is deterministic, and loose but bounded where it is not. The
+loose part catches what goes wrong on two ranks only later: compute
+drop/probe made to clear only its slab sums between steps (the block's
+values of a rank the block has left then stay in the sum over the ranks)
+passes the impact and gives here block_z 0.93 of its scale apart, the block
+0.6 m below the slab and no rest.
 """
 
 import json
