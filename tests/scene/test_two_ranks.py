@@ -32,8 +32,8 @@ where the drop is deterministic, and loose but bounded where it is not. The
 loose part catches what goes wrong on two ranks only later: compute
 drop/probe made to clear only its slab sums between steps (the block's
 values of a rank the block has left then stay in the sum over the ranks)
-passes the impact and gives here block_z 0.93 of its scale apart, the block
-0.6 m below the slab and no rest.
+passes the impact and gives here block_z 0.93 of its scale apart (the block
+seemingly 0.6 m above the surface at the end) and no rest.
 """
 
 import json
