@@ -156,3 +156,50 @@ thermo_style custom step {thermo}
 run 0
 """, check=False, name="refused.lmp")
     return p.returncode, p.stdout + p.stderr
+
+
+# ---------------------------------------------------------------- the tiny calibrations' reference
+# E, nu, the Hooke check, the friction angles and the solid fraction of the
+# tiny calibration specimens of test_calibration_table.py and
+# test_stability.py (98 spheres, cal_size=0.6), stored by this very mechanism:
+#   ROCKSHED_REGEN_REFERENCE=1 /usr/bin/python3 -m pytest tests/scene/test_calibration_table.py tests/scene/test_stability.py -k calibration
+# (only when the specimen or the test is meant to change; the regenerating
+# run skips its comparisons, and shows as skipped, so that it never passes by
+# comparing a run with itself).
+CALIBRATION_REFERENCE = REPO / "tests" / "scene" / "reference" / "tiny_calibration.json"
+CALIBRATION_KEYS = ("E_Pa", "nu", "E_hooke_Pa", "nu_hooke", "phi_peak_deg", "phi_cs_deg", "solid_fraction",
+                    "particles", "fit_rows")
+# Tolerance: none worth the name. Repeated runs on one rank are the same bit
+# for bit (calibration.txt compared byte for byte), and a change at the last
+# digit anywhere in the specimen's history is another specimen: the servo's
+# stiffness changed in its 17th digit (an index variable for an equal one)
+# moved this specimen's E by 27 % (4.46 to 5.67 MPa) and nu from 0.311 to
+# 0.285, as much as another packing seed does. So the values are compared to
+# 1e-9 (the fit's own rounding is 1e-15), and a change that is meant to give
+# another specimen regenerates the file.
+CALIBRATION_RTOL = 1e-9
+
+
+def check_calibration_reference(runs):
+    """RUNS, {name: (args, calibration.json)} of tiny specimens, against the
+    stored ones; with ROCKSHED_REGEN_REFERENCE=1 they are stored instead,
+    and the test skips."""
+    import json as _json
+    stored = _json.loads(CALIBRATION_REFERENCE.read_text()) if CALIBRATION_REFERENCE.exists() else {}
+    if os.environ.get("ROCKSHED_REGEN_REFERENCE") == "1":
+        for name, (args, res) in runs.items():
+            stored[name] = {"args": list(args), **{k: res[k] for k in CALIBRATION_KEYS}}
+        CALIBRATION_REFERENCE.write_text(_json.dumps(stored, indent=1, sort_keys=True) + "\n")
+        pytest.skip(f"{CALIBRATION_REFERENCE.name}: {', '.join(runs)} regenerated; run again without "
+                    "ROCKSHED_REGEN_REFERENCE to compare")
+    for name, (args, res) in runs.items():
+        assert name in stored, f"{CALIBRATION_REFERENCE} has no '{name}' (ROCKSHED_REGEN_REFERENCE=1 stores it)"
+        ref = stored[name]
+        assert ref["args"] == list(args), (f"{CALIBRATION_REFERENCE.name}: '{name}' was stored for {ref['args']}, "
+                                           f"the test runs {list(args)}: regenerate it (ROCKSHED_REGEN_REFERENCE=1)")
+        for k in CALIBRATION_KEYS:
+            if ref[k] is None or isinstance(ref[k], int):
+                assert res[k] == ref[k], f"{name}: {k} {res[k]} against the stored {ref[k]}"
+            else:
+                assert res[k] == pytest.approx(ref[k], rel=CALIBRATION_RTOL), \
+                    f"{name}: {k} {res[k]!r} against the stored {ref[k]!r}"

@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 
-from conftest import LMP, RUN_CALIBRATION, TINY_BED, read_table, run_case
+from conftest import LMP, RUN_CALIBRATION, TINY_BED, check_calibration_reference, read_table, run_case
 
 SHORT = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=1", "t_max=0.004"]
 
@@ -55,12 +55,14 @@ def test_calibration_smoke(tmp_path):
     import subprocess
     out = tmp_path / "cal"
     env = dict(os.environ, LIGGGHTS_PFC=str(LMP))
-    p = subprocess.run([str(RUN_CALIBRATION), str(out), "cal_size=0.6", "cal_strain=2e-4"], env=env,
+    args = ["cal_size=0.6", "cal_strain=2e-4"]
+    p = subprocess.run([str(RUN_CALIBRATION), str(out), *args], env=env,
                        capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stderr + (out / "FAILED").read_text() if (out / "FAILED").exists() else p.stderr
     res = json.loads((out / "calibration.json").read_text())
     cal, units = read_table(out / "raw" / "calibration.txt")
     assert units["sigma_z"] == "Pa" and units["eps_z"] == "-"
-    assert 1e5 < res["E_Pa"] < 1e9
     assert res["inertial_number"] < 1e-3
     assert abs(cal["sigma_x"] / 1e5 - 1).max() < 0.05        # lateral stress held
+    # E, nu, ... of this specimen as stored (conftest.py: why to 1e-9)
+    check_calibration_reference({"smoke": (args, res)})
