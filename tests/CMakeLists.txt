@@ -45,6 +45,19 @@ foreach(check free_fall oscillator rotation order restart mpi stock bad_input re
   set_tests_properties(damping.${check} PROPERTIES LABELS damping TIMEOUT 600)
 endforeach()
 
+# The restart and MPI harness of the stateful styles (restart/restart_harness.py):
+# N steps, a restart file (between runs, and during a run with `restart N`),
+# N more, against 2N straight, on 1 and 2 ranks, written on 1 and read on 2.
+#   ctest --test-dir build -L restart --output-on-failure
+foreach(case damping_local damping_local_friction rolling_work halt sample_hold energy_budget)
+  add_test(NAME restart.${case}
+    COMMAND ${ROCKSHED_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart/restart_harness.py ${case}
+      --exe $<TARGET_FILE:liggghts-pfc>
+      --mpiexec ${MPIEXEC_EXECUTABLE}
+      --workdir ${CMAKE_CURRENT_BINARY_DIR}/restart/${case})
+  set_tests_properties(restart.${case} PROPERTIES LABELS restart TIMEOUT 600)
+endforeach()
+
 # One pytest run as one CTest test, with the driver under test in
 # LIGGGHTS_PFC (the tests that run LIGGGHTS read it; the others ignore it).
 # A run in which a test skipped exits with 77 (support/skips_show.py), which
