@@ -267,7 +267,8 @@ def check_case(runner, case):
             got = cont(kind, wrote, read)
             if case["style"] == "halt":
                 expect(got[0][-1, 0] == res["straight%d" % wrote][0][-1, 0],
-                       "  it stops at step %d, as the straight run" % got[0][-1, 0])
+                       "%s, %d>%d: the continued run stops at step %d, the straight run at %d"
+                       % (kind, wrote, read, got[0][-1, 0], res["straight%d" % wrote][0][-1, 0]))
             if kind == "mid" and case["mu"] > 0:
                 mids[wrote, read] = got
                 continue
