@@ -83,11 +83,15 @@ TOL_RANKS = 1e-8
 TOL_MPI = 1e-6
 TOL_STALE = 1e-3
 
-# style deck, deck switches, whether `run N` twice is `run 2N` bit for bit
-# (frictionless), and the controls (name, deck switches, the run they continue)
+# Per case: the style deck; the contact law (sliding friction mu, rolling
+# model roll); other deck switches (vars); stale_rows: compare the first row
+# after a file written during a run with friction (check_mid_with_friction);
+# still: columns of the rows that do not change, and why; the controls (what
+# is lost, deck switches of the continued run, the file it reads, its ranks).
 CASES = {
     # frictionless: every difference is this fix's
-    "damping_local": dict(style="damping_local", mu=0, roll="off", vars=[],
+    "damping_local": dict(style="damping_local", mu=0, roll="off", vars=[], still=[5],
+                          why_still="f_ID[4], the moments' work: no torques without friction",
                           controls=[("another ID", [("sid", "fresh")], "between", 1),
                                     ("step counter moved (sign words forgotten), 2 ranks",
                                      [("forget", 1)], "between", 2)]),
@@ -239,6 +243,12 @@ def check_case(runner, case):
 
     if case["style"] == "halt":
         check_halt_split(res["straight1"][0])
+    # a value that never changes would agree whatever the file held
+    rows = res["chunks1"][0]
+    rows = rows[rows[:, 0] > N]
+    still = [k for k in range(1, rows.shape[1]) if np.ptp(rows[:, k]) == 0]
+    expect(still == list(case.get("still", [])), "the style's %d values change over the second half%s"
+           % (rows.shape[1] - 1, " but for column %s (%s)" % (still, case["why_still"]) if still else ""))
 
     d = differences(res["straight1"], res["plain"], 0)
     if case["mu"] == 0:
