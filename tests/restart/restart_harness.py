@@ -165,7 +165,8 @@ class Runner:
         cmd += ["stdbuf", "-oL", "-eL", self.exe, "-in", os.path.join(DECKS, "pile.lmp"),
                 "-log", "log.lammps", "-var", "decks", DECKS, "-var", "data", self.data,
                 "-var", "style", self.case["style"]]
-        for name, value in [("mu", self.case["mu"]), ("roll", self.case["roll"])] + list(self.case["vars"]) + list(variables):
+        law = [("mu", self.case["mu"]), ("roll", self.case["roll"])]
+        for name, value in law + list(self.case["vars"]) + list(variables):
             cmd += ["-var", name, str(value)]
         try:
             proc = subprocess.run(cmd, cwd=folder, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -263,8 +264,8 @@ def check_case(runner, case):
         d = differences(res["straight%d" % r], res["chunks%d" % r], 0)
         ranks = "%d rank%s" % (r, "s" if r > 1 else "")
         if case["roll"] == "off":
-            expect(agree(d, TOL_SAME), "%s: N + write_restart + N steps = 2N straight within %g (%s)"
-                   % (ranks, TOL_SAME, show(d)))
+            expect(agree(d, TOL_SAME), "%s: N + write_restart + N steps = 2N straight (restart N) within "
+                   "%g (%s)" % (ranks, TOL_SAME, show(d)))
         else:
             print("info %s: N + write_restart + N steps against 2N straight: %s (LIGGGHTS' epsd2 "
                   "torque at a run's setup)" % (ranks, show(d)))
@@ -353,9 +354,10 @@ def check_sample_hold_period(runner, cont, res):
     got = runner.run("period6_mid", 1, [("start", 0), ("rfile", os.path.join(f, "pile.mid.%d.restart" % N)),
                                         ("nsteps", N), ("period", 6)])
     got = runner.result(got)
-    rows = lambda r, a, b: r[0][(r[0][:, 0] > a) & (r[0][:, 0] <= b)]
-    early = np.max(np.abs(rows(straight, N, N + 1)[:, 1:] - rows(got, N, N + 1)[:, 1:]))
-    later = np.max(np.abs(rows(straight, N + 1, 2 * N)[:, 1:] - rows(got, N + 1, 2 * N)[:, 1:]))
+    rows = lambda r, a, b: r[0][(r[0][:, 0] > a) & (r[0][:, 0] <= b), 1:]
+    scale = np.max(np.abs(rows(straight, N, 2 * N)), axis=0)
+    diff = lambda a, b: float(np.max(np.abs(rows(straight, a, b) - rows(got, a, b)) / scale))
+    early, later = diff(N, N + 1), diff(N + 1, 2 * N)
     expect(early > 0 and later < TOL_SAME,
            "control: period 6, file of step %d: step %d holds another sample (difference %.1e), from step "
            "%d on the same (%.1e)" % (N, N + 1, early, N + 2, later))
