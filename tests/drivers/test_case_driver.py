@@ -540,3 +540,35 @@ def test_minus_zero_is_the_bed_of_zero(tmp_path):
         assert p.returncode == 0, p.stderr
         keys.add(next(w for w in p.stdout.split() if "/beds/" in w))
     assert len(keys) == 1, keys
+
+
+def test_a_waiting_case_builds_the_bed_when_its_builder_dies(tmp_path):
+    """Issue 29 item 5: the builder killed (KILL, nothing of it can clean
+    up) while a second case waits on the bed's lock: the second takes the
+    lock, builds the bed itself and caches one sound bed; the dead
+    builder's half-made build is not taken for a bed."""
+    first = start(tmp_path, tmp_path / "c1", delay=30)
+    deadline = time.time() + 30
+    while not list((tmp_path / "beds").glob(".build.*")):
+        assert time.time() < deadline and first.poll() is None
+        time.sleep(0.05)
+    said = tmp_path / "c2.out"
+    with open(said, "w") as fh:
+        second = subprocess.Popen([str(RUN_CASE), str(tmp_path / "c2"), *ARGS], env=env_for(tmp_path),
+                                  stdout=fh, stderr=subprocess.STDOUT, text=True)
+    deadline = time.time() + 30
+    while "being built by another case; waiting" not in said.read_text():
+        assert time.time() < deadline and second.poll() is None
+        time.sleep(0.05)
+    first.kill()
+    first.communicate(timeout=30)
+    second.wait(timeout=120)
+    text = said.read_text()
+    assert "building the settled bed" in text, text
+    beds = [d for d in (tmp_path / "beds").iterdir() if d.is_dir() and not d.name.startswith(".")]
+    assert len(beds) == 1 and bedcache.check_bed(beds[0], beds[0].name) is None, text
+    assert not list((tmp_path / "beds").glob(".build.*")), "the dead builder's build is left in the cache"
+    assert "the unfinished build of a case that died" in text, text
+    # the stand-in's post-processing fails (as in the test above): the
+    # second case got past its bed to the drop and its outputs
+    assert (tmp_path / "c2" / "metadata.json").is_file(), text

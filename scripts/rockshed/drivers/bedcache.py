@@ -6,7 +6,8 @@ soil) by inputs/bed.lmp and reused by every later case on that soil:
 - one lock file per key (KEY.lock): parallel cases on a new soil wait for one
   build, then reuse it;
 - a bed is built in a private folder (.build.KEY.PID) and moved in whole,
-  so that a build cut short is never cached;
+  so that a build cut short is never cached (the next build of the key
+  removes what a builder killed outright left);
 - a cached bed is checked before each reuse (check_bed: bed.json written
   for this key, size and checksum of bed.restart); an unusable one is moved
   to failed/KEY and built again.
@@ -305,6 +306,11 @@ class SettledBed:
         it runs is said as such, and its build folder removed: a
         .build.KEY.PID is never left in the cache."""
         self.reused = False
+        # Builds run under the key's lock, which we hold: another
+        # .build.KEY.* is what a builder killed outright (KILL, power) left
+        for stale in self.cache.glob(f".build.{self.key}.*"):
+            shutil.rmtree(stale, ignore_errors=True)
+            self.warn(f"removed {stale}, the unfinished build of a case that died while building this bed")
         tmp = self.cache / f".build.{self.key}.{os.getpid()}"
         self.building = tmp
         try:
