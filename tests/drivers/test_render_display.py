@@ -77,3 +77,46 @@ def test_display_that_answers_is_used(tmp_path):
             assert render.choose_display({"DISPLAY": x.display}) == (False, None)
         finally:
             x.stop()
+
+
+@pytest.mark.skipif(shutil.which("Xvfb") is None, reason="needs Debian's xvfb")
+@pytest.mark.parametrize("sig, status", [("SIGTERM", 143), ("SIGINT", 130), ("SIGHUP", 129)])
+def test_a_signal_during_the_render_ends_pvbatch_and_its_xvfb(tmp_path, sig, status):
+    """Issue 29 item 5: a signal while ParaView renders ends the render with
+    the shell's status, and takes ParaView (here a stand-in that sleeps) and
+    the render's own Xvfb with it. Without the render's signal handling the
+    status is the signal's death (mutant tried: catch_signals removed fails
+    all three)."""
+    import signal
+    import subprocess
+    import time
+    from rockshed.drivers import process
+    run = tmp_path / "run"
+    (run / "raw" / "vtk").mkdir(parents=True)
+    (run / "metadata.json").write_text("{}")
+    (run / "raw" / "vtk" / "particles.pvd").write_text("<VTKFile/>")       # nothing to convert
+    pids = tmp_path / "pvbatch.pid"
+    fake = tmp_path / "pvbatch"
+    fake.write_text(f"#!/bin/sh\necho $$ > {pids}\nexec sleep 60\n")
+    fake.chmod(0o755)
+    env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
+    env["ROCKSHED_PVBATCH"] = str(fake)
+    p = subprocess.Popen([str(REPO / "scripts" / "render_case.sh"), str(run)], env=env, text=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True)
+    deadline = time.time() + 60
+    while not (pids.is_file() and pids.read_text().strip()):
+        assert p.poll() is None and time.time() < deadline, p.communicate()
+        time.sleep(0.05)
+    tree = process.descendants(p.pid)
+    assert any("Xvfb" in open(f"/proc/{q}/cmdline").read() for q in tree if os.path.exists(f"/proc/{q}"))
+    p.send_signal(getattr(signal, sig))
+    _, err = p.communicate(timeout=60)
+    assert p.returncode == status, err
+    assert f"interrupted ({sig})" in err, err
+    deadline = time.time() + 10
+    while any(os.path.exists(f"/proc/{q}") and open(f"/proc/{q}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"
+              for q in tree) and time.time() < deadline:
+        time.sleep(0.05)
+    left = [q for q in tree if os.path.exists(f"/proc/{q}")
+            and open(f"/proc/{q}/stat").read().rsplit(")", 1)[1].split()[0] != "Z"]
+    assert not left, f"left running after the render was stopped: {left}"
