@@ -283,8 +283,10 @@ def test_liggghts_does_not_outlive_a_killed_driver(tmp_path):
     assert not alive(child), "LIGGGHTS left running after its driver was killed"
 
 
-def test_an_interrupt_while_waiting_for_the_bed_is_said(tmp_path):
-    first = start(tmp_path, tmp_path / "c1", delay=5)
+def builder_and_waiter(tmp_path, delay, stderr=subprocess.DEVNULL):
+    """Case c1 building a new bed (the stand-in sleeps DELAY s in it) and
+    case c2 waiting on its lock, c2's output in c2.out: (c1, c2, c2.out)."""
+    first = start(tmp_path, tmp_path / "c1", delay=delay)
     deadline = time.time() + 30
     while not list((tmp_path / "beds").glob(".build.*")):
         assert time.time() < deadline and first.poll() is None
@@ -292,11 +294,16 @@ def test_an_interrupt_while_waiting_for_the_bed_is_said(tmp_path):
     said = tmp_path / "c2.out"
     with open(said, "w") as fh:
         second = subprocess.Popen([str(RUN_CASE), str(tmp_path / "c2"), *ARGS], env=env_for(tmp_path),
-                                  stdout=fh, stderr=subprocess.DEVNULL)
+                                  stdout=fh, stderr=stderr if stderr is not None else subprocess.STDOUT)
     deadline = time.time() + 30
     while "being built by another case; waiting" not in said.read_text():
         assert time.time() < deadline and second.poll() is None
         time.sleep(0.05)
+    return first, second, said
+
+
+def test_an_interrupt_while_waiting_for_the_bed_is_said(tmp_path):
+    first, second, said = builder_and_waiter(tmp_path, delay=5)
     second.send_signal(signal.SIGTERM)
     second.wait(timeout=30)
     assert second.returncode == 143
@@ -547,19 +554,7 @@ def test_a_waiting_case_builds_the_bed_when_its_builder_dies(tmp_path):
     up) while a second case waits on the bed's lock: the second takes the
     lock, builds the bed itself and caches one sound bed; the dead
     builder's half-made build is not taken for a bed."""
-    first = start(tmp_path, tmp_path / "c1", delay=30)
-    deadline = time.time() + 30
-    while not list((tmp_path / "beds").glob(".build.*")):
-        assert time.time() < deadline and first.poll() is None
-        time.sleep(0.05)
-    said = tmp_path / "c2.out"
-    with open(said, "w") as fh:
-        second = subprocess.Popen([str(RUN_CASE), str(tmp_path / "c2"), *ARGS], env=env_for(tmp_path),
-                                  stdout=fh, stderr=subprocess.STDOUT, text=True)
-    deadline = time.time() + 30
-    while "being built by another case; waiting" not in said.read_text():
-        assert time.time() < deadline and second.poll() is None
-        time.sleep(0.05)
+    first, second, said = builder_and_waiter(tmp_path, delay=30, stderr=None)
     first.kill()
     first.communicate(timeout=30)
     second.wait(timeout=120)

@@ -74,6 +74,10 @@ import tempfile
 
 import numpy as np
 
+# the checks' one way of saying ok or failing, shared with the damping checks
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, "damping"))
+from damping_checks import CheckFailed, expect  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 DECKS = os.path.join(HERE, "decks")
 
@@ -109,16 +113,6 @@ CASES = {
                           controls=[("walls under other IDs (no contact history taken)",
                                      [("wp", "v")], "between", 2)]),
 }
-
-
-class CheckFailed(Exception):
-    pass
-
-
-def expect(condition, message):
-    if not condition:
-        raise CheckFailed(message)
-    print("ok   " + message)
 
 
 def write_pile(path):
