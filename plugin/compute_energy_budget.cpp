@@ -51,6 +51,14 @@ bool is_keyword(const char *s)
 
 }  // namespace
 
+double const *const *LAMMPS_NS::rolling_viscous_damping(LAMMPS *lmp)
+{
+  const int nt = lmp->atom->ntypes;
+  Fix *fv = lmp->modify->find_fix_property("coefficientRollingViscousDamping", "property/global",
+                                           "peratomtypepair", nt, nt, "rolling_friction epsd", false);
+  return fv ? static_cast<FixPropertyGlobal *>(fv)->get_array() : NULL;
+}
+
 int LAMMPS_NS::check_rolling_model(LAMMPS *lmp, const char *who, double const *const **mu_r)
 {
   PairGranProxy *pg = dynamic_cast<PairGranProxy *>(lmp->force->pair_match("gran", 0));
@@ -69,13 +77,6 @@ int LAMMPS_NS::check_rolling_model(LAMMPS *lmp, const char *who, double const *c
   if (!fm || !fv)
     style_fail(lmp, "%s: rolling_friction epsd needs fix property/global coefficientRollingFriction and "
                "coefficientRollingViscousDamping peratomtypepair %d", who, nt);
-  double const *const *visc = static_cast<FixPropertyGlobal *>(fv)->get_array();
-  for (int a = 0; a < nt; a++)
-    for (int b = 0; b < nt; b++)
-      if (visc[a][b] != 0.0)
-        style_fail(lmp, "%s: rolling_friction epsd with coefficientRollingViscousDamping %g for types %d-%d; "
-                   "only 0 is supported (the dashpot's torque is applied but not kept in the contact history)",
-                   who, visc[a][b], a + 1, b + 1);
   if (mu_r) *mu_r = static_cast<FixPropertyGlobal *>(fm)->get_array();
   return model;
 }

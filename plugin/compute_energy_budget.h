@@ -64,7 +64,8 @@ inline void wall_energy(const double *f, const double *n, double kn, double kt, 
 //   epsd2: kr = kt R^2,   epsd: kr = 2.25 kn mu_r^2 R^2
 // (R = r_i r_j / (r_i + r_j), or the sphere's radius on a wall), held below
 // mu_r R |Fn|. Its elastic energy is |M|^2 / (2 kr). (epsd also has a
-// rolling dashpot; with its coefficient 0 the torque applied is M.)
+// rolling dashpot, applied beside M but not kept: it stores no energy; its
+// work is fix rolling/work's.)
 enum Rolling { ROLLING_NONE, ROLLING_EPSD2, ROLLING_EPSD };
 inline double rolling_stiffness(int model, double kn, double kt, double mu_r, double reff)
 {
@@ -108,11 +109,14 @@ inline bool counts_here(bool j_is_ghost, int tag_i, int tag_j)
 }  // namespace EnergyBudget
 
 // The rolling model of the pair style for a style that reads its torques
-// (compute energy/budget, fix rolling/work): refuses other models, and epsd
-// with a nonzero rolling dashpot (its torque is not the one kept). Sets
+// (compute energy/budget, fix rolling/work): refuses other models. epsd's
+// rolling dashpot stores nothing (the history keeps the spring's torque,
+// whose energy the compute books); fix rolling/work books its work. Sets
 // *mu_r (when mu_r is given) for epsd, NULL otherwise. `who` names the style
 // and ID in the messages.
 int check_rolling_model(class LAMMPS *lmp, const char *who, double const *const **mu_r);
+// coefficientRollingViscousDamping[itype-1][jtype-1] (epsd's dashpot), NULL if not defined
+double const *const *rolling_viscous_damping(class LAMMPS *lmp);
 
 class ComputeEnergyBudget : public Compute {
  public:

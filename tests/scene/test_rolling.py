@@ -82,13 +82,13 @@ def test_mu_roll_zero_is_the_seeds_model(tmp_path, cache, tiny):
     assert meta["parameters"]["mu_roll"] == 0 and meta["bed"]["key"] == tiny.meta["bed"]["key"]
 
 
-def _spin(out, dt, mu_roll=MU_ROLL, t_end=0.4, model="epsd2", ranks=1):
+def _spin(out, dt, mu_roll=MU_ROLL, t_end=0.4, model="epsd2", ranks=1, eta=0.0):
     out.mkdir(parents=True, exist_ok=True)
     n = int(round(t_end / dt))
     deck = SPIN.read_text().replace("timestep 2e-5", f"timestep {dt!r}")
     (out / "spin.lmp").write_text(deck)
     cmd = lmp_command(ranks) + ["-in", "spin.lmp", "-var", "out", ".", "-var", "nsteps", str(n),
-                                "-var", "every", str(n // 40), "-var", "mu_roll", str(mu_roll), "-var", "model", model,
+                                "-var", "every", str(n // 40), "-var", "mu_roll", str(mu_roll), "-var", "model", model, "-var", "eta", str(eta),
                                 "-var", "pz", str(ranks), "-log", "none", "-echo", "none"]
     p = subprocess.run(cmd, cwd=out, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stdout[-2000:] + p.stderr[-2000:]
@@ -147,6 +147,49 @@ def test_spinning_spheres_close_the_budget(tmp_path, model):
     # either step; booked to t + dt/2 it had a first-order drift (the half
     # kick after the last output)
     assert drift < 1e-10 * exchanged and drift2 < 1e-10 * exchanged
+
+
+def test_spinning_spheres_close_the_budget_with_the_dashpot(tmp_path):
+    """The spin deck with epsd and its rolling dashpot (eta 0.3): the
+    dashpot's torque is not in the contact history; fix rolling/work
+    recomputes it and books its work, so the budget closes as without it.
+    Negative control: the same budget without the dashpot's share
+    (f_rw[3] + f_rw[4]) misses energy far beyond the tolerance."""
+    e, _ = _spin(tmp_path / "a", 2e-5, model="epsd", eta=0.3)
+    cols = ("step e_n e_wall ke_t ke_r pe e_roll e_wall_roll w_roll w_wall_roll e_cons "
+            "w_dash w_wall_dash").split()
+    c = {k: e[:, i] for i, k in enumerate(cols)}
+    exchanged = c["w_roll"][-1] + c["w_wall_roll"][-1]
+    dash = c["w_dash"] + c["w_wall_dash"]
+    assert dash[-1] > 1e-5 * exchanged and (np.diff(dash) >= 0).all()   # it acted, and only dissipates
+    assert abs(c["e_cons"][-1] - c["e_cons"][0]) < 1e-10 * exchanged
+    without = c["e_cons"] - dash
+    assert abs(without[-1] - without[0]) > 1e3 * 1e-10 * exchanged
+
+
+def test_dashpot_takes_the_spin_of_a_sphere_on_a_plane(tmp_path):
+    """One sphere resting on the slab, set spinning at 0.05 rad/s about x, no
+    sliding friction, its rolling spring never slipping: the spring rocks
+    it to rest and gives back what it took, so the whole spin energy
+    I w0^2 / 2 (I = 0.4 m R^2) is the dashpot's work (f_rw[4]). From the
+    first step on, spin energy + rolling work is constant to round-off;
+    against I w0^2 / 2 it is off by the setup's half kick of the spring
+    torque dt kr w0, not booked (5e-4 here; fix rolling/work's manual).
+    Negative control: without the dashpot's share the work is ~0."""
+    deck = REPO / "tests" / "scene" / "decks" / "rolling_dashpot.lmp"
+    p = subprocess.run([str(LMP), "-in", str(deck), "-var", "out", ".", "-log", "none", "-echo", "none"],
+                       cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stdout[-2000:]
+    e = np.loadtxt(tmp_path / "energy.txt")
+    ke_r, e_spring, w, w_dash = e[:, 3], e[:, 4], e[:, 5], e[:, 6]
+    m = 2650.0 * 4.0 / 3.0 * np.pi * 0.05 ** 3
+    ke0 = 0.5 * 0.4 * m * 0.05 ** 2 * 0.05 ** 2
+    assert ke_r[-1] < 1e-12 * ke0 and e_spring[-1] < 1e-12 * ke0          # at rest, spring unloaded
+    assert w_dash[-1] == pytest.approx(ke0, rel=1e-3)
+    total = ke_r + w
+    assert np.ptp(total) < 1e-12 * ke0
+    assert abs(w[-1] - w_dash[-1]) < 1e-3 * ke0                          # the spring's net work: nothing
+    assert e_spring.max() > 0.1 * ke0                                    # ... though it held energy
 
 
 def test_two_ranks_book_the_same_work(tmp_path):
@@ -237,8 +280,9 @@ fix integ all nve/sphere
     ("pair_style gran model hooke/stiffness tangential history rolling_friction cdt\npair_coeff * *\n"
      "compute eb all energy/budget\nthermo_style custom step c_eb", ["energy/budget eb", "epsd2 or epsd"]),
     ("fix m_rv all property/global coefficientRollingViscousDamping peratomtypepair 2 0 0.3 0.3 0\n"
+     "fix m_gn all property/global gamman peratomtypepair 2 0 0 0 0.5\n"
      "pair_style gran model hooke/stiffness tangential history rolling_friction epsd\npair_coeff * *\n"
-     "fix rw all rolling/work", ["rolling/work rw", "coefficientRollingViscousDamping 0.3", "types 1-2",
+     "fix rw all rolling/work", ["rolling/work rw", "rolling dashpot with gamman 0.5", "types 2-2",
                                  "only 0"]),
 ])
 def test_bad_input_is_refused(tmp_path, body, words):
