@@ -122,6 +122,9 @@ void FixRollingWork::init()
           style_fail(lmp, "Fix rolling/work %s: rolling dashpot with gamman %g for types %d-%d; only 0 is "
                      "supported (the normal force decides whether the dashpot acts)", id, gn[a][b], a + 1, b + 1);
     kn_ = static_cast<FixPropertyGlobal *>(fkn)->get_array();
+    // with a rigid body the library takes the body's mass into I_r
+    if (pg->fr_pair())
+      style_fail(lmp, "Fix rolling/work %s: a rolling dashpot with fix rigid is not supported", id);
   }
   wall_hist_.clear();
   walls_.clear();

@@ -622,6 +622,9 @@ def bed_parameters(values, params=None):
     # without rolling resistance the rolling model is not used: the same bed
     if values.get("mu_roll", 0) == 0:
         names = [n for n in names if n != "rolling_model"]
+    # epsd2 has no rolling dashpot: eta_roll does not reach its bed
+    if values.get("mu_roll", 0) == 0 or values.get("rolling_model") != "epsd":
+        names = [n for n in names if n != "eta_roll"]
     # pair_style gran/lean and gran build the same bed bytes
     # (tests/scene/test_pair_gran_lean.py): one bed for both
     names = [n for n in names if n != "lean_pair"]

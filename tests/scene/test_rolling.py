@@ -212,12 +212,15 @@ def test_no_rolling_without_mu_roll(tmp_path):
     assert e[-1, 8] == 0.0 and e[-1, 9] == 0.0
 
 
-def test_drop_with_rolling_resistance(tmp_path, cache, tiny):
+@pytest.mark.parametrize("model", ["epsd2", "epsd"])
+def test_drop_with_rolling_resistance(tmp_path, cache, tiny, model):
     """run_case.sh with mu_roll = 0.2 on the tiny bed: a bed of its own, the
     rolling work in the time series and the summary, R left to friction and
-    never falling (the budget's check for frictional runs)."""
+    never falling (the budget's check for frictional runs). epsd with its
+    rolling dashpot (eta_roll 0.3 by default): the dashpot's work is in
+    e_rolling, and the budget closes as with epsd2."""
     out = tmp_path / "roll"
-    run_case(out, TINY_BED + TINY_DROP + ["mu_roll=0.2"], cache)
+    run_case(out, TINY_BED + TINY_DROP + ["mu_roll=0.2", f"rolling_model={model}"], cache)
     ts, units = read_table(out / "raw" / "timeseries.txt")
     assert units["e_rolling"] == "J" and units["e_elastic_rolling"] == "J"
     import json
@@ -317,3 +320,7 @@ def test_bed_key_of_the_rolling_model():
     assert key() == key("rolling_model=epsd") == key("mu_roll=0", "rolling_model=epsd")
     assert key("mu_roll=0.2") != key("mu_roll=0.2", "rolling_model=epsd")
     assert key("mu_roll=0.2") != key()
+    # eta_roll (epsd's dashpot) only where epsd rolls: epsd2 has no dashpot
+    assert key() == key("eta_roll=0.1") == key("mu_roll=0", "rolling_model=epsd", "eta_roll=0.1")
+    assert key("mu_roll=0.2") == key("mu_roll=0.2", "eta_roll=0.1")
+    assert key("mu_roll=0.2", "rolling_model=epsd") != key("mu_roll=0.2", "rolling_model=epsd", "eta_roll=0.1")
