@@ -458,6 +458,10 @@ def check_together(values, assignments, command="drop", environ=None):
             if name in given and alt in given:
                 warnings.append(f"argument '{alt}={assignments[alt][1]}': {name}={assignments[name][1]} "
                                 f"is given too and wins")
+    if "eta_roll" in given and (values.get("mu_roll", 0) == 0 or values.get("rolling_model") != "epsd"):
+        warnings.append(f"argument 'eta_roll={assignments['eta_roll'][1]}': eta_roll is the rolling dashpot "
+                        f"of rolling_model=epsd with mu_roll > 0; with mu_roll={deck_value(values['mu_roll'])} "
+                        f"and rolling_model={values.get('rolling_model')} it does nothing")
     if "np" in assignments:
         limit, why = max_ranks(environ)
         np_ = int(assignments["np"][0])

@@ -204,6 +204,17 @@ def test_two_ranks_book_the_same_work(tmp_path):
     assert one[-1, 8] > 0.005                              # the contact between the spheres did work
 
 
+def test_two_ranks_book_the_same_dashpot_work(tmp_path):
+    """The same split with epsd and its dashpot: each rank recomputes the
+    dashpot of its own spheres' contacts from the ghosts' half-step spins,
+    and the two shares make the 1-rank work (the dashpot's elements too)."""
+    one, _ = _spin(tmp_path / "one", 2e-5, t_end=0.4, model="epsd", eta=0.3)
+    two, _ = _spin(tmp_path / "two", 2e-5, t_end=0.4, model="epsd", eta=0.3, ranks=2)
+    assert one.shape == two.shape
+    np.testing.assert_allclose(two, one, rtol=1e-12, atol=1e-18)
+    assert one[-1, 11] > 0 and one[-1, 12] > 0                       # the dashpot acted, between spheres too
+
+
 def test_no_rolling_without_mu_roll(tmp_path):
     """mu_roll = 0 in the spin deck: the rolling model with a zero coefficient
     holds no torque, so the spin stays and no work is booked."""
@@ -324,3 +335,18 @@ def test_bed_key_of_the_rolling_model():
     assert key() == key("eta_roll=0.1") == key("mu_roll=0", "rolling_model=epsd", "eta_roll=0.1")
     assert key("mu_roll=0.2") == key("mu_roll=0.2", "eta_roll=0.1")
     assert key("mu_roll=0.2", "rolling_model=epsd") != key("mu_roll=0.2", "rolling_model=epsd", "eta_roll=0.1")
+
+
+def test_eta_roll_without_epsd_is_warned():
+    """eta_roll given where it does nothing (epsd2, or mu_roll = 0) gets a
+    warning naming the argument; with epsd and mu_roll > 0 none."""
+    from rockshed import params as P
+
+    def warnings(*args):
+        a = P.parse_assignments(list(args))
+        return [w for w in P.check_together(P.case_parameters(a), a)[1] if "eta_roll" in w]
+    assert warnings("mu_roll=0.2", "rolling_model=epsd", "eta_roll=0.1") == []
+    assert warnings("mu_roll=0.2", "rolling_model=epsd") == []
+    for args in (("mu_roll=0.2", "eta_roll=0.1"), ("rolling_model=epsd", "eta_roll=0.1")):
+        w = warnings(*args)
+        assert len(w) == 1 and "'eta_roll=0.1'" in w[0] and "does nothing" in w[0], w
