@@ -113,10 +113,13 @@ void FixProgress::end_of_step()
   if (now - t_last_ < interval_) return;
   const bigint step = update->ntimestep;
   const double rate = (step - step_last_) / (now - t_last_);
-  const double dt = update->dt;
-  const double t_end = end_step_ >= 0 ? end_step_ * dt : -1.0;
+  // Simulated time as LIGGGHTS keeps it across changes of the step (the
+  // drop's sink runs at a longer one): step x dt would be wrong after one.
+  // The end: the steps left at the step now.
+  const double t = update->get_cur_time();
   const double left = end_step_ > step ? static_cast<double>(end_step_ - step) : 0.0;
-  const std::string s = Progress::line(label_, step * dt, t_end, rate, left);
+  const double t_end = end_step_ >= 0 ? t + left * update->dt : -1.0;
+  const std::string s = Progress::line(label_, t, t_end, rate, left);
   if (screen) {
     fprintf(screen, "%s\n", s.c_str());
     fflush(screen);

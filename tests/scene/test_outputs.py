@@ -61,12 +61,22 @@ def test_progress_lines_arrive_while_the_case_runs(tmp_path, cache, tiny):
     assert p.wait(timeout=600) == 0
     assert first.startswith("Progress drop: t = "), (before, first)
     assert running, "the first progress line came only after the case had ended"
-    assert " s of 0.3 s (" in first and "steps/s, about " in first and first.rstrip().endswith("left")
+    # t and the end are simulated times, right after the sink's change of
+    # step too (step x dt was not: "t = 0.1048 s of 0.3292 s" once): the end
+    # is t_max rounded up to a whole step (4 digits printed)
+    t_now, t_end = (float(w) for w in first.split("t = ")[1].split(" s (")[0].split(" s of "))
+    assert 0 < t_now < t_end and 0.3 <= t_end <= 0.3 + 1e-3, first
+    assert "steps/s, about " in first and first.rstrip().endswith("left")
     lines = before + [first] + rest.splitlines()
     # stdout holds progress only: LIGGGHTS' progress lines and run_case.sh's
     assert all(l.startswith(("Progress ", "run_case.sh: ")) for l in lines if l.strip()), lines
-    # the screen file keeps them too
-    assert "Progress drop:" in (out / "raw" / "screen.drop.txt").read_text()
+    # the screen file keeps them too; every one, before and after the sink's
+    # longer step, in simulated time that only grows, to the same end
+    kept = [l for l in (out / "raw" / "screen.drop.txt").read_text().splitlines() if l.startswith("Progress drop:")]
+    assert kept
+    times = [tuple(float(w) for w in l.split("t = ")[1].split(" s (")[0].split(" s of ")) for l in kept]
+    assert all(0.3 <= end <= 0.3 + 1e-3 and 0 < t <= end for t, end in times), kept
+    assert [t for t, _ in times] == sorted(t for t, _ in times), kept
 
 
 def test_quiet_switch(tmp_path, cache, tiny):
