@@ -20,8 +20,11 @@ from conftest import LMP, RUN_CASE, TINY_BED, run_case
 LONG = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=1", "t_max=20", "rest_v=1e-9"]
 
 
-def _start(out, cache, cwd):
+def _start(out, cache, cwd, quiet=False):
     env = dict(os.environ, ROCKSHED_BED_CACHE=str(cache), LIGGGHTS_PFC=str(LMP))
+    env.pop("ROCKSHED_QUIET", None)
+    if quiet:
+        env["ROCKSHED_QUIET"] = "1"
     return subprocess.Popen([str(RUN_CASE), str(out), *LONG], env=env, cwd=str(cwd),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
@@ -50,12 +53,17 @@ def _left_running(out, timeout=10):
     return _liggghts_in(out)
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_a_signal_ends_the_case_and_everything_it_started(tiny, cache, tmp_path, sig):
+# Quiet too: without ROCKSHED_QUIET the driver relays LIGGGHTS' screen through
+# a pipe, and a LIGGGHTS it failed to stop would die of SIGPIPE once the
+# driver is gone, so only the quiet case shows that the driver itself stops
+# its tree (mutant tried: no stop of the tree and no PDEATHSIG, caught only
+# quiet).
+@pytest.mark.parametrize("sig, quiet", [(signal.SIGTERM, False), (signal.SIGINT, False), (signal.SIGTERM, True)])
+def test_a_signal_ends_the_case_and_everything_it_started(tiny, cache, tmp_path, sig, quiet):
     cwd = tmp_path / "cwd"
     cwd.mkdir()
     out = tmp_path / "case"
-    proc = _start(out, cache, cwd)
+    proc = _start(out, cache, cwd, quiet)
     _wait_for_drop(out, proc)
     # a second case in the same folder is refused while the first runs
     env = dict(os.environ, ROCKSHED_BED_CACHE=str(cache), LIGGGHTS_PFC=str(LMP))
