@@ -359,16 +359,24 @@ void FixRollingWork::accumulate(double *s, bool dashpot_only)
   if (dashpot_only) s[0] = s[1] = s[2] = s[3] = 0.0;
 }
 
-// The work up to t, summed over the ranks at every call (no cache: a value
-// summed earlier in the step would miss this step's end_of_step).
-void FixRollingWork::sum(double *out)
+// The rank sums of the four running sums and of the dashpot's four, in
+// that order (what sum() combines and the restart file holds).
+void FixRollingWork::totals(double *s) const
 {
-  double in[8], s[8];
+  double in[8];
   for (int k = 0; k < 4; k++) {
     in[k] = work_[k];
     in[4 + k] = dwork_[k];
   }
   MPI_Allreduce(in, s, 8, MPI_DOUBLE, MPI_SUM, world);
+}
+
+// The work up to t, summed over the ranks at every call (no cache: a value
+// summed earlier in the step would miss this step's end_of_step).
+void FixRollingWork::sum(double *out)
+{
+  double s[8];
+  totals(s);
   out[0] = s[0] - s[2];
   out[1] = s[1] - s[3];
   out[2] = s[4] - s[6];
@@ -394,12 +402,8 @@ double FixRollingWork::compute_vector(int n)
 // (then the dashpot's share, the same four)
 void FixRollingWork::write_restart(FILE *fp)
 {
-  double in[8], s[8];
-  for (int k = 0; k < 4; k++) {
-    in[k] = work_[k];
-    in[4 + k] = dwork_[k];
-  }
-  MPI_Allreduce(in, s, 8, MPI_DOUBLE, MPI_SUM, world);
+  double s[8];
+  totals(s);
   if (comm->me == 0) {
     const int size = 8 * sizeof(double);
     fwrite(&size, sizeof(int), 1, fp);

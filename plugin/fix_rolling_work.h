@@ -114,6 +114,7 @@ class FixRollingWork : public Fix {
   double dwork_[4];
   void accumulate(double *s, bool dashpot_only);
   void sum(double *out);
+  void totals(double *s) const;
 };
 
 }  // namespace LAMMPS_NS

@@ -203,3 +203,13 @@ def test_refused_before_anything_runs(tmp_path):
     (tmp_path / "mine" / "notes.txt").write_text("x")
     p = run_platetest(tmp_path / "mine", [], tmp_path / "beds")
     assert p.returncode == 2 and "notes.txt" in p.stderr and (tmp_path / "mine" / "notes.txt").exists()
+
+
+def test_a_folder_with_files_of_others_is_refused_and_kept(tmp_path):
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine\n")
+    p = run_platetest(out, ["L=0.8"], tmp_path / "beds", timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert "run_platetest.sh: " in p.stderr and "holds files that run_platetest.sh did not write (notes.txt)" in p.stderr
+    assert sorted(e.name for e in out.iterdir()) == ["notes.txt"] and (out / "notes.txt").read_text() == "mine\n"

@@ -31,7 +31,8 @@ from .. import params as P
 from ..paths import REPO_ROOT, git_commit, git_dirty
 from . import process
 from .case import check_arguments
-from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, lock_folder, make_folder
+from . import folders
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, lock_folder, take_output_folder
 from .folders import now_utc, unsafe_for_liggghts, write_done, write_failed
 
 PROG = "run_calibration.sh"
@@ -62,30 +63,13 @@ FIT_STRAIN_DEFAULT = "5e-5"
 
 
 def refuse(message, prog=PROG):
-    for line in str(message).splitlines():
-        print(f"{prog}: {line}", file=sys.stderr)
-    return 2
+    return folders.refuse(message, prog)
 
 
 # ---------------------------------------------------------------- one test
 
 def take_folder(outdir):
-    """The absolute output folder, created, locked and cleared of a former
-    run (the Lock is returned with it); Refused if it holds anything else."""
-    out = Path(outdir)
-    if out.exists() and not out.is_dir():
-        raise Refused(f"'{outdir}' exists and is not a folder")
-    if out.is_dir():
-        # the shell listed visible names before hidden ones: the same one is named first
-        foreign = sorted(foreign_entries(out, OURS), key=lambda n: (n.startswith("."), n))
-        if foreign:
-            raise Refused(f"{outdir} holds files that run_calibration.sh did not write ({foreign[0]}); "
-                          "give a new or empty folder (nothing was deleted)")
-    make_folder(out)
-    # the logical path (cd && pwd), not one with its symbolic links resolved:
-    # the paths in FAILED and the messages are the ones the user gave
-    out = Path(os.path.abspath(out))
-    return out, claim(out, OURS, "run_calibration.sh")
+    return take_output_folder(outdir, OURS, "run_calibration.sh")
 
 
 def run_test(setup, out):

@@ -14,6 +14,7 @@ import fcntl
 import os
 import re
 import shutil
+import sys
 from pathlib import Path
 
 from ..errors import low_on_space  # noqa: F401 - the drivers' name for it
@@ -107,6 +108,34 @@ def claim(folder, replaced, who):
         lock.release()
         raise Refused(f"cannot clear the output folder {folder} of its former run ({e})") from None
     return lock
+
+
+def take_output_folder(outdir, ours, who):
+    """OUTDIR of a command WHO (run_calibration.sh, run_platetest.sh) whose
+    folder holds only OURS: absolute, created, locked and cleared of a
+    former run (the Lock is returned with it); Refused if it holds anything
+    else."""
+    out = Path(outdir)
+    if out.exists() and not out.is_dir():
+        raise Refused(f"'{outdir}' exists and is not a folder")
+    if out.is_dir():
+        # the shell listed visible names before hidden ones: the same one is named first
+        foreign = sorted(foreign_entries(out, ours), key=lambda n: (n.startswith("."), n))
+        if foreign:
+            raise Refused(f"{outdir} holds files that {who} did not write ({foreign[0]}); "
+                          "give a new or empty folder (nothing was deleted)")
+    make_folder(out)
+    # the logical path (cd && pwd), not one with its symbolic links resolved:
+    # the paths in FAILED and the messages are the ones the user gave
+    out = Path(os.path.abspath(out))
+    return out, claim(out, ours, who)
+
+
+def refuse(message, prog):
+    """Exit status 2 with MESSAGE on stderr, each line after PROG's name."""
+    for line in str(message).splitlines():
+        print(f"{prog}: {line}", file=sys.stderr)
+    return 2
 
 
 # the shell command of each rockshed-run command (drivers/main.py), to name a lock's holder

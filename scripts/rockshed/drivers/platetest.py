@@ -16,11 +16,8 @@ or 129. Exit status: 0 done, 1 failed or interrupted, 2 refused.
 """
 
 import json
-import os
 import sys
 import time
-import traceback
-from pathlib import Path
 
 from .. import params as P
 from .. import platetest as pt
@@ -28,7 +25,8 @@ from ..paths import REPO_ROOT
 from . import process
 from .bedcache import BedFailed, SettledBed, cache_folder
 from .case import check_arguments
-from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, claim, foreign_entries, make_folder
+from . import folders
+from .folders import ASSIGNMENT, UNSAFE_TEXT, Failed, Refused, take_output_folder
 from .folders import now_utc, os_error_text, unsafe_for_liggghts, write_done, write_failed
 from .metadata import commit_and_dirty
 
@@ -79,25 +77,11 @@ def warn(text):
 
 
 def refuse(message):
-    for line in str(message).splitlines():
-        print(f"{PROG}: {line}", file=sys.stderr)
-    return 2
+    return folders.refuse(message, PROG)
 
 
 def take_folder(outdir):
-    """The absolute output folder, created, locked and cleared of a former
-    test (the Lock is returned with it); Refused if it holds anything else."""
-    out = Path(outdir)
-    if out.exists() and not out.is_dir():
-        raise Refused(f"'{outdir}' exists and is not a folder")
-    if out.is_dir():
-        foreign = sorted(foreign_entries(out, OURS), key=lambda n: (n.startswith("."), n))
-        if foreign:
-            raise Refused(f"{outdir} holds files that run_platetest.sh did not write ({foreign[0]}); "
-                          "give a new or empty folder (nothing was deleted)")
-    make_folder(out)
-    out = Path(os.path.abspath(out))
-    return out, claim(out, OURS, PROG)
+    return take_output_folder(outdir, OURS, PROG)
 
 
 class PlateTest:
