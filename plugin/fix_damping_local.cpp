@@ -116,7 +116,8 @@ void FixDampingLocal::init()
       style_fail(lmp, FLERR, "Fix damping/local %s: %d atoms of its group %s are also in group %s "
                  "of fix damping/local %s; only one fix damping/local per atom is allowed", id, n,
                  group->names[igroup], group->names[fix->igroup], fix->id);
-    else if (k > me && strcmp(fix->style, style) != 0 && (modify->fmask[k] & PRE_FINAL_INTEGRATE))
+    else if (k > me && strcmp(fix->style, style) != 0 && (modify->fmask[k] & PRE_FINAL_INTEGRATE) &&
+             count(fix->groupbit, true) > 0)
       style_warn(lmp, "Fix damping/local %s: fix %s (%s) acts at pre_final_integrate after it; "
                  "forces it adds there are not damped", id, fix->id, fix->style);
   }

@@ -83,6 +83,32 @@ def end_of_drop(run):
     return None, float("nan")
 
 
+REFERENCES = [[f"ref{k}_{c}" for c in "xyz"] for k in (1, 2, 3)]
+
+
+def rotation_angle(ts):
+    """The angle (degrees, 0-180) by which a body has turned since the first
+    row, at every row: from its three reference spheres (their positions
+    about the centre of mass, columns ref1_x ... ref3_z; inputs/drop.lmp)
+    the rotation R with R B(0) = B(t), B the matrix of their offsets, and
+    its angle (cos (tr R - 1) / 2, sin from R - R^T). None for a sphere (no such columns) or
+    a body whose reference offsets do not span the space (a row of spheres)."""
+    if not all(c in ts for row in REFERENCES for c in row):
+        return None
+    centre = np.stack([ts["block_x"], ts["block_y"], ts["block_z"]], axis=1)
+    b = np.stack([np.stack([ts[c] for c in row], axis=1) - centre for row in REFERENCES], axis=2)
+    b0 = b[0]
+    if abs(np.linalg.det(b0)) < 1e-9 * max(float(np.abs(b0).max()), 1e-30) ** 3:
+        return None
+    r = b @ np.linalg.inv(b0)
+    # cos from the trace, sin from the antisymmetric part: atan2 keeps the
+    # small angles of free flight exact, where arccos alone loses half the digits
+    cos = (np.trace(r, axis1=1, axis2=2) - 1.0) / 2.0
+    sin = 0.5 * np.linalg.norm(np.stack([r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0],
+                                         r[:, 1, 0] - r[:, 0, 1]], axis=1), axis=1)
+    return np.degrees(np.arctan2(sin, cos))
+
+
 def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     ts = run.timeseries
     meta = run.metadata
@@ -102,7 +128,11 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     else:
         ic, tc = fc
         zc = signals.value_at(t, ts["block_z"], tc)
-        penetration = np.where(t >= tc, zc - ts["block_z"], nan)
+        # a body's penetration is that of its lowest point (block_zlow), which
+        # may change sphere as it turns; a sphere's lowest point moves with
+        # its centre, whose column it is taken from, as it always was
+        zl = ts["block_zlow"] if "block_zlow" in ts else ts["block_z"]
+        penetration = np.where(t >= tc, signals.value_at(t, zl, tc) - zl, nan)
 
     # Static slab force: mean over the stated window before first contact; if
     # the block touches at the very first sample, the first sample is all there is.
@@ -169,6 +199,8 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     s = {}
     s["time_of_first_contact_s"] = tc
     s["contact_height_m"] = zc
+    s["contact_lowest_point_m"] = (signals.value_at(t, ts["block_zlow"], tc) if "block_zlow" in ts
+                                   else zc - float(meta.get("block_radius_m") or nan))
     s["impact_velocity_m_s"] = -signals.value_at(t, vz, tc) if ic is not None else nan
     s["static_slab_force_N"] = static
     s["static_slab_window_start_s"] = w0
@@ -218,6 +250,12 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
     else:
         s["end_of_deceleration_by"] = None
         s["penetration_end_of_deceleration_m"] = s["velocity_end_of_deceleration_m_s"] = nan
+    # a body's rotation from its release (the angle of the rotation that
+    # takes its reference spheres where they are; null for a sphere)
+    angle = rotation_angle(ts)
+    for key, when in (("rotation_end_of_deceleration_deg", t_end_decel), ("rotation_end_deg", float(t[-1]))):
+        s[key] = (float(np.interp(when, t, angle)) if angle is not None and np.isfinite(when) else nan)
+    s["rotation_max_deg"] = float(np.max(angle)) if angle is not None else nan
     s["impact_duration_s"] = t_end_decel - tc if np.isfinite(t_end_decel) else nan
     s["contact_impulse_N_s"] = (signals.integral(t, ts["block_fz"], tc, t_end_decel)
                                 if np.isfinite(t_end_decel) else nan)

@@ -185,6 +185,27 @@ class Body:
         t = np.einsum("i,ij,ik->jk", m, d, d)
         return (np.trace(t) * np.eye(3) - t) + SPHERE_INERTIA * (m * self.radii ** 2).sum() * np.eye(3)
 
+    @property
+    def reach(self):
+        """How far the body reaches from its centre of mass."""
+        return float((np.linalg.norm(self.centres - self.centre_of_mass(), axis=1) + self.radii).max())
+
+    def references(self):
+        """Three of its spheres (indices) whose centres, with the centre of
+        mass, span the space as well as any three do in practice: the
+        farthest from the centre, the farthest from that line, the farthest
+        from that plane. Their positions give the body's rotation
+        (rockshed.analysis); a body whose centres lie on a line (one sphere,
+        a row) has no rotation about that line, and repeats an index."""
+        d = self.centres - self.centre_of_mass()
+        a = int(np.argmax(np.linalg.norm(d, axis=1)))
+        u = d[a] / (np.linalg.norm(d[a]) or 1.0)
+        off = d - np.outer(d @ u, u)
+        b = int(np.argmax(np.linalg.norm(off, axis=1)))
+        n = np.cross(d[a], d[b])
+        c = int(np.argmax(np.abs(d @ n))) if np.linalg.norm(n) > 0 else b
+        return a, b, c
+
     def lowest(self):
         """How far the body's lowest point is below its centre of mass."""
         return float(-(self.centres[:, 2] - self.radii).min())
@@ -207,19 +228,22 @@ class Body:
             f"variable block_reach equal {float((np.linalg.norm(self.centres, axis=1) + self.radii).max()):.17g}",
         ]
         same = bool((self.radii == self.radii[0]).all())
-        for (x, y, z), r in zip(self.centres, self.radii):
+        refs = self.references()
+        lines += ["# the reference spheres: groups bref1, bref2, bref3 (their positions give the "
+                  "body's rotation)"]
+        for k, ((x, y, z), r) in enumerate(zip(self.centres, self.radii)):
             lines += [
                 f"# sphere {x:.17g} {y:.17g} {z:.17g} {r:.17g}",
                 f"create_atoms 2 single $(v_block_x0+({x:.17g})) $(v_block_y0+({y:.17g})) "
                 f"$(v_block_z0+({z:.17g})) units box",
             ]
-            if not same:
-                lines += [
-                    f"region bsph sphere $(v_block_x0+({x:.17g})) $(v_block_y0+({y:.17g})) "
-                    f"$(v_block_z0+({z:.17g})) {PICK:g} units box",
-                    f"set region bsph diameter {2 * r:.17g} density {self.density:.17g}",
-                    "region bsph delete",
-                ]
+            groups = [f"group bref{j + 1} region bsph" for j, ref in enumerate(refs) if ref == k]
+            if not same or groups:
+                lines += [f"region bsph sphere $(v_block_x0+({x:.17g})) $(v_block_y0+({y:.17g})) "
+                          f"$(v_block_z0+({z:.17g})) {PICK:g} units box"]
+                if not same:
+                    lines += [f"set region bsph diameter {2 * r:.17g} density {self.density:.17g}"]
+                lines += groups + ["region bsph delete"]
         if same:  # one size: every atom of type 2 is one of these (3 lines of output, not 3 per sphere)
             lines.append(f"set type 2 diameter {2 * self.radii[0]:.17g} density {self.density:.17g}")
         return "\n".join(lines) + "\n"
@@ -254,9 +278,12 @@ def touch_height(spheres, soil, x0=0.0, y0=0.0):
 
 
 def block_body(shape="cube", block_mass=500.0, block_radius=0.36, block_spheres=5,
-               block_clump=None, block_orientation="face"):
-    """The Body of the parameters (names as inputs/defaults.lmp's)."""
-    rot = orientation(block_orientation)
+               block_clump=None, block_orientation="face", angles=(0.0, 0.0, 0.0)):
+    """The Body of the parameters (names as inputs/defaults.lmp's; ANGLES
+    block_rot_x, _y, _z in degrees, about the fixed axes after the
+    orientation)."""
+    ax, ay, az = (float(a) for a in angles)
+    rot = _rot(2, az) @ _rot(1, ay) @ _rot(0, ax) @ orientation(block_orientation)
     if shape == "sphere":
         rows = np.array([[0.0, 0.0, 0.0, block_radius]])
     elif shape == "cube":
@@ -290,7 +317,9 @@ def touch_main(argv):
         return 2
     x0, y0 = (float(argv[3]), float(argv[4])) if len(argv) == 5 else (0.0, 0.0)
     h = touch_height(spheres, soil, x0, y0) if len(soil) else None
-    Path(argv[2]).write_text(f"variable block_z_touch equal {-1.0 if h is None else h:.17g}\n")
+    reach = float((np.linalg.norm(spheres[:, :3], axis=1) + spheres[:, 3]).max())
+    Path(argv[2]).write_text(f"variable block_z_touch equal {-1.0 if h is None else h:.17g}\n"
+                             f"variable block_reach equal {reach:.17g}\n")
     return 0
 
 

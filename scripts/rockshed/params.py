@@ -59,7 +59,7 @@ _WORD = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
 def choices(spec):
     """The names a choice parameter allows, or None for a numeric range."""
     alts = spec.split("|") if spec else []
-    words = alts and all(_WORD.match(a) and a not in ("prime", "int") for a in alts)
+    words = alts and all(_WORD.match(a) and a not in ("prime", "int", "file") for a in alts)
     return alts if words else None
 
 
@@ -84,7 +84,7 @@ def read_defaults(path=DEFAULTS):
             raise ParameterError(f"{path}:{lineno}: parameter '{name}' defined twice")
         spec = r.group(1) if r else ""
         params[name] = {
-            "default": m.group("value") if choices(spec) else float(m.group("value")),
+            "default": m.group("value") if choices(spec) or spec == "file" else float(m.group("value")),
             "default_text": m.group("value"),
             "group": g.group(1) if g else "",
             "range": r.group(1) if r else "",
@@ -183,6 +183,8 @@ def range_text(spec):
                 f"{', '.join(str(x) for x in sorted(template_seeds()))} of the size-class templates are taken)")
     if spec == "0|1":
         return "0 (off) or 1 (on)"
+    if spec == "file":
+        return "the name of a readable file"
     if choices(spec):
         return "one of " + ", ".join(choices(spec))
     alts = []
@@ -207,6 +209,8 @@ def _check_range(name, value, spec):
     The legacy forms '0..1', '0|1' and 'int>=1' are spelled the same way."""
     if not spec:
         return None
+    if spec == "file":
+        return None if isinstance(value, str) else range_text(spec)
     if choices(spec):
         return None if value in choices(spec) else range_text(spec)
     if isinstance(value, str):
@@ -290,6 +294,18 @@ def parse_assignments(args, params=None, presets=None):
                 errors.append(f"argument '{arg}': unknown name '{name}'{hint}; allowed names: "
                               + " ".join(sorted(allowed)))
             continue
+        if allowed[name]["range"] == "file":
+            # a file the drivers read (never the decks): kept as its absolute
+            # path, so that it is found from the case's folder too
+            path = Path(text.strip()).expanduser()
+            if not text.strip() or not path.is_file():
+                errors.append(f"argument '{arg}': {name} must be {range_text('file')}; "
+                              f"'{text.strip()}' is not a file")
+            elif name in out:
+                errors.append(f"argument '{arg}': {name} given twice")
+            else:
+                out[name] = (str(path.resolve()), text.strip())
+            continue
         if choices(allowed[name]["range"]):
             problem = _check_range(name, text.strip(), allowed[name]["range"])
             if problem:
@@ -345,6 +361,11 @@ def case_parameters(assignments, params=None):
         for name, alt in FRICTIONLESS.items():
             if name not in assignments and alt in values:
                 values[name] = values[alt]
+    # a body (block_shape cube or clump) moves under fix rigid, which fix
+    # slip/work does not take: friction is then the budget's residual
+    # (inputs/drop.lmp makes the same choice for the deck run by hand)
+    if values.get("block_shape", "sphere") != "sphere" and "slip_work" not in assignments:
+        values["slip_work"] = 0.0
     for name, p in params.items():
         problem = _check_range(name, values[name], p["range"])
         if problem:
@@ -483,6 +504,8 @@ def check_together(values, assignments, command="drop", environ=None):
     errors += bed_errors(v)
     if command == "platetest":
         return errors + plate_errors(v), warnings
+    e, w = shape_errors(v, assignments)
+    errors, warnings = errors + e, warnings + w
     half = 0.5 * v["L"]
     if v["block_radius"] > 0.25 * v["L"]:
         errors.append(f"block_radius ({v['block_radius']:g} m) must be at most L/4 = {0.25 * v['L']:g} m "
@@ -524,6 +547,56 @@ def check_together(values, assignments, command="drop", environ=None):
                 errors.append(f"{n} ({v[n]:g} s) must be at least the time step dt ({v['dt']:g} s)")
     warnings += output_warnings(v)
     return errors, warnings
+
+
+# The parameters that shape a body, and the shapes they apply to.
+BODY_ONLY = {"block_spheres": ("cube",), "block_clump": ("clump",), "block_orientation": ("cube", "clump"),
+             "block_rot_x": ("cube", "clump"), "block_rot_y": ("cube", "clump"), "block_rot_z": ("cube", "clump")}
+
+
+def shape_errors(v, assignments):
+    """(errors, warnings) of the block's shape: what a shape needs, what does
+    nothing with it, and a body that cannot be built (its clump file read
+    here, before anything runs)."""
+    errors, warnings = [], []
+    shape = v.get("block_shape", "sphere")
+    for n, shapes in BODY_ONLY.items():
+        if n in assignments and shape not in shapes:
+            warnings.append(f"argument '{n}={assignments[n][1]}': {n} shapes a block_shape={' or '.join(shapes)}; "
+                            f"with block_shape={shape} it does nothing")
+    if v.get("block_spin", 0) != 0 and shape == "sphere":
+        errors.append(f"argument 'block_spin={assignments['block_spin'][1]}': block_spin needs a rigid body, "
+                      "block_shape=cube or clump (a one-sphere clump file gives a spinning sphere)")
+    if shape == "sphere":
+        return errors, warnings
+    if shape == "clump" and v.get("block_clump", "none") == "none":
+        errors.append("block_shape=clump needs block_clump=FILE (rows 'x y z r' of the clump's spheres)")
+        return errors, warnings
+    if assignments.get("slip_work", (0,))[0] == 1:
+        errors.append(f"argument 'slip_work=1': with block_shape={shape} the block is a rigid body (fix rigid), "
+                      "which fix slip/work does not take; leave slip_work out (0: friction is the energy "
+                      "budget's residual)")
+    from .block_shapes import block_body          # numpy: only for a body
+    from .errors import InputFileError
+    try:
+        body = block_body(**body_arguments(v))
+    except (ValueError, InputFileError) as e:
+        errors.append(f"block_shape={shape}: {e}")
+        return errors, warnings
+    if body.reach > 0.25 * v["L"]:
+        errors.append(f"block_shape={shape}: the body reaches {body.reach:.3g} m from its centre of mass; it must "
+                      f"stay within L/4 = {0.25 * v['L']:g} m (the block's width at most half the bed's side), "
+                      "so that the side walls do not hold the cushion under it")
+    return errors, warnings
+
+
+def body_arguments(v):
+    """The keyword arguments of block_shapes.block_body for the values V."""
+    return {"shape": v["block_shape"], "block_mass": v["block_mass"], "block_radius": v["block_radius"],
+            "block_spheres": int(v["block_spheres"]),
+            "block_clump": None if v.get("block_clump", "none") == "none" else v["block_clump"],
+            "block_orientation": v["block_orientation"],
+            "angles": (v["block_rot_x"], v["block_rot_y"], v["block_rot_z"])}
 
 
 # Bytes of the outputs, as measured on the reference case (5870 spheres,

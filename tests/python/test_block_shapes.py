@@ -145,5 +145,37 @@ def test_touch_height_of_a_body_over_a_soil(tmp_path):
     dump.write_text("ITEM: ATOMS id x y z radius\n" + "".join(f"{i + 1} {x!r} {y!r} {z!r} {r!r}\n"
                                                           for i, (x, y, z, r) in enumerate(soil)))
     assert bs.main(["touch", str(f), str(dump), str(tmp_path / "t.lmp"), "0.1", "-0.05"]) == 0
-    got = float((tmp_path / "t.lmp").read_text().split()[-1])
-    assert got == bs.touch_height(rows, soil, 0.1, -0.05)
+    got = {l.split()[1]: float(l.split()[-1]) for l in (tmp_path / "t.lmp").read_text().splitlines()}
+    assert got["block_z_touch"] == bs.touch_height(rows, soil, 0.1, -0.05)
+    # and how far the body reaches from its centre: the deck sizes the box by it
+    assert got["block_reach"] == pytest.approx(body.reach, rel=1e-14)
+
+
+def test_rotation_from_the_reference_spheres():
+    """rockshed.analysis.rotation_angle: a body turned about an oblique axis
+    by known angles (and moved) gives those angles back from the positions
+    of the three reference spheres the include file marks."""
+    from rockshed.analysis import rotation_angle
+    body = bs.block_body("cube", block_mass=100, block_radius=0.2, block_spheres=3, block_orientation="edge")
+    refs = body.references()
+    d = body.centres[list(refs)] - body.centre_of_mass()
+    assert abs(np.linalg.det(d)) > 1e-3 * np.abs(d).max() ** 3     # they span the space
+    axis = np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0)
+    angles = np.array([0.0, 1e-3, 10.0, 90.0, 179.0])
+    k = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    ts = {"block_x": 0.3 * angles, "block_y": -angles, "block_z": 0.5 + 0 * angles}
+    for j in range(3):
+        for c in "xyz":
+            ts[f"ref{j + 1}_{c}"] = np.zeros_like(angles)
+    for i, a in enumerate(np.radians(angles)):
+        r = np.eye(3) + np.sin(a) * k + (1 - np.cos(a)) * k @ k      # Rodrigues
+        for j in range(3):
+            p = r @ d[j] + [ts["block_x"][i], ts["block_y"][i], ts["block_z"][i]]
+            for c, v in zip("xyz", p):
+                ts[f"ref{j + 1}_{c}"][i] = v
+    np.testing.assert_allclose(rotation_angle(ts), angles, rtol=1e-9, atol=1e-12)
+    # a sphere's rows have no reference columns; a row of spheres no rotation
+    assert rotation_angle({"block_x": angles}) is None
+    for c in "xyz":
+        ts[f"ref3_{c}"] = ts[f"ref2_{c}"]
+    assert rotation_angle(ts) is None

@@ -120,8 +120,10 @@ class Setup:
         # overrides given by the user, plus the seed of the size classes, which
         # params derives from seed (bed.lmp and calibration.lmp read it)
         self.deck_vars = []
+        defaults = P.read_defaults()
         for name, (v, _) in self.assignments.items():
-            if name not in P.RUN_CONTROL:
+            # a file parameter (block_clump) is read here, not by the decks
+            if name not in P.RUN_CONTROL and defaults.get(name, {}).get("range") != "file":
                 self.deck_vars += ["-var", name, P.deck_value(v)]
         self.deck_vars += ["-var", "seed_psd", P.deck_value(self.values["seed_psd"])]
 
@@ -212,13 +214,34 @@ def take_folder(outdir):
 
 # ---------------------------------------------------------------- 4. the drop
 
+BODY_FILE = "block_body.lmp"
+
+
+def write_body(setup, raw):
+    """A body's include deck (block_shape cube or clump) in raw/, from
+    rockshed.block_shapes; the -var words that give it to drop.lmp."""
+    v = setup.values
+    if v["block_shape"] == "sphere":
+        return []
+    import numpy as np
+    from ..block_shapes import block_body
+    body = block_body(**P.body_arguments(v))
+    given = " ".join(f"{n}={t}" for n, (_, t) in setup.assignments.items() if n.startswith("block_"))
+    (raw / BODY_FILE).write_text(body.include(header=f"the block of this case: {given}"))
+    eig = sorted(float(x) for x in np.linalg.eigvalsh(body.inertia()))
+    say(f"block: {v['block_shape']} of {len(body.radii)} spheres, {body.mass:.6g} kg, principal inertia "
+        f"{eig[0]:.4g} {eig[1]:.4g} {eig[2]:.4g} kg m^2, reach {body.reach:.3g} m (raw/{BODY_FILE})")
+    return ["-var", "block_body", str(raw / BODY_FILE)]
+
+
 def run_drop(setup, out, bed):
     raw = out / "raw"
     inputs = str(P.INPUTS)
     screen = raw / "screen.drop.txt"
+    body = write_body(setup, raw)
     status = process.run_liggghts(setup.ranks, screen,
                                   ["-in", f"{inputs}/drop.lmp", "-var", "inputs", inputs, "-var", "out", str(raw),
-                                   "-var", "bed", str(bed / "bed.restart"), *setup.deck_vars,
+                                   "-var", "bed", str(bed / "bed.restart"), *setup.deck_vars, *body,
                                    "-log", str(raw / "log.drop.lammps")], cwd=raw)
     if status != 0:
         reason = process.failure_reason(screen, status)

@@ -9,6 +9,8 @@
   study ARGS          scripts/run_study.sh ARGS
   render ARGS         scripts/render_case.sh ARGS
   fit-calibration ARGS  the fit of a finished triaxial test (rockshed.calibration)
+  block-shape ARGS    a block's body file, or its first-touch height (rockshed.block_shapes;
+                      inputs/drop.lmp runs 'block-shape touch')
 
 Each takes --help. Exit statuses are those of the shell commands.
 """
@@ -26,6 +28,7 @@ COMMANDS = {  # command -> (module, function)
     "study": ("rockshed.drivers.sweep", "main_study"),
     "render": ("rockshed.drivers.render", "main"),
     "fit-calibration": ("rockshed.calibration", "main"),
+    "block-shape": ("rockshed.block_shapes", "main"),
 }
 
 
