@@ -246,6 +246,16 @@ def cmd_rolling(args):
     return 0
 
 
+def cmd_shapes(args):
+    from .shape_study import study
+    try:
+        print(study(args.sweepdir, args.out))
+    except (OSError, ValueError, KeyError) as e:
+        print(f"rockshed-post shapes: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def cmd_stability(args):
     from .stability import write_outputs
     rows, written = write_outputs(args.outdir)
@@ -494,6 +504,12 @@ def build_parser():
                    "inputs/calibration/cushion.txt (friction angles, E)")
     p.add_argument("--out", default=None, help="where rolling.md/.csv/_penetration.png go (default SWEEPDIR)")
     p.set_defaults(func=cmd_rolling)
+
+    p = sub.add_parser("shapes", help="table and figure of the block-shape sweep (inputs/sweeps/shapes.txt): "
+                       "sphere and cube, face, edge and corner first, by impact angle")
+    p.add_argument("sweepdir")
+    p.add_argument("--out", default=None, help="where shapes.md/.csv/_penetration.png go (default SWEEPDIR)")
+    p.set_defaults(func=cmd_shapes)
 
     p = sub.add_parser("labiouse", help="every drop of a sweep against Labiouse et al. (1996) with the "
                        "plate modulus of its own bed (docs/validation.md)")

@@ -43,6 +43,9 @@ DEFAULT_TOLERANCES = [
     ("time_of_first_contact_s", 2e-4, 0.0),
     ("static_slab_window_*", 2e-4, 0.0),
     ("contact_height_m", 2e-3, 0.0),
+    ("contact_lowest_point_m", 2e-3, 0.0),
+    # a body's turn: chaotic in the packing like the forces
+    ("rotation_*_deg", 2.0, 0.1),
     ("time_of_*", 1e-3, 0.05),
     ("slab_map_time_s", 1e-3, 0.05),
     ("*penetration_m", 2e-3, 0.03),

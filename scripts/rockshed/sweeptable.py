@@ -11,7 +11,8 @@ The optional column ``case`` names the case folder; without it a case is
 named from its values (``h=10_mu_soil=0.7``). The optional column
 ``preset`` names a preset of inputs/presets.txt for each row (the row's
 other values override it). Every other column is a parameter of
-scripts/run_case.sh, and its values must be numbers, or ``-`` for "not
+scripts/run_case.sh, and its values must be numbers (a choice's names
+where it is one, a file name for ``block_clump``), or ``-`` for "not
 given" (the default, or the preset's value): a table that varies one setting
 at a time then never repeats a default. Whether a
 name is a parameter, and whether a value is in range, is run_case.sh's to
@@ -68,6 +69,14 @@ def choice_columns():
         if alts:
             out[name] = alts
     return out
+
+
+def file_columns():
+    """The parameters whose values are file names (a range {file}:
+    block_clump), taken as they are: absolute, or relative to the folder
+    sweep.sh is run from."""
+    from .params import read_defaults
+    return {name for name, spec in read_defaults().items() if spec.get("range") == "file"}
 
 
 def _is_number(text):
@@ -215,6 +224,8 @@ def read_table(path):
                 if text not in allowed:
                     raise InputFileError(path, "value '%s' of column '%s' is not one of its choices: %s"
                                          % (text, col, ", ".join(allowed)), line=number)
+                values.append((col, text))
+            elif col in file_columns():
                 values.append((col, text))
             elif not _is_number(text):
                 raise InputFileError(path, "value '%s' of column '%s' is not a number"

@@ -739,6 +739,11 @@ INIT_CASES = [
      "d1; only one fix damping/local per atom is allowed"),
     ("two fixes on disjoint groups",
      "fix integ all nve/sphere\nfix d1 g2 damping/local 0.3\nfix d2 g1 damping/local 0.5", None),
+    # a shaped block of the drop: the soil damped, the body moved by fix rigid
+    # and damped by damping/rigid, which acts after it on other atoms
+    ("beside a damped rigid body",
+     "fix integ g1 nve/sphere\nfix damp g1 damping/local 0.3\nfix rb g2 rigid single\n"
+     "fix dr g2 damping/rigid rb 0.05", None),
 ]
 
 

@@ -4,7 +4,7 @@ spheres through run_case.sh and inputs/drop.lmp, on the tiny bed.
 What could go wrong and is checked here: the body released away from its
 first touch (the touch height is rockshed.block_shapes', the contact is
 LIGGGHTS'); its spin set on the spheres' velocities but not on their own
-spin (fix rigid then sums a smaller angular momentum: 5 % less at 3
+spin (fix rigid then sums a smaller angular momentum: 23 % less at 3
 spheres per edge); an oblique velocity in the wrong plane; a body's summary
 lacking what a sphere's has; two ranks giving another impact; the
 arguments that cannot make a body refused before anything runs."""
@@ -142,3 +142,21 @@ def test_a_body_that_cannot_be_made_is_refused(tmp_path, cache, args, words):
     for w in words:
         assert w in p.stderr, (w, p.stderr)
     assert not (out / "raw").exists()
+
+
+def test_neigh_single_serves_a_body(tmp_path, cache):
+    """fix neigh/single takes each of the body's spheres out of the bins as
+    it takes the one sphere: the same contacts as LIGGGHTS' own bins (the
+    lists in another order, so round-off apart)."""
+    args = TINY_BED + SHORT + CUBE + ["block_orientation=corner", "vtk=0"]
+    runs = {}
+    for flag in (0, 1):
+        out = tmp_path / f"neigh_single_{flag}"
+        run_case(out, args + [f"neigh_single={flag}"], cache)
+        runs[flag] = summary(out)
+        screen = (out / "raw" / "screen.drop.txt").read_text(errors="replace")
+        assert ("fix neigh/single lone" in screen) == (flag == 1)
+    a, b = runs[0], runs[1]
+    assert b["time_of_first_contact_s"] == pytest.approx(a["time_of_first_contact_s"], abs=1e-9)
+    for k in ("peak_block_force_N", "peak_slab_force_N", "penetration_end_of_deceleration_m"):
+        assert b[k] == pytest.approx(a[k], rel=1e-3), k

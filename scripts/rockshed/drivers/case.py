@@ -161,8 +161,16 @@ def print_plan(setup, key, cache):
         print(f"  soil        during the drop {', '.join(drop_soil)}: the bed is brought back to rest under "
               "them before the release (docs/scene.md, 'Drop-only soil properties')")
     v0 = math.sqrt(2.0 * values["g"] * values["h"])
-    print(f"  drop        h = {values['h']:g} m (v0 = {v0:.3g} m/s), block {values['block_mass']:g} kg, "
-          f"R = {values['block_radius']:g} m; until rest or t_max = {values['t_max']:g} s")
+    if values["block_shape"] == "sphere":
+        block = f"block {values['block_mass']:g} kg, R = {values['block_radius']:g} m"
+    else:
+        from ..block_shapes import block_body
+        body = block_body(**P.body_arguments(values))
+        block = (f"block a {values['block_shape']} of {len(body.radii)} spheres, {body.mass:g} kg, "
+                 f"{values['block_orientation']} first (a rigid body, docs/scene.md \"Shaped blocks\")")
+    angle = f" at {values['impact_angle']:g} deg from the vertical" if values["impact_angle"] else ""
+    print(f"  drop        h = {values['h']:g} m (v0 = {v0:.3g} m/s{angle}), {block}; until rest or t_max = "
+          f"{values['t_max']:g} s")
     snaps, vtk, series = P.output_estimate(values)
     vtk_text = (f"VTK on ({snaps} snapshots, about {P.human_bytes(vtk)})" if values["vtk"] == 1 else "VTK off")
     print(f"  outputs     a row every {values['out_dt'] * 1e3:g} ms (at most {P.human_bytes(series)}), slab maps "
