@@ -17,7 +17,6 @@ on stderr.
 """
 
 import csv
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,7 @@ from . import analysis, readers, sweep
 from .errors import InputFileError
 from .plotting import finish, new_figure, plt
 from .seed_study import SEED_SOLID_FRACTION, SEED_SPHERES
+from .study_tables import mean_sd, write_table
 
 # (key, heading, scale to the unit of the heading, digits), from summary.json
 RESPONSES = [
@@ -82,15 +82,6 @@ def _calibration(caldir):
     return res
 
 
-def _ms(values, scale, digits):
-    v = np.array([x for x in values if x is not None and np.isfinite(x)], dtype=float) * scale
-    if len(v) == 0:
-        return "n/a"
-    if len(v) == 1:
-        return f"{v[0]:.{digits}f}"
-    return f"{v.mean():.{digits}f} ± {v.std(ddof=1):.{digits}f}"
-
-
 def study(sweepdir, caldir=None, outdir=None):
     sweepdir = Path(sweepdir)
     outdir = Path(outdir) if outdir else sweepdir
@@ -115,16 +106,16 @@ def study(sweepdir, caldir=None, outdir=None):
         e10 = f"{float(c10['E_MPa']):.2f}" if c10 else "n/a"
         n = [r.metadata["bed"]["stats"]["particles"] for r in group]
         sf = [r.metadata["bed"]["stats"]["solid_fraction_overall"] for r in group]
-        cells = [f"{mu:g}"] + [_text(v) for v in key[1:]] + [phi, e10, _ms(n, 1, 0), _ms(sf, 1, 3),
+        cells = [f"{mu:g}"] + [_text(v) for v in key[1:]] + [phi, e10, mean_sd(n, 1, 0), mean_sd(sf, 1, 3),
                                                              str(len(group))]
         resting = [r for r in group if at_rest(r)]
         for k, _, sc, dg in RESPONSES:
             if k not in AT_REST:
-                cells.append(_ms([sweep.response(r, k) for r in group], sc, dg))
+                cells.append(mean_sd([sweep.response(r, k) for r in group], sc, dg))
             elif not resting:
                 cells.append("none at rest")
             else:
-                cell = _ms([sweep.response(r, k) for r in resting], sc, dg)
+                cell = mean_sd([sweep.response(r, k) for r in resting], sc, dg)
                 cells.append(cell if len(resting) == len(group) else f"{cell} ({len(resting)} of {len(group)} at rest)")
         lines.append("| " + " | ".join(cells) + " |")
         for r in group:
@@ -144,19 +135,14 @@ def study(sweepdir, caldir=None, outdir=None):
               f"{SEED_SOLID_FRACTION}. Friction angles and E: triaxial tests at 10 kPa "
               f"(`inputs/calibration/cushion.txt`). Commit {', '.join(commits)}."]
     moving = [r for r in cases if not at_rest(r)]
+    note = None
     if moving:
         names = "; ".join(f"{r.name} ({_not_at_rest_why(r)})" for r in moving)
         note = (f"Not at rest at the end of the drop, so left out of the penetration at rest and the rest time: "
                 f"{names}.")
-        lines += ["", note]
-        print(f"rockshed-post rolling: warning: {note}", file=sys.stderr)
-    (outdir / "rolling.md").write_text("\n".join(lines) + "\n")
-    with open(outdir / "rolling.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    md = write_table(outdir, "rolling", lines, rows, note, "rolling")
     _figure(by, others, outdir / "rolling_penetration.png")
-    return outdir / "rolling.md"
+    return md
 
 
 def _figure(by, others, path):

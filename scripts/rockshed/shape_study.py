@@ -12,8 +12,6 @@ that both share cancels). The values at rest (penetration at rest, rotation
 at rest, rest time) are those of the cases that came to rest only.
 """
 
-import csv
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +19,7 @@ import numpy as np
 from . import analysis, readers, sweep
 from .errors import InputFileError
 from .plotting import finish, new_figure
+from .study_tables import mean_sd, write_table
 
 # (key, heading, scale to the heading's unit, digits)
 RESPONSES = [
@@ -48,15 +47,6 @@ def _key(r):
     shape = p.get("block_shape", "sphere")
     return (shape, "-" if shape == "sphere" else p.get("block_orientation", "face"), float(p.get("impact_angle", 0)),
             int(float(p.get("block_spheres", 5))) if shape == "cube" else 0)
-
-
-def _ms(values, scale, digits):
-    v = np.array([x for x in values if x is not None and np.isfinite(x)], dtype=float) * scale
-    if len(v) == 0:
-        return "n/a"
-    if len(v) == 1:
-        return f"{v[0]:.{digits}f}"
-    return f"{v.mean():.{digits}f} ± {v.std(ddof=1):.{digits}f}"
 
 
 def _value(r, k):
@@ -109,12 +99,12 @@ def study(sweepdir, outdir=None):
         cells = [key[0], key[1], f"{key[2]:g}", str(key[3]) if key[3] else "-", str(len(group))]
         for k, _, sc, dg in RESPONSES:
             vals = [_value(r, k) for r in group]
-            cell = _ms(vals, sc, dg)
+            cell = mean_sd(vals, sc, dg)
             n_ok = sum(v is not None and np.isfinite(v) for v in vals)
             if k in AT_REST and 0 < n_ok < len(group):
                 cell += f" ({n_ok} of {len(group)} at rest)"
             cells.append(cell)
-        cells.append(_ms([r.metadata.get("wall_time_drop_s") for r in group], 1.0, 0))
+        cells.append(mean_sd([r.metadata.get("wall_time_drop_s") for r in group], 1.0, 0))
         for k, _ in RATIOS:
             ratios = []
             for r in group:
@@ -122,7 +112,7 @@ def study(sweepdir, outdir=None):
                 a, b = sweep.response(r, k), (sweep.response(s, k) if s is not None else float("nan"))
                 if np.isfinite(a) and np.isfinite(b) and b != 0:
                     ratios.append(a / b)
-            cells.append("1" if group[0] is reference(key, group[0]) else _ms(ratios, 1.0, 2))
+            cells.append("1" if group[0] is reference(key, group[0]) else mean_sd(ratios, 1.0, 2))
         lines.append("| " + " | ".join(cells) + " |")
         for r in group:
             rows.append({"case": r.name, "block_shape": key[0], "block_orientation": key[1],
@@ -141,18 +131,13 @@ def study(sweepdir, outdir=None):
               f"Drop's wall time: one core each, two cases at a time on two cores. "
               f"Commit {', '.join(commits)}."]
     moving = [r for r in cases if r.summary.get("came_to_rest") is not True]
+    note = None
     if moving:
         note = ("Not at rest at the end of the drop, so left out of the values at rest: "
                 + "; ".join(f"{r.name} (ended by {r.summary.get('end_reason')})" for r in moving) + ".")
-        lines += ["", note]
-        print(f"rockshed-post shapes: warning: {note}", file=sys.stderr)
-    (outdir / "shapes.md").write_text("\n".join(lines) + "\n")
-    with open(outdir / "shapes.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
+    md = write_table(outdir, "shapes", lines, rows, note, "shapes")
     _figure(by, order, outdir / "shapes_penetration.png")
-    return outdir / "shapes.md"
+    return md
 
 
 def _figure(by, order, path):

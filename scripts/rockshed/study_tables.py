@@ -1,0 +1,35 @@
+"""Pieces the study tables share (rockshed.rolling, rockshed.shape_study):
+a cell of mean and spread over packings, and the Markdown and CSV files of
+a table."""
+
+import csv
+import sys
+
+import numpy as np
+
+
+def mean_sd(values, scale, digits):
+    """'mean ± standard deviation' of the finite VALUES x SCALE, the one
+    value alone, or 'n/a' when there is none."""
+    v = np.array([x for x in values if x is not None and np.isfinite(x)], dtype=float) * scale
+    if len(v) == 0:
+        return "n/a"
+    if len(v) == 1:
+        return f"{v[0]:.{digits}f}"
+    return f"{v.mean():.{digits}f} ± {v.std(ddof=1):.{digits}f}"
+
+
+def write_table(outdir, stem, lines, rows, note=None, command=None):
+    """OUTDIR/STEM.md (LINES, then NOTE as a paragraph, which also goes to
+    stderr as COMMAND's warning) and OUTDIR/STEM.csv (ROWS, dicts with the
+    same keys); the path of the .md."""
+    if note:
+        lines = lines + ["", note]
+        print(f"rockshed-post {command}: warning: {note}", file=sys.stderr)
+    md = outdir / f"{stem}.md"
+    md.write_text("\n".join(lines) + "\n")
+    with open(outdir / f"{stem}.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    return md
