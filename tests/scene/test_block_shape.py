@@ -35,7 +35,7 @@ def drop_summary(path):
 def corner(tmp_path_factory, cache):
     """A cube of 27 spheres dropped corner first, to rest."""
     out = tmp_path_factory.mktemp("shape") / "corner"
-    run_case(out, TINY_BED + TINY_DROP + CUBE + ["block_orientation=corner", "vtk=0"], cache)
+    run_case(out, TINY_BED + TINY_DROP + CUBE + ["block_orientation=corner", "vtk=0", "slab_tmax=0.02"], cache)
     return out
 
 
@@ -72,6 +72,19 @@ def test_the_body_first_touches_where_it_was_released_for(corner):
 def test_penetration_is_the_lowest_points(corner):
     ts, _ = read_table(corner / "raw" / "timeseries.txt")
     s = summary(corner)
+    # block_zlow at every row, through the sink and past the end of the slab
+    # maps (where the drop loop redefines variables: a compute that kept a
+    # stale place in LIGGGHTS' variable list read another one there), is the
+    # lowest sphere bottom of the body turned by the rotation of its
+    # reference spheres
+    from rockshed.block_shapes import read_include
+    rows = read_include(corner / "raw" / "block_body.lmp")
+    centre = np.stack([ts["block_x"], ts["block_y"], ts["block_z"]], axis=1)
+    b = np.stack([np.stack([ts[f"ref{k}_{c}"] for c in "xyz"], axis=1) - centre for k in (1, 2, 3)], axis=2)
+    rot = b @ np.linalg.inv(b[0])
+    zlow = centre[:, 2] + (np.einsum("tij,kj->tki", rot, rows[:, :3])[:, :, 2] - rows[None, :, 3]).min(axis=1)
+    assert ts["time"][-1] > 0.3 and drop_summary(corner)["sink_step"] != "-1"
+    assert np.max(np.abs(zlow - ts["block_zlow"])) < 1e-9
     k = int(np.argmin(np.abs(ts["time"] - s["time_of_first_contact_s"])))
     zl = ts["block_zlow"]
     assert s["final_penetration_m"] == pytest.approx(s["contact_lowest_point_m"] - zl[-1], abs=1e-6)
