@@ -3,6 +3,9 @@
   pvbatch scripts/rockshed/render_paraview.py RUNDIR [--size W H]
       writes RUNDIR/figures/force_chains.png and particles_peak.png at the
       peak slab load (scripts/render_case.sh starts it under Xvfb: drivers/render.py)
+  pvbatch scripts/rockshed/render_paraview.py RUNDIR --movie [--size W H]
+      writes RUNDIR/figures/impact.avi, the periodic snapshots (vtk_dt) as a
+      movie, and impact_movie.json (scripts/render_case.sh --movie)
 
 Reads the files of scripts/rockshed-post vtk (raw/vtk/xml/, walls.vtp);
 docs/paraview.md has the conventions. The same file, copied to
@@ -13,7 +16,9 @@ slider: there ROCKSHED_VTK_DIR is set at the top and nothing is rendered.
 import json
 import math
 import os
+import re
 import sys
+import time
 
 from paraview.simple import (Calculator, CreateView,
                              GetAnimationScene, GetColorTransferFunction,
@@ -69,22 +74,31 @@ def _force_lut(fmin, fmax):
     return lut
 
 
-def _chains(contacts, fmin, fmax, r_thin, r_thick):
+def _chains(contacts, fmin, fmax, r_thin, r_thick, fixed=False):
     """Tubes of the contact network, width and colour by |F| on a log scale.
     The tube radius grows linearly with the clamped log10|F| from r_thin at
-    fmin to r_thick at fmax."""
+    fmin to r_thick at fmax. FIXED: the radius computed here, the same for
+    a force in every snapshot of a movie, instead of the filter's mapping of
+    the data's own range, which gives the thinnest tube to the weakest force
+    shown (in a movie frame without fmax or fmin, a width of its own)."""
     c = Calculator(Input=contacts)
-    c.ResultArrayName = "tube_scalar"
     lo, hi = math.log10(fmin), math.log10(fmax)
-    c.Function = f"max(min(log10({FORCE}), {hi}), {lo})"
-    # the filter maps the data's range to [r_thin, r_thin*factor]: pin the
-    # range with the clamp above (both ends present in every network)
+    clamped = f"max(min(log10({FORCE}), ({hi})), ({lo}))"
+    if fixed:
+        c.ResultArrayName = "tube_radius"
+        c.Function = f"{r_thin} + {r_thick - r_thin} * ({clamped} - ({lo})) / {hi - lo}"
+    else:
+        # the filter maps the data's range to [r_thin, r_thin*factor]: pin the
+        # range with the clamp (both ends present in the peak's network)
+        c.ResultArrayName = "tube_scalar"
+        c.Function = clamped
     t = Tube(Input=ExtractSurface(Input=c))
-    t.Scalars = ["POINTS", "tube_scalar"]
+    t.Scalars = ["POINTS", c.ResultArrayName]
     t.Vectors = [None, ""]
-    t.VaryRadius = "By Scalar"
+    t.VaryRadius = "By Absolute Scalar" if fixed else "By Scalar"
     t.Radius = r_thin
-    t.RadiusFactor = r_thick / r_thin
+    if not fixed:
+        t.RadiusFactor = r_thick / r_thin
     t.NumberofSides = 10
     t.Capping = 1
     return t
@@ -203,6 +217,11 @@ def _count(src):
     return src.GetDataInformation().GetNumberOfCells()
 
 
+def _points(src):
+    UpdatePipeline(proxy=src)
+    return src.GetDataInformation().GetNumberOfPoints()
+
+
 class Scene:
     """The readers of one snapshot and the pieces every picture shares."""
 
@@ -242,19 +261,26 @@ class Scene:
         d.DiffuseColor = d.AmbientColor = SLAB_COLOUR
 
 
-def _slice_camera(view, scene, margin=0.05):
+def _slice_camera(view, scene, margin=0.05, top=None, headroom=0.0):
     """Parallel projection onto the x-z plane, seen from -y, the bed's width
-    filling the picture but for the colour bar on the right."""
-    top = scene.block_centre[2] + scene.block_radius
+    filling the picture but for the colour bar on the right. TOP: the
+    highest point to show (default the block's); HEADROOM: the fraction of
+    the picture's height kept free above it (for a movie's time)."""
+    if top is None:
+        top = scene.block_centre[2] + scene.block_radius
     w, h = view.ViewSize
     half_w = scene.half_L * (1 + margin) / 0.86
     half_h = 0.5 * (top + 0.06) * (1 + 2 * margin)
     cx, cz = 0.07 * half_w, 0.5 * (top - 0.06)
+    scale = max(half_h, half_w * h / w)
+    if headroom > 0:             # the bed at the bottom, the band above it free
+        scale = max(half_h / (1 - headroom), half_w * h / w)
+        cz = cz - half_h + scale
     view.CameraFocalPoint = [cx, 0.0, cz]
     view.CameraPosition = [cx, -10.0, cz]
     view.CameraViewUp = [0, 0, 1]
     view.CameraParallelProjection = 1
-    view.CameraParallelScale = max(half_h, half_w * h / w)
+    view.CameraParallelScale = scale
 
 
 def _mid_plane(src, half_width):
@@ -361,6 +387,175 @@ def particles_section(view, scene, path, size, time_s):
     return {"section_spheres": n, "speed_max_m_s": vmax}
 
 
+# ---------------------------------------------------------------- the movie
+
+MOVIE = "impact.avi"
+MOVIE_JSON = "impact_movie.json"
+MOVIE_FPS = 10                 # frames a second of video, whatever vtk_dt is (the time is drawn on each frame)
+MOVIE_SIZE = (1280, 720)
+SOIL_COLOUR = [0.86, 0.8, 0.66]
+
+
+def periodic_frames(vtkdir):
+    """[(time_s, step, particles file, contacts file)] of the periodic
+    snapshots (vtk_dt) that particles.pvd and contacts.pvd list, in time
+    order; the named ones (before, peak, end) left out."""
+    import xml.etree.ElementTree as ET
+
+    def listed(kind):
+        found = {}
+        for d in ET.parse(os.path.join(vtkdir, f"{kind}.pvd")).getroot().iter("DataSet"):
+            m = re.fullmatch(rf"xml/{kind}_(\d+)\.vtp", d.get("file", ""))
+            if m:
+                found[int(m.group(1))] = (float(d.get("timestep")), os.path.join(vtkdir, d.get("file")))
+        return found
+
+    parts, contacts = listed("particles"), listed("contacts")
+    missing = sorted(set(parts) - set(contacts))
+    if missing:
+        raise ValueError(f"contacts.pvd lists no contacts at steps {missing[:5]} of particles.pvd's snapshots")
+    return sorted((parts[k][0], k, parts[k][1], contacts[k][1]) for k in parts)
+
+
+def _time_format(times):
+    """Decimals of the time in ms that tell consecutive frames apart."""
+    gaps = [b - a for a, b in zip(times, times[1:]) if b > a]
+    if not gaps:
+        return 1
+    return max(1, math.ceil(-math.log10(min(gaps) * 1e3)) + 1)
+
+
+def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
+    """The mid-plane slice of every frame into PATH, an AVI (Motion JPEG):
+    the soil spheres that cross y = 0, cut there and translucent; the
+    contacts of the slice as tubes by |F| on one log scale for the whole
+    movie; every block atom (type 2) a translucent sphere of its radius;
+    the slab; the time since the release. Returns what it drew."""
+    from vtkmodules.vtkIOFFMPEG import vtkFFMPEGWriter
+    from vtkmodules.vtkIOImage import vtkPNGReader
+    w, h = (size[0] // 2 * 2, size[1] // 2 * 2)          # the encoder wants even sizes
+    parts = XMLPolyDataReader(FileName=[frames[0][2]])
+    contacts = XMLPolyDataReader(FileName=[frames[0][3]])
+    RenameSource("particles", parts)
+    RenameSource("contacts", contacts)
+    walls = _reader(os.path.join(vtkdir, "walls.vtp"), "walls")
+    block = _threshold(parts, "type", 2, 2)
+    soil = _threshold(parts, "type", 1, 1)
+
+    # one colour range and one frame for all frames: a first pass over them
+    fmax, top, block_atoms, r_max, r_block = 0.0, 0.0, [], 0.0, 0.0
+    for _, step, pfile, cfile in frames:
+        parts.FileName, contacts.FileName = [pfile], [cfile]
+        n = _points(block)
+        if n == 0:
+            raise ValueError(f"{pfile}: no block atom (type 2)")
+        block_atoms.append(n)
+        rb = _range(block, "radius", "POINTS")[1]
+        r_block = max(r_block, rb)
+        top = max(top, _bounds(block)[5] + rb)
+        r_max = max(r_max, _range(soil, "radius", "POINTS")[1])
+        if _count(contacts):
+            fmax = max(fmax, _range(contacts, FORCE)[1])
+    fmax = max(fmax, 1.0)
+    fmin = 10.0 ** round(math.log10(fmax) - DECADES)
+    box = _bounds(walls)
+    frame = type("Frame", (), {"half_L": 0.5 * (box[1] - box[0])})
+
+    pic = Picture(view, w, h)
+    lut = _force_lut(fmin, fmax)
+    c = Calculator(Input=soil)
+    c.ResultArrayName = "reach"
+    c.Function = "radius-abs(coordsY)"
+    clip = Clip(Input=_spheres(_threshold(c, "reach", 0.0, 1.0), 16))
+    clip.ClipType = "Plane"
+    clip.ClipType.Origin = [0, 0, 0]
+    clip.ClipType.Normal = [0, -1, 0]        # keep y >= 0: the camera at -y looks into the cut
+    if hasattr(clip, "Crinkleclip"):
+        clip.Crinkleclip = 0
+    d = pic.show(clip)
+    d.ColorArrayName = [None, ""]
+    d.DiffuseColor = d.AmbientColor = SOIL_COLOUR
+    d.Opacity = 0.3
+    sl = _mid_plane(contacts, r_max)
+    _show_chains(pic, _chains(sl, fmin, fmax, 0.07 * r_max, 0.5 * r_max, fixed=True), lut)
+    b = pic.show(_spheres(block, 20))
+    b.ColorArrayName = [None, ""]
+    b.DiffuseColor = b.AmbientColor = BLOCK_COLOUR
+    b.Opacity = 0.3
+    slab = Box(XLength=2 * frame.half_L, YLength=2 * frame.half_L, ZLength=0.03, Center=[0, 0, -0.015])
+    s_ = pic.show(slab)
+    s_.ColorArrayName = [None, ""]
+    s_.DiffuseColor = s_.AmbientColor = SLAB_COLOUR
+    pic.scalar_bar(lut, "contact force (N)", (0.9, 0.1))
+    pic.axes(section=True)
+    clock = Text(Text="")
+    cd = pic.show(clock)
+    cd.Color = [0, 0, 0]
+    cd.FontSize = 24
+    cd.WindowLocation = "Upper Left Corner"
+    atoms = max(block_atoms)
+    pic.caption(f"mid-plane slice: the soil spheres that cross y = 0, cut there (translucent),\n"
+                f"the block ({atoms} sphere{'s' if atoms > 1 else ''} of type 2), the contacts with both centres\n"
+                f"within {r_max * 100:.0f} cm of y = 0 as tubes by force (log scale, {_newtons(fmin)} to "
+                f"{_newtons(fmax)},\nthe largest of the movie)", "Upper Right Corner", 13)
+    Render(view)                   # the first render resets the camera: place it after
+    _slice_camera(view, frame, top=top, headroom=0.14)
+
+    digits = _time_format([f[0] for f in frames])
+    png = path + ".frame.png"
+    reader = vtkPNGReader()
+    writer = vtkFFMPEGWriter()
+    writer.SetInputConnection(reader.GetOutputPort())
+    writer.SetFileName(path)
+    writer.SetRate(fps)
+    writer.SetQuality(2)
+    writer.SetCompression(True)         # Motion JPEG (False: raw RGB, 2.7 MB a frame at 1280 x 720)
+    t0 = time.monotonic()
+    for k, (t, step, pfile, cfile) in enumerate(frames):
+        parts.FileName, contacts.FileName = [pfile], [cfile]
+        clock.Text = f"t = {t * 1e3:.{digits}f} ms after the release (frame {k + 1} of {len(frames)})"
+        pic.save(png)
+        reader.SetFileName(png)
+        reader.Modified()
+        reader.Update()
+        if k == 0:
+            writer.Start()
+        writer.Write()
+    writer.End()
+    os.remove(png)
+    if writer.GetErrorCode():
+        raise RuntimeError(f"vtkFFMPEGWriter could not write {path} (error code {writer.GetErrorCode()})")
+    render_s = time.monotonic() - t0
+    return {"movie": os.path.basename(path), "format": "AVI, Motion JPEG (vtkFFMPEGWriter)", "frames": len(frames),
+            "fps": fps, "size_px": [w, h], "times_s": [f[0] for f in frames], "steps": [f[1] for f in frames],
+            "fmin_N": fmin, "fmax_N": fmax, "block_atoms": block_atoms, "block_radius_max_m": r_block,
+            "top_m": top, "slice_half_width_m": r_max, "frames_s": render_s,
+            "seconds_per_frame": render_s / len(frames), "bytes": os.path.getsize(path)}
+
+
+def movie_main(rundir, size):
+    vtkdir = os.path.join(rundir, "raw", "vtk")
+    for f in ("particles.pvd", "contacts.pvd", "walls.vtp"):
+        if not os.path.isfile(os.path.join(vtkdir, f)):
+            print(f"render_paraview.py: {os.path.join(vtkdir, f)} missing: run scripts/rockshed-post vtk {rundir}",
+                  file=sys.stderr)
+            return 2
+    frames = periodic_frames(vtkdir)
+    if not frames:
+        print(f"render_paraview.py: {vtkdir} has no periodic snapshots (vtk_dt=0): no movie; run the case "
+              "again with vtk_dt > 0 (scripts/render_case.sh --movie says how)", file=sys.stderr)
+        return 2
+    figs = os.path.join(rundir, "figures")
+    os.makedirs(figs, exist_ok=True)
+    out = os.path.join(figs, MOVIE)
+    info = movie(CreateView("RenderView"), vtkdir, frames, out, size)
+    with open(os.path.join(figs, MOVIE_JSON), "w") as f:
+        json.dump(info, f, indent=1)
+    print(out)
+    sys.stdout.flush()
+    os._exit(0)              # as main(): no teardown under Xvfb
+
+
 # ---------------------------------------------------------------- open a run in the GUI
 
 def open_run(vtkdir):
@@ -406,10 +601,12 @@ def main(argv):
         print(__doc__)
         return 0 if argv else 2
     rundir = os.path.abspath(argv[0])
-    size = (1600, 1300)
+    size = MOVIE_SIZE if "--movie" in argv else (1600, 1300)
     if "--size" in argv:
         k = argv.index("--size")
         size = (int(argv[k + 1]), int(argv[k + 2]))
+    if "--movie" in argv:
+        return movie_main(rundir, size)
     vtkdir = os.path.join(rundir, "raw", "vtk")
     meta = json.load(open(os.path.join(rundir, "metadata.json")))
     for f in ("xml/particles_peak.vtp", "xml/contacts_peak.vtp", "walls.vtp"):

@@ -9,6 +9,8 @@ input, 3 ParaView missing, 1 ParaView failed twice (RUNDIR/figures/render.log).
 """
 
 import contextlib
+import json
+import math
 import os
 import re
 import shutil
@@ -24,6 +26,9 @@ from . import process
 PROG = "render_case.sh"
 SCRIPT = PACKAGE_DIR / "render_paraview.py"
 PICTURES = ("force_chains.png", "particles_peak.png")
+MOVIE = "impact.avi"             # Motion JPEG in AVI: what Debian's ParaView 5.11 writes (docs/paraview.md)
+MOVIE_JSON = "impact_movie.json"
+MOVIE_FRAMES = 50                # frames the rerun command suggested for a run without them asks for
 USAGE = """Usage: scripts/render_case.sh RUNDIR
        scripts/render_case.sh --help
 
@@ -152,18 +157,13 @@ def _needs_conversion(vtk):
     return any(f.stat().st_mtime > t for f in vtk.glob("*.vtk"))
 
 
-def render_case(run, tell=None, list_pictures=False):
-    """The pictures of RUN; the exit status above. TELL(message) receives
-    each message (default: printed to stderr with the command's name);
-    LIST_PICTURES: print the pictures' paths (render_case.sh does)."""
-    tell = tell or (lambda m: print(f"{PROG}: {m}", file=sys.stderr, flush=True))
-    run = Path(run)
-    if not (run / "metadata.json").is_file():
-        tell(f"{run} is not a run folder (no metadata.json)")
-        return 2
-    if not (run / "raw" / "vtk").is_dir():
-        tell(f"{run} has no VTK snapshots (raw/vtk; the case ran with vtk=0): nothing to render")
-        return 2
+def _tell(tell):
+    return tell or (lambda m: print(f"{PROG}: {m}", file=sys.stderr, flush=True))
+
+
+def _paraview_ready(run, tell):
+    """None when pvbatch and a display are there (a note told if DISPLAY is
+    stale), else 3 with what to install told; (own_x, pvbatch) when ready."""
     pvbatch = os.environ.get("ROCKSHED_PVBATCH", "pvbatch")
     if not process.usable_executable(pvbatch):
         tell("ParaView's pvbatch not found: install Debian's paraview (scripts/setup.sh does), or set "
@@ -177,16 +177,23 @@ def render_case(run, tell=None, list_pictures=False):
         tell(f"{what} and no Xvfb: install Debian's xvfb (scripts/setup.sh does), or set DISPLAY to a "
              f"working X server; no ParaView figures for {run}")
         return 3
+    return own_x, pvbatch
+
+
+def _convert_if_stale(run):
+    """rockshed-post vtk RUN when raw/vtk's .pvd files are missing or older
+    than a LIGGGHTS snapshot; False if the conversion failed."""
     if _needs_conversion(run / "raw" / "vtk"):
         from ..cli import main as post_main
         with open(os.devnull, "w") as null, contextlib.redirect_stdout(null):
-            if post_main(["vtk", str(run)]) != 0:
-                return 2
-    figures = run / "figures"
-    figures.mkdir(exist_ok=True)
-    for name in PICTURES + ("paraview_render.json",):
-        (figures / name).unlink(missing_ok=True)
-    log_path = figures / "render.log"
+            return post_main(["vtk", str(run)]) == 0
+    return True
+
+
+def _pvbatch(pvbatch, args, own_x, outputs, log_path, tell):
+    """pvbatch ARGS (in an Xvfb of its own with OWN_X) with its output in
+    LOG_PATH, retried once: True when it exited 0 and wrote every file of
+    OUTPUTS, non-empty."""
     with open(log_path, "w") as log:
         # ParaView sometimes aborts while it opens its window under Xvfb: one retry
         for attempt in (1, 2):
@@ -197,22 +204,131 @@ def render_case(run, tell=None, list_pictures=False):
                     if x is not None:
                         env["DISPLAY"] = x.display
                     log.flush()
-                    status = process.supervise([pvbatch, str(SCRIPT), str(run)], stdout=log,
-                                               stderr=subprocess.STDOUT, env=env)
-                    if status == 0 and all((figures / p).is_file() and (figures / p).stat().st_size > 0
-                                           for p in PICTURES):
-                        break
+                    status = process.supervise([pvbatch, *args], stdout=log, stderr=subprocess.STDOUT, env=env)
+                    if status == 0 and all(f.is_file() and f.stat().st_size > 0 for f in outputs):
+                        return True
             finally:
                 if x is not None:
                     x.stop()
             if attempt == 1:
                 tell(f"ParaView failed (attempt 1, see {log_path}); retrying once")
-        else:
-            tell(f"ParaView failed twice; see {log_path}")
-            return 1
+    tell(f"ParaView failed twice; see {log_path}")
+    return False
+
+
+def render_case(run, tell=None, list_pictures=False):
+    """The pictures of RUN; the exit status above. TELL(message) receives
+    each message (default: printed to stderr with the command's name);
+    LIST_PICTURES: print the pictures' paths (render_case.sh does)."""
+    tell = _tell(tell)
+    run = Path(run)
+    if not (run / "metadata.json").is_file():
+        tell(f"{run} is not a run folder (no metadata.json)")
+        return 2
+    if not (run / "raw" / "vtk").is_dir():
+        tell(f"{run} has no VTK snapshots (raw/vtk; the case ran with vtk=0): nothing to render")
+        return 2
+    ready = _paraview_ready(run, tell)
+    if ready == 3:
+        return 3
+    own_x, pvbatch = ready
+    if not _convert_if_stale(run):
+        return 2
+    figures = run / "figures"
+    figures.mkdir(exist_ok=True)
+    for name in PICTURES + ("paraview_render.json",):
+        (figures / name).unlink(missing_ok=True)
+    log_path = figures / "render.log"
+    if not _pvbatch(pvbatch, [str(SCRIPT), str(run)], own_x, [figures / p for p in PICTURES], log_path, tell):
+        return 1
     if list_pictures:
         for line in sorted({l for l in log_path.read_text(errors="replace").splitlines() if l.endswith(".png")}):
             print(line)
+    return 0
+
+
+# ---------------------------------------------------------------- the movie
+
+PERIODIC = re.compile(r"particles\.(\d+)\.vtk")
+
+
+def periodic_steps(vtk):
+    """The steps of LIGGGHTS' periodic particle snapshots in VTK (vtk_dt > 0), in order."""
+    return sorted(int(m.group(1)) for f in vtk.iterdir() if (m := PERIODIC.fullmatch(f.name)))
+
+
+def _nice(x):
+    """X rounded down to one significant digit (0.002 for 0.0025)."""
+    e = math.floor(math.log10(x))
+    return math.floor(x / 10 ** e * (1 + 1e-9)) * 10 ** e
+
+
+def rerun_command(run, meta):
+    """The run_case.sh command that runs RUN's case again with periodic
+    frames (vtk=1, a vtk_dt of about 50 frames up to slab_tmax) into a new
+    folder beside it (a finished folder is refused), and the movie command
+    after it."""
+    p = meta.get("parameters", {})
+    words = [w for w in str(meta.get("command", "")).split()[2:] if w.split("=")[0] not in ("vtk", "vtk_dt")]
+    slab_tmax = float(p.get("slab_tmax", 0.1) or 0)
+    extra = []
+    if slab_tmax <= 0:                     # no periodic frames after slab_tmax
+        words = [w for w in words if not w.startswith("slab_tmax=")]
+        slab_tmax = 0.1
+        extra.append(f"slab_tmax={slab_tmax:g}")
+    if int(p.get("vtk", 1)) != 1:          # vtk=0 given or from the preset
+        extra.append("vtk=1")
+    extra.append(f"vtk_dt={max(_nice(slab_tmax / MOVIE_FRAMES), 1e-5):.3g}")      # vtk_dt's range starts at 1e-5
+    new = f"{str(run).rstrip('/')}-movie"
+    args = " ".join(words + extra)
+    return f"scripts/run_case.sh {new} {args}", f"scripts/render_case.sh --movie {new}"
+
+
+def render_movie(run, tell=None, list_movie=False):
+    """The movie of RUN's periodic VTK frames (vtk_dt), RUN/figures/MOVIE;
+    the exit status of render_case. A run without frames is refused with
+    the command that makes them."""
+    tell = _tell(tell)
+    run = Path(run)
+    if not (run / "metadata.json").is_file():
+        tell(f"{run} is not a run folder (no metadata.json)")
+        return 2
+    try:
+        meta = json.loads((run / "metadata.json").read_text())
+    except ValueError as e:
+        tell(f"{run}/metadata.json is not JSON ({e})")
+        return 2
+    vtk = run / "raw" / "vtk"
+    p = meta.get("parameters", {})
+    if not vtk.is_dir() or not periodic_steps(vtk):
+        rerun, movie = rerun_command(run, meta)
+        if not vtk.is_dir():
+            why = "no VTK snapshots at all (raw/vtk; the case ran with vtk=0)"
+        elif float(p.get("vtk_dt", 0) or 0) > 0 and float(p.get("slab_tmax", 1) or 0) <= 0:
+            why = (f"no periodic VTK frames: vtk_dt={p['vtk_dt']:g} writes them only up to slab_tmax, "
+                   "and the case ran with slab_tmax=0")
+        else:
+            why = (f"no periodic VTK frames (raw/vtk/particles.<step>.vtk): the case ran with "
+                   f"vtk_dt={float(p.get('vtk_dt', 0) or 0):g}, which writes none")
+        tell(f"{run} has {why}; a movie needs frames every vtk_dt > 0 (s). Run the case again with them "
+             f"and make the movie of that run:\n  {rerun}\n  {movie}")
+        return 2
+    ready = _paraview_ready(run, tell)
+    if ready == 3:
+        return 3
+    own_x, pvbatch = ready
+    if not _convert_if_stale(run):
+        return 2
+    figures = run / "figures"
+    figures.mkdir(exist_ok=True)
+    for name in (MOVIE, MOVIE_JSON):
+        (figures / name).unlink(missing_ok=True)
+    log_path = figures / "movie.log"
+    if not _pvbatch(pvbatch, [str(SCRIPT), str(run), "--movie"], own_x, [figures / MOVIE, figures / MOVIE_JSON],
+                    log_path, tell):
+        return 1
+    if list_movie:
+        print(figures / MOVIE)
     return 0
 
 
@@ -220,12 +336,16 @@ def main(argv):
     if argv[:1] in (["-h"], ["--help"]):
         sys.stdout.write(USAGE)
         return 0
-    if len(argv) != 1 or argv[0].startswith("-"):
+    movie = "--movie" in argv
+    rest = [a for a in argv if a != "--movie"]
+    if len(rest) != 1 or rest[0].startswith("-") or argv.count("--movie") > 1:
         sys.stderr.write(USAGE)
         return 2
     process.catch_signals()
     try:
-        return render_case(argv[0], list_pictures=True)
+        if movie:
+            return render_movie(rest[0], list_movie=True)
+        return render_case(rest[0], list_pictures=True)
     except process.Interrupted as sig:
         print(f"{PROG}: interrupted (SIG{sig.name})", file=sys.stderr)
         return sig.exit_status
