@@ -440,22 +440,26 @@ def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
     RenameSource("contacts", contacts)
     walls = _reader(os.path.join(vtkdir, "walls.vtp"), "walls")
     block = _threshold(parts, "type", 2, 2)
+    block_spheres = _spheres(block, 20)
     soil = _threshold(parts, "type", 1, 1)
 
     # one colour range and one frame for all frames: a first pass over them
-    fmax, top, block_atoms, r_max, r_block = 0.0, 0.0, [], 0.0, 0.0
+    t0 = time.monotonic()
+    fmax, top, block_atoms, block_cells, r_max, r_block = 0.0, 0.0, [], [], 0.0, 0.0
     for _, step, pfile, cfile in frames:
         parts.FileName, contacts.FileName = [pfile], [cfile]
         n = _points(block)
         if n == 0:
             raise ValueError(f"{pfile}: no block atom (type 2)")
         block_atoms.append(n)
+        block_cells.append(_count(block_spheres))       # what is drawn of the block: every atom a sphere
         rb = _range(block, "radius", "POINTS")[1]
         r_block = max(r_block, rb)
         top = max(top, _bounds(block)[5] + rb)
         r_max = max(r_max, _range(soil, "radius", "POINTS")[1])
         if _count(contacts):
             fmax = max(fmax, _range(contacts, FORCE)[1])
+    first_pass_s = time.monotonic() - t0
     fmax = max(fmax, 1.0)
     fmin = 10.0 ** round(math.log10(fmax) - DECADES)
     box = _bounds(walls)
@@ -478,7 +482,7 @@ def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
     d.Opacity = 0.3
     sl = _mid_plane(contacts, r_max)
     _show_chains(pic, _chains(sl, fmin, fmax, 0.07 * r_max, 0.5 * r_max, fixed=True), lut)
-    b = pic.show(_spheres(block, 20))
+    b = pic.show(block_spheres)
     b.ColorArrayName = [None, ""]
     b.DiffuseColor = b.AmbientColor = BLOCK_COLOUR
     b.Opacity = 0.3
@@ -503,10 +507,11 @@ def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
 
     digits = _time_format([f[0] for f in frames])
     png = path + ".frame.png"
+    part = os.path.splitext(path)[0] + ".part.avi"      # FFmpeg takes the container from the extension
     reader = vtkPNGReader()
     writer = vtkFFMPEGWriter()
     writer.SetInputConnection(reader.GetOutputPort())
-    writer.SetFileName(path)
+    writer.SetFileName(part)
     writer.SetRate(fps)
     writer.SetQuality(2)
     writer.SetCompression(True)         # Motion JPEG (False: raw RGB, 2.7 MB a frame at 1280 x 720)
@@ -524,12 +529,14 @@ def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
     writer.End()
     os.remove(png)
     if writer.GetErrorCode():
-        raise RuntimeError(f"vtkFFMPEGWriter could not write {path} (error code {writer.GetErrorCode()})")
+        raise RuntimeError(f"vtkFFMPEGWriter could not write {part} (error code {writer.GetErrorCode()})")
+    os.replace(part, path)          # a movie cut short by a failure is never taken for one
     render_s = time.monotonic() - t0
     return {"movie": os.path.basename(path), "format": "AVI, Motion JPEG (vtkFFMPEGWriter)", "frames": len(frames),
             "fps": fps, "size_px": [w, h], "times_s": [f[0] for f in frames], "steps": [f[1] for f in frames],
-            "fmin_N": fmin, "fmax_N": fmax, "block_atoms": block_atoms, "block_radius_max_m": r_block,
-            "top_m": top, "slice_half_width_m": r_max, "frames_s": render_s,
+            "fmin_N": fmin, "fmax_N": fmax, "block_atoms": block_atoms, "block_glyph_cells": block_cells,
+            "block_radius_max_m": r_block, "top_m": top, "slice_half_width_m": r_max,
+            "first_pass_s": first_pass_s, "frames_s": render_s,
             "seconds_per_frame": render_s / len(frames), "bytes": os.path.getsize(path)}
 
 

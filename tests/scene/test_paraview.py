@@ -3,8 +3,10 @@ scripts/render_paraview.py, scripts/rockshed/vtkfiles.py; docs/paraview.md).
 
 One tiny case with render=1 and periodic snapshots (vtk_dt), then checks that
 the pictures are real pictures of that snapshot, that the .pvd collections
-carry the snapshots' real times, and how run_case.sh and render_case.sh
-behave without VTK files or without a run folder.
+carry the snapshots' real times, that render_case.sh --movie makes a movie
+of one frame per periodic snapshot with its time drawn on it (and of a block
+of many spheres), and how run_case.sh and render_case.sh behave without VTK
+files, without periodic snapshots or without a run folder.
 
 pvbatch (Debian paraview) and Xvfb (Debian xvfb) are required: scripts/
 setup.sh installs them, so their absence fails these tests instead of
@@ -12,6 +14,7 @@ skipping them, which would hide a broken setup.
 """
 
 import base64
+import io
 import json
 import os
 import re
@@ -24,6 +27,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 from matplotlib import image as mpimg
+from PIL import Image
 
 from conftest import REPO, TINY_BED, Case, run_case, run_on_tiny_bed
 
@@ -270,6 +274,158 @@ def test_converted_particles_have_integer_ids(rendered):
         assert (rendered.vtk / name).is_file(), name
 
 
+# ---------------------------------------------------------------- the movie (render_case.sh --movie)
+
+def _avi(path):
+    """(frames the AVI main header announces, its width and height, [the
+    bytes of each video frame]) of an AVI file, read chunk by chunk (RIFF
+    lists nested), here rather than by the library that wrote it."""
+    data = path.read_bytes()
+    assert data[:4] == b"RIFF" and data[8:12] == b"AVI ", f"{path} is not an AVI file"
+    header, frames = {}, []
+
+    def walk(start, end):
+        i = start
+        while i + 8 <= end:
+            cid, size = data[i:i + 4], int.from_bytes(data[i + 4:i + 8], "little")
+            body = data[i + 8:i + 8 + size]
+            if cid == b"LIST":
+                walk(i + 12, i + 8 + size)
+            elif cid == b"avih":
+                header["frames"], header["width"], header["height"] = (
+                    int.from_bytes(body[k:k + 4], "little") for k in (16, 32, 36))
+            elif cid[2:] == b"dc" and size:          # a compressed video frame of stream 00
+                frames.append(body)
+            i += 8 + size + (size & 1)
+
+    walk(12, len(data))
+    return header["frames"], header["width"], header["height"], frames
+
+
+def _periodic_steps(vtk):
+    """The steps of LIGGGHTS' own periodic particle snapshots (vtk_dt)."""
+    return sorted(int(m.group(1)) for p in vtk.iterdir() if (m := re.fullmatch(r"particles\.(\d+)\.vtk", p.name)))
+
+
+class Movie:
+    def __init__(self, run, proc):
+        self.proc = proc
+        figs = run / "figures"
+        self.info = json.loads((figs / "impact_movie.json").read_text())
+        self.announced, self.width, self.height, jpegs = _avi(figs / "impact.avi")
+        self.frames = [np.asarray(Image.open(io.BytesIO(j)).convert("RGB"), dtype=float) / 255 for j in jpegs]
+
+
+def _make_movie(run):
+    p = _render_case(["--movie", str(run)], cwd=run)
+    log = run / "figures" / "movie.log"
+    assert p.returncode == 0, p.stderr + (log.read_text(errors="replace")[-3000:] if log.is_file() else "")
+    assert p.stdout.strip() == str(run / "figures" / "impact.avi"), p.stdout
+    return Movie(run, p)
+
+
+@pytest.fixture(scope="module")
+def movie(rendered):
+    """render_case.sh --movie on the rendered case (its periodic snapshots)."""
+    return _make_movie(rendered.path)
+
+
+def test_movie_has_one_frame_per_periodic_snapshot(movie, rendered):
+    steps = _periodic_steps(rendered.vtk)
+    assert len(steps) >= 3, steps
+    assert len(movie.frames) == movie.announced == len(steps), (len(movie.frames), movie.announced, steps)
+    assert movie.info["steps"] == steps
+    meta = rendered.meta
+    for step, t in zip(steps, movie.info["times_s"]):
+        assert t == pytest.approx(time_of_step(step, meta["dt_s"], meta.get("drop_start_step", 0), meta.get("sink")),
+                                  rel=1e-9, abs=1e-12)
+    for f in movie.frames:
+        assert f.shape == (movie.height, movie.width, 3) == (720, 1280, 3)
+
+
+def test_movie_frames_show_the_impact(movie):
+    first, last = movie.frames[0], movie.frames[-1]
+    for k, img in enumerate(movie.frames):
+        colours, counts = np.unique((img * 255).round().reshape(-1, 3), axis=0, return_counts=True)
+        background = colours[counts.argmax()] / 255
+        drawn = np.abs(img - background).max(axis=2) > 0.05
+        assert drawn.mean() > 0.1, f"frame {k}: only {drawn.mean():.1%} of the pixels differ from the background"
+    # the block has hit the soil and the forces have changed between the release and the last frame
+    changed = np.abs(first - last).max(axis=2) > 0.2
+    assert changed.mean() > 0.01, f"the first and last frames differ in {changed.mean():.2%} of the pixels"
+
+
+def test_movie_draws_each_frame_time(movie):
+    """The time since the release, in the band above the bed that nothing
+    else is drawn in (the top left): text there in every frame, and other
+    text in every frame whose time differs (mutants tried: one time on every
+    frame, no time: both fail)."""
+    bands = [f[:48, :560].min(axis=2) for f in movie.frames]
+    for k, band in enumerate(bands):
+        assert (band < 0.5).sum() > 300, f"frame {k}: no text at the top left"
+    times = movie.info["times_s"]
+    for k in range(1, len(bands)):
+        if times[k] != times[k - 1]:
+            assert (np.abs(bands[k] - bands[k - 1]) > 0.3).sum() > 50, \
+                f"frames {k} and {k + 1} (t = {times[k - 1]} and {times[k]} s) have the same text at the top left"
+
+
+def test_movie_draws_every_sphere_of_a_block_of_many(movie, rendered, tmp_path):
+    """A block of 27 type-2 spheres (a 3 x 3 x 3 cube of spheres of a third
+    of the block's radius put in place of its one sphere in every frame):
+    the movie finds them all and draws each as a sphere of its radius
+    (mutant tried: the block's glyphs at their default mode, which samples
+    the points, fails)."""
+    run = tmp_path / "cube"
+    shutil.copytree(rendered.path, run, ignore=shutil.ignore_patterns("figures"))
+    n = 0
+    for f in sorted((run / "raw" / "vtk" / "xml").glob("particles_[0-9]*.vtp")):
+        d = vtkfiles.read_xml_polydata(f)
+        pd = d["point_data"]
+        k = int(np.flatnonzero(pd["type"] == 2)[0])
+        r = pd["radius"][k] / 3
+        offsets = 2 * r * np.array([(i, j, l) for i in (-1, 0, 1) for j in (-1, 0, 1) for l in (-1, 0, 1)], float)
+        keep = np.flatnonzero(pd["type"] != 2)
+        points = np.concatenate([d["points"][keep], d["points"][k] + offsets])
+        arrays = {}
+        for name, a in pd.items():
+            extra = np.repeat(a[k:k + 1], 27, axis=0)
+            if name == "radius":
+                extra[:] = r
+            if name == "id":
+                extra = a.max() + np.arange(27, dtype=a.dtype)
+            arrays[name] = np.concatenate([a[keep], extra])
+        vtkfiles.write_xml_polydata(f, points, verts=np.arange(len(points)).reshape(-1, 1), point_data=arrays,
+                                    field_data={"TimeValue": 0.0})
+        n += 1
+    assert n == movie.info["frames"]
+    cube = _make_movie(run)
+    assert cube.info["block_atoms"] == [27] * n
+    assert cube.info["block_radius_max_m"] == pytest.approx(rendered.meta["block_radius_m"] / 3, rel=1e-6)
+    one = movie.info["block_glyph_cells"]
+    assert cube.info["block_glyph_cells"] == [27 * c for c in one], (cube.info["block_glyph_cells"], one)
+    assert len(cube.frames) == n
+
+
+def test_movie_refused_without_periodic_snapshots(tiny, tmp_path):
+    """The tiny case of conftest.py ran with vtk_dt=0 (the default): no
+    frames. Refused before ParaView starts, naming vtk_dt and the command
+    that runs the case again with them, which run_case.sh accepts."""
+    assert tiny.meta["parameters"]["vtk_dt"] == 0 and (tiny.path / "raw" / "vtk").is_dir()
+    before = _listing(tiny.path)
+    p = _render_case(["--movie", str(tiny.path)], cwd=tmp_path)
+    assert p.returncode == 2, p
+    assert "vtk_dt=0" in p.stderr and "no periodic VTK frames" in p.stderr, p.stderr
+    rerun = next(l.strip() for l in p.stderr.splitlines() if l.strip().startswith("scripts/run_case.sh "))
+    assert f"scripts/render_case.sh --movie {tiny.path}-movie" in p.stderr, p.stderr
+    words = rerun.split()
+    assert words[1] == f"{tiny.path}-movie" and "vtk_dt=0.002" in words, rerun
+    check = subprocess.run([str(REPO / "scripts" / "run_case.sh"), "--check", *words[2:]], capture_output=True,
+                           text=True, timeout=120, cwd=tmp_path)
+    assert check.returncode == 0, check.stderr
+    assert _listing(tiny.path) == before, "a refused movie writes nothing"
+
+
 # ---------------------------------------------------------------- a stale DISPLAY
 
 def _x_server_on(n):
@@ -309,6 +465,13 @@ def test_render_without_vtk_warns_and_the_case_finishes(tmp_path, cache):
     assert "warning: no ParaView figures" in p.stderr and "vtk=0" in p.stderr, p.stderr
     assert (out / "DONE").is_file()
     assert not (out / "figures" / "force_chains.png").exists()
+    # and no movie: the command to run it again asks for the snapshots back
+    p = _render_case(["--movie", str(out)], cwd=tmp_path)
+    assert p.returncode == 2, p
+    assert "vtk=0" in p.stderr and "vtk_dt" in p.stderr, p.stderr
+    rerun = next(l.strip() for l in p.stderr.splitlines() if l.strip().startswith("scripts/run_case.sh "))
+    assert "vtk=1" in rerun.split() and "vtk=0" not in rerun.split(), rerun
+    assert not (out / "figures" / "impact.avi").exists()
 
 
 def test_render_case_refuses_a_folder_that_is_not_a_run(tmp_path):
@@ -324,6 +487,7 @@ def test_render_case_help(tmp_path, flag):
     p = _render_case([flag], cwd=tmp_path)
     assert p.returncode == 0, p
     assert "Usage" in p.stdout and "render_case.sh RUNDIR" in p.stdout, p.stdout
+    assert "render_case.sh --movie RUNDIR" in p.stdout and "vtk_dt" in p.stdout, p.stdout
     assert "Examples" in p.stdout and " s " in p.stdout, "examples and the expected time"
     assert p.stderr == ""
     assert _listing(tmp_path) == []

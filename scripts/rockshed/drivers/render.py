@@ -4,8 +4,11 @@ on the snapshot at the peak slab load, in an X server of its own when there
 is no display or when DISPLAY does not answer (a stale DISPLAY).
 
 Writes RUNDIR/figures/force_chains.png, particles_peak.png and
-paraview_render.json (docs/paraview.md). Exit status: 0 written, 2 unusable
-input, 3 ParaView missing, 1 ParaView failed twice (RUNDIR/figures/render.log).
+paraview_render.json (docs/paraview.md); with --movie (render_movie) the
+periodic snapshots (vtk_dt) as RUNDIR/figures/impact.avi and
+impact_movie.json. Exit status: 0 written, 2 unusable input (a movie of a
+run without periodic snapshots included), 3 ParaView missing, 1 ParaView
+failed twice (RUNDIR/figures/render.log, movie.log).
 """
 
 import contextlib
@@ -30,6 +33,7 @@ MOVIE = "impact.avi"             # Motion JPEG in AVI: what Debian's ParaView 5.
 MOVIE_JSON = "impact_movie.json"
 MOVIE_FRAMES = 50                # frames the rerun command suggested for a run without them asks for
 USAGE = """Usage: scripts/render_case.sh RUNDIR
+       scripts/render_case.sh --movie RUNDIR
        scripts/render_case.sh --help
 
 ParaView pictures of a finished run at its peak slab load (docs/paraview.md):
@@ -37,6 +41,15 @@ ParaView pictures of a finished run at its peak slab load (docs/paraview.md):
                                        and 3D view, |force| on a log scale
   RUNDIR/figures/particles_peak.png    the soil spheres cut at y = 0, by speed
   RUNDIR/figures/paraview_render.json  what they show (time, block, range)
+With --movie, instead, a movie of the impact from the run's periodic VTK
+snapshots (a case run with vtk_dt > 0, one frame per snapshot):
+  RUNDIR/figures/impact.avi            the mid-plane slice: soil cut at y = 0,
+                                       translucent; the block's spheres; the
+                                       force chains; the time since the release
+                                       (AVI, Motion JPEG, 1280 x 720, 10 frames/s)
+  RUNDIR/figures/impact_movie.json     what it shows (frames, times, range)
+A run without periodic snapshots (vtk_dt=0, the default, or vtk=0) is
+refused with the run_case.sh command that runs it again with them.
 First converts raw/vtk/ (scripts/rockshed-post vtk RUNDIR) when its .pvd
 files are missing or older than the LIGGGHTS snapshots.
 
@@ -44,12 +57,16 @@ Examples:
   scripts/render_case.sh runs/h10          # a case run with render=0
   for c in sweeps/heights/*/; do [ -f "$c/DONE" ] && scripts/render_case.sh "$c"; done
   ROCKSHED_PVBATCH=/opt/paraview/bin/pvbatch scripts/render_case.sh runs/h10
+  scripts/run_case.sh runs/h10-movie h=10 vtk_dt=0.002 render=0
+  scripts/render_case.sh --movie runs/h10-movie
 
 Time: 10-20 s a case, the reference bed and a tiny one alike (ParaView's
 start-up dominates), measured on a busy 2-core machine (docs/paraview.md).
+The movie: MOVIE_TIME (docs/paraview.md, "The movie").
 Needs pvbatch (Debian paraview) and, without a display, Xvfb (Debian xvfb).
-Exit status: 0 written, 2 unusable input, 3 ParaView missing,
-1 ParaView failed twice (see RUNDIR/figures/render.log).
+Exit status: 0 written, 2 unusable input (no periodic snapshots for a movie
+included), 3 ParaView missing, 1 ParaView failed twice (see
+RUNDIR/figures/render.log, or movie.log).
 """
 
 
@@ -161,13 +178,13 @@ def _tell(tell):
     return tell or (lambda m: print(f"{PROG}: {m}", file=sys.stderr, flush=True))
 
 
-def _paraview_ready(run, tell):
-    """None when pvbatch and a display are there (a note told if DISPLAY is
-    stale), else 3 with what to install told; (own_x, pvbatch) when ready."""
+def _paraview_ready(run, tell, what="figures"):
+    """(own_x, pvbatch) when pvbatch and a display are there (a stale
+    DISPLAY told), else 3 with what to install told."""
     pvbatch = os.environ.get("ROCKSHED_PVBATCH", "pvbatch")
     if not process.usable_executable(pvbatch):
         tell("ParaView's pvbatch not found: install Debian's paraview (scripts/setup.sh does), or set "
-             f"ROCKSHED_PVBATCH; no ParaView figures for {run}")
+             f"ROCKSHED_PVBATCH; no ParaView {what} for {run}")
         return 3
     own_x, note = choose_display()
     if note:
@@ -175,7 +192,7 @@ def _paraview_ready(run, tell):
     if own_x and shutil.which("Xvfb") is None:
         what = "no display" if not os.environ.get("DISPLAY") else f"DISPLAY={os.environ['DISPLAY']} does not answer"
         tell(f"{what} and no Xvfb: install Debian's xvfb (scripts/setup.sh does), or set DISPLAY to a "
-             f"working X server; no ParaView figures for {run}")
+             f"working X server; no ParaView {what} for {run}")
         return 3
     return own_x, pvbatch
 
@@ -313,7 +330,7 @@ def render_movie(run, tell=None, list_movie=False):
         tell(f"{run} has {why}; a movie needs frames every vtk_dt > 0 (s). Run the case again with them "
              f"and make the movie of that run:\n  {rerun}\n  {movie}")
         return 2
-    ready = _paraview_ready(run, tell)
+    ready = _paraview_ready(run, tell, "movie")
     if ready == 3:
         return 3
     own_x, pvbatch = ready
