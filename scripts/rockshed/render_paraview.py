@@ -273,9 +273,9 @@ def _slice_camera(view, scene, margin=0.05, top=None, headroom=0.0):
     half_h = 0.5 * (top + 0.06) * (1 + 2 * margin)
     cx, cz = 0.07 * half_w, 0.5 * (top - 0.06)
     scale = max(half_h, half_w * h / w)
-    if headroom > 0:             # the bed at the bottom, the band above it free
+    if headroom > 0:             # the picture centred in what the band at the top leaves
         scale = max(half_h / (1 - headroom), half_w * h / w)
-        cz = cz - half_h + scale
+        cz += scale * headroom
     view.CameraFocalPoint = [cx, 0.0, cz]
     view.CameraPosition = [cx, -10.0, cz]
     view.CameraViewUp = [0, 0, 1]
