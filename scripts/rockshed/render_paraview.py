@@ -432,7 +432,7 @@ def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
     movie; every block atom (type 2) a translucent sphere of its radius;
     the slab; the time since the release. Returns what it drew."""
     from vtkmodules.vtkIOFFMPEG import vtkFFMPEGWriter
-    from vtkmodules.vtkIOImage import vtkPNGReader
+    from vtkmodules.vtkRenderingCore import vtkWindowToImageFilter
     w, h = (size[0] // 2 * 2, size[1] // 2 * 2)          # the encoder wants even sizes
     parts = XMLPolyDataReader(FileName=[frames[0][2]])
     contacts = XMLPolyDataReader(FileName=[frames[0][3]])
@@ -506,11 +506,15 @@ def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
     _slice_camera(view, frame, top=top, headroom=0.14)
 
     digits = _time_format([f[0] for f in frames])
-    png = path + ".frame.png"
     part = os.path.splitext(path)[0] + ".part.avi"      # FFmpeg takes the container from the extension
-    reader = vtkPNGReader()
+    # each frame read from the view's window once rendered: SaveScreenshot
+    # renders it again and goes through a PNG file, 40 % more time a frame
+    grab = vtkWindowToImageFilter()
+    grab.SetInput(view.GetRenderWindow())
+    grab.ReadFrontBufferOff()
+    grab.ShouldRerenderOff()
     writer = vtkFFMPEGWriter()
-    writer.SetInputConnection(reader.GetOutputPort())
+    writer.SetInputConnection(grab.GetOutputPort())
     writer.SetFileName(part)
     writer.SetRate(fps)
     writer.SetQuality(2)
@@ -519,15 +523,15 @@ def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
     for k, (t, step, pfile, cfile) in enumerate(frames):
         parts.FileName, contacts.FileName = [pfile], [cfile]
         clock.Text = f"t = {t * 1e3:.{digits}f} ms after the release (frame {k + 1} of {len(frames)})"
-        pic.save(png)
-        reader.SetFileName(png)
-        reader.Modified()
-        reader.Update()
+        Render(view)
+        grab.Modified()
+        grab.Update()
+        if list(grab.GetOutput().GetDimensions()[:2]) != [w, h]:
+            raise RuntimeError(f"the view's window is {grab.GetOutput().GetDimensions()[:2]} pixels, not {w} x {h}")
         if k == 0:
             writer.Start()
         writer.Write()
     writer.End()
-    os.remove(png)
     if writer.GetErrorCode():
         raise RuntimeError(f"vtkFFMPEGWriter could not write {part} (error code {writer.GetErrorCode()})")
     os.replace(part, path)          # a movie cut short by a failure is never taken for one

@@ -331,6 +331,8 @@ def movie(rendered):
 
 
 def test_movie_has_one_frame_per_periodic_snapshot(movie, rendered):
+    """As many frames in the AVI as LIGGGHTS wrote periodic snapshots, at
+    their steps and times (mutant tried: the last frame left out fails)."""
     steps = _periodic_steps(rendered.vtk)
     assert len(steps) >= 3, steps
     assert len(movie.frames) == movie.announced == len(steps), (len(movie.frames), movie.announced, steps)
@@ -346,8 +348,10 @@ def test_movie_has_one_frame_per_periodic_snapshot(movie, rendered):
 def test_movie_frames_show_the_impact(movie):
     first, last = movie.frames[0], movie.frames[-1]
     for k, img in enumerate(movie.frames):
-        colours, counts = np.unique((img * 255).round().reshape(-1, 3), axis=0, return_counts=True)
-        background = colours[counts.argmax()] / 255
+        rgb = (img * 255).round().astype(np.int64)
+        packed = (rgb[..., 0] << 16 | rgb[..., 1] << 8 | rgb[..., 2]).ravel()
+        mode = np.bincount(packed).argmax()          # the commonest colour: the background
+        background = np.array([mode >> 16, (mode >> 8) & 255, mode & 255]) / 255
         drawn = np.abs(img - background).max(axis=2) > 0.05
         assert drawn.mean() > 0.1, f"frame {k}: only {drawn.mean():.1%} of the pixels differ from the background"
     # the block has hit the soil and the forces have changed between the release and the last frame
@@ -410,7 +414,9 @@ def test_movie_draws_every_sphere_of_a_block_of_many(movie, rendered, tmp_path):
 def test_movie_refused_without_periodic_snapshots(tiny, tmp_path):
     """The tiny case of conftest.py ran with vtk_dt=0 (the default): no
     frames. Refused before ParaView starts, naming vtk_dt and the command
-    that runs the case again with them, which run_case.sh accepts."""
+    that runs the case again with them, which run_case.sh accepts (mutant
+    tried: the driver's check of the periodic snapshots removed fails, with
+    ParaView's failure instead)."""
     assert tiny.meta["parameters"]["vtk_dt"] == 0 and (tiny.path / "raw" / "vtk").is_dir()
     before = _listing(tiny.path)
     p = _render_case(["--movie", str(tiny.path)], cwd=tmp_path)

@@ -190,8 +190,8 @@ def _paraview_ready(run, tell, what="figures"):
     if note:
         tell(note)
     if own_x and shutil.which("Xvfb") is None:
-        what = "no display" if not os.environ.get("DISPLAY") else f"DISPLAY={os.environ['DISPLAY']} does not answer"
-        tell(f"{what} and no Xvfb: install Debian's xvfb (scripts/setup.sh does), or set DISPLAY to a "
+        why = "no display" if not os.environ.get("DISPLAY") else f"DISPLAY={os.environ['DISPLAY']} does not answer"
+        tell(f"{why} and no Xvfb: install Debian's xvfb (scripts/setup.sh does), or set DISPLAY to a "
              f"working X server; no ParaView {what} for {run}")
         return 3
     return own_x, pvbatch
