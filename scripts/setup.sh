@@ -33,8 +33,9 @@ packages=(
   liggghts libliggghts-dev liggghts-doc openmpi-bin libopenmpi-dev
   # build and C++ tests
   cmake g++ make googletest libgtest-dev
-  # post-processing and Python tests, for /usr/bin/python3
-  python3 python3-numpy python3-matplotlib python3-scipy python3-pytest
+  # post-processing and Python tests, for /usr/bin/python3 (python3-pil, which
+  # matplotlib depends on, decodes the movie's frames in tests/scene)
+  python3 python3-numpy python3-matplotlib python3-scipy python3-pytest python3-pil
   # coreutils' stdbuf keeps LIGGGHTS' messages when a rank aborts; flock for bed
   # caches; pgrep to stop a sweep's cases
   coreutils util-linux procps

@@ -508,7 +508,7 @@ def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
     digits = _time_format([f[0] for f in frames])
     part = os.path.splitext(path)[0] + ".part.avi"      # FFmpeg takes the container from the extension
     # each frame read from the view's window once rendered: SaveScreenshot
-    # renders it again and goes through a PNG file, 40 % more time a frame
+    # renders it again and goes through a PNG file
     grab = vtkWindowToImageFilter()
     grab.SetInput(view.GetRenderWindow())
     grab.ReadFrontBufferOff()

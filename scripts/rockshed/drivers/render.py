@@ -62,7 +62,9 @@ Examples:
 
 Time: 10-20 s a case, the reference bed and a tiny one alike (ParaView's
 start-up dominates), measured on a busy 2-core machine (docs/paraview.md).
-The movie: MOVIE_TIME (docs/paraview.md, "The movie").
+The movie: 1-2 s a frame after ParaView's start-up; 17-21 s for the tiny
+case's 5 frames, about a minute for the 26 of the reference drop with
+vtk_dt=0.002, on the same machine (docs/paraview.md, "The movie").
 Needs pvbatch (Debian paraview) and, without a display, Xvfb (Debian xvfb).
 Exit status: 0 written, 2 unusable input (no periodic snapshots for a movie
 included), 3 ParaView missing, 1 ParaView failed twice (see
