@@ -429,6 +429,7 @@ def test_movie_refused_without_periodic_snapshots(tiny, tmp_path):
     check = subprocess.run([str(REPO / "scripts" / "run_case.sh"), "--check", *words[2:]], capture_output=True,
                            text=True, timeout=120, cwd=tmp_path)
     assert check.returncode == 0, check.stderr
+    assert re.search(r"VTK on \(\d+ snapshots", check.stdout + check.stderr), check.stdout + check.stderr
     assert _listing(tiny.path) == before, "a refused movie writes nothing"
 
 
