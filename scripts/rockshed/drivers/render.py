@@ -29,7 +29,7 @@ from . import process
 PROG = "render_case.sh"
 SCRIPT = PACKAGE_DIR / "render_paraview.py"
 PICTURES = ("force_chains.png", "particles_peak.png")
-MOVIE = "impact.avi"             # Motion JPEG in AVI: what Debian's ParaView 5.11 writes (docs/paraview.md)
+MOVIE = "impact.avi"             # as render_paraview.py names it: Motion JPEG in AVI (docs/paraview.md)
 MOVIE_JSON = "impact_movie.json"
 MOVIE_FRAMES = 50                # frames the rerun command suggested for a run without them asks for
 USAGE = """Usage: scripts/render_case.sh RUNDIR
