@@ -236,6 +236,9 @@ class Scene:
         b = _bounds(self.block)
         self.block_centre = [0.5 * (b[0] + b[1]), 0.5 * (b[2] + b[3]), 0.5 * (b[4] + b[5])]
         self.block_radius = _range(self.block, "radius", "POINTS")[1]
+        # the top of the block: of its one sphere, or of the highest sphere of
+        # a body (bounds of the centres plus the largest radius)
+        self.block_top = b[5] + self.block_radius
         self.r_max = _range(self.soil, "radius", "POINTS")[1]
         box = _bounds(self.walls)               # slab and side walls: x, y = +-L/2, z 0..top
         self.half_L = 0.5 * (box[1] - box[0])
@@ -267,7 +270,7 @@ def _slice_camera(view, scene, margin=0.05, top=None, headroom=0.0):
     highest point to show (default the block's); HEADROOM: the fraction of
     the picture's height kept free above it (for a movie's time)."""
     if top is None:
-        top = scene.block_centre[2] + scene.block_radius
+        top = scene.block_top
     w, h = view.ViewSize
     half_w = scene.half_L * (1 + margin) / 0.86
     half_h = 0.5 * (top + 0.06) * (1 + 2 * margin)
@@ -335,7 +338,7 @@ def force_chains(view, scene, path, size):
                 f"(of {scene.ncontacts}); wall and slab contacts are not in the network", size=14)
     # framed on the network under the block
     d = 3.9 * scene.half_L
-    zc = 0.35 * (scene.block_centre[2] + scene.block_radius)
+    zc = 0.35 * scene.block_top
     view.CameraFocalPoint = [0.0, 0.0, zc]
     view.CameraPosition = [0.45 * d, -0.75 * d, zc + 0.5 * d]
     view.CameraViewUp = [0, 0, 1]
@@ -635,6 +638,7 @@ def main(argv):
     view = CreateView("RenderView")
     scene = Scene(vtkdir, "peak")
     info = {"time_s": time_s, "block_centre_m": scene.block_centre, "block_radius_m": scene.block_radius,
+            "block_top_m": scene.block_top,
             "half_L_m": scene.half_L}
     out1 = os.path.join(figs, "force_chains.png")
     info.update(force_chains(view, scene, out1, size))

@@ -411,6 +411,25 @@ def test_movie_draws_every_sphere_of_a_block_of_many(movie, rendered, tmp_path):
     assert len(cube.frames) == n
 
 
+def test_a_corner_first_cube_in_the_pictures_and_the_movie(tmp_path, cache):
+    """A real shaped block (issue 27): the tiny drop of a cube of 27 spheres,
+    corner first. The stills frame the whole body (the picture's top is the
+    top of its highest sphere, not its centre plus one sphere's radius), and
+    the movie draws its 27 spheres in every frame."""
+    run = tmp_path / "cube"
+    run_case(run, TINY_BED + DROP + SNAPS + ["render=1", "block_shape=cube", "block_spheres=3",
+                                             "block_orientation=corner"], cache)
+    info = json.loads((run / "figures" / "paraview_render.json").read_text())
+    d = vtkfiles.read_xml_polydata(run / "raw" / "vtk" / "xml" / "particles_peak.vtp")
+    body = d["point_data"]["type"] == 2
+    assert body.sum() == 27
+    top = float((d["points"][body, 2] + d["point_data"]["radius"][body]).max())
+    assert info["block_top_m"] == pytest.approx(top, abs=1e-6)
+    movie = _make_movie(run)
+    assert movie.info["block_atoms"] == [27] * len(_periodic_steps(run / "raw" / "vtk"))
+    assert len(movie.frames) == movie.announced == movie.info["frames"]
+
+
 def test_movie_refused_without_periodic_snapshots(tiny, tmp_path):
     """The tiny case of conftest.py ran with vtk_dt=0 (the default): no
     frames. Refused before ParaView starts, naming vtk_dt and the command

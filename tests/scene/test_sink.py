@@ -75,6 +75,13 @@ def test_times_after_it(tiny):
     late = [step for step, _ in run.slab_dumps if step > sink["step"]]
     assert late, "a slab map after the sink (the last state at least)"
     assert run.slab_time(late[-1]) == pytest.approx(t[-1], abs=1e-9)
+    # and they keep their spacing in time, slab_dt, at the longer step (the
+    # dump's interval in steps set anew where the sink begins); the last one
+    # is the end state
+    p = m["parameters"]
+    times = [run.slab_time(step) for step in late[:-1]]
+    assert len(times) >= 3 and times[-1] <= p["slab_tmax"] + p["slab_dt"]
+    np.testing.assert_allclose(np.diff(times), p["slab_dt"], atol=sink["dt_s"])
 
 
 def test_rest_time_counts_seconds_at_its_step(tiny):
