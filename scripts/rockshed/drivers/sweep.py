@@ -752,9 +752,9 @@ def post_sweep(out, log):
 STUDY_USAGE = """usage: scripts/run_study.sh OUTDIR [-j JOBS] [--np RANKS] [--quiet] [SWEEP ...]
        scripts/run_study.sh --help
 
-Runs every shipped sweep of inputs/sweeps/ (validation, stiffness,
-friction, friction_rebuilt, damping, repeatability, rolling), each with
-scripts/sweep.sh into
+Runs every shipped sweep of inputs/sweeps/ (every table there: validation,
+stiffness, friction, friction_rebuilt, damping, repeatability, rolling,
+labiouse, shapes, cube_resolution), each with scripts/sweep.sh into
 OUTDIR/<sweep>/, then writes a report of each (scripts/rockshed-post report).
 
   SWEEP        names of inputs/sweeps/*.txt to run (default: all of them)
@@ -767,8 +767,9 @@ Examples:
   scripts/run_study.sh runs/study -j 2                 # the whole study
   scripts/run_study.sh runs/study -j 2 validation      # one sweep of it
 
-Expected time: about 21 minutes with -j 2 on 2 cores (docs/sweeps.md, "The
-shipped sweeps"), mostly building the beds of new soils. Resumable like
+Expected time: several hours with -j 2 on 2 cores, labiouse's 85 cases the
+most of it (docs/sweeps.md, "The shipped sweeps", gives each sweep's wall
+time). Resumable like
 sweep.sh: run the same command again after an interruption.
 Exit status: 0 all done, 1 a case of a sweep failed, 2 refused.
 """
