@@ -29,6 +29,7 @@ add_library(rockshed_styles STATIC
   plugin/fix_progress.cpp
   plugin/fix_rolling_work.cpp
   plugin/fix_slip_work.cpp
+  plugin/fix_wall_gran_lean.cpp
   plugin/pair_gran_lean.cpp
   plugin/register_styles.cpp)
 # LIGGGHTS' headers are not warning-clean; SYSTEM keeps -Wall -Wextra for our code.

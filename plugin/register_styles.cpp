@@ -36,6 +36,7 @@
 #include "fix_progress.h"
 #include "fix_rolling_work.h"
 #include "fix_slip_work.h"
+#include "fix_wall_gran_lean.h"
 #include "force.h"
 #include "pair_gran_lean.h"
 
@@ -98,6 +99,7 @@ void rockshed::register_styles(LAMMPS *lmp)
   fix_map["progress"] = &create_fix<LAMMPS_NS::FixProgress>;
   fix_map["rolling/work"] = &create_fix<LAMMPS_NS::FixRollingWork>;
   fix_map["slip/work"] = &create_fix<LAMMPS_NS::FixSlipWork>;
+  fix_map["wall/gran/lean"] = &create_fix<LAMMPS_NS::FixWallGranLean>;
   std::map<std::string, ComputeCreator> &compute_map = *(lmp->modify->*member(ComputeMapTag()));
   compute_map["drop/probe"] = &create_compute<LAMMPS_NS::ComputeDropProbe>;
   compute_map["energy/budget"] = &create_compute<LAMMPS_NS::ComputeEnergyBudget>;

@@ -32,6 +32,15 @@ target_include_directories(liggghts-pfc-noclones PRIVATE ${PROJECT_SOURCE_DIR}/p
 target_include_directories(liggghts-pfc-noclones SYSTEM AFTER PRIVATE ${ROCKSHED_STUB_DIR})
 target_link_libraries(liggghts-pfc-noclones PRIVATE ${LIGGGHTS_LIBRARY} MPI::MPI_CXX)
 
+# fix wall/gran/lean with one term of its kernel computed another way: the
+# negative control of tests/scene/test_wall_gran_lean.py, which must see it.
+add_executable(liggghts-pfc-wallmutant ${PROJECT_SOURCE_DIR}/plugin/main.cpp ${_styles_src})
+target_compile_definitions(liggghts-pfc-wallmutant PRIVATE FIX_WALL_GRAN_LEAN_MUTANT)
+target_include_directories(liggghts-pfc-wallmutant SYSTEM PRIVATE ${LIGGGHTS_INCLUDE_DIR})
+target_include_directories(liggghts-pfc-wallmutant PRIVATE ${PROJECT_SOURCE_DIR}/plugin)
+target_include_directories(liggghts-pfc-wallmutant SYSTEM AFTER PRIVATE ${ROCKSHED_STUB_DIR})
+target_link_libraries(liggghts-pfc-wallmutant PRIVATE ${LIGGGHTS_LIBRARY} MPI::MPI_CXX)
+
 # fix damping/local against exact results, one LIGGGHTS check per test.
 foreach(check free_fall oscillator rotation order restart mpi stock bad_input reference extremes
     edits chunks deletion deleted lost refusals clones)
@@ -76,6 +85,7 @@ endforeach()
 function(add_pytest name)
   add_test(NAME ${name}
     COMMAND ${CMAKE_COMMAND} -E env LIGGGHTS_PFC=$<TARGET_FILE:liggghts-pfc>
+      ROCKSHED_WALL_MUTANT=$<TARGET_FILE:liggghts-pfc-wallmutant>
       PYTHONPATH=${CMAKE_CURRENT_SOURCE_DIR}/support
       ${ROCKSHED_PYTHON} -m pytest -q -p no:cacheprovider -p skips_show ${ARGN}
     WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})

@@ -710,9 +710,10 @@ def bed_parameters(values, params=None):
     # epsd2 has no rolling dashpot: eta_roll does not reach its bed
     if values.get("mu_roll", 0) == 0 or values.get("rolling_model") != "epsd":
         names = [n for n in names if n != "eta_roll"]
-    # pair_style gran/lean and gran build the same bed bytes
-    # (tests/scene/test_pair_gran_lean.py): one bed for both
-    names = [n for n in names if n != "lean_pair"]
+    # pair_style gran/lean and gran, fix wall/gran/lean and wall/gran build
+    # the same bed bytes (tests/scene/test_pair_gran_lean.py,
+    # test_wall_gran_lean.py): one bed for all four
+    names = [n for n in names if n not in ("lean_pair", "lean_wall")]
     # no compaction (-1, or the soil's own friction) is the loose bed of old:
     # its key is what it was (and the deck's compaction blocks are left out
     # of it, bed_key)
