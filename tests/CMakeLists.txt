@@ -69,7 +69,7 @@ endforeach()
 # N steps, a restart file (between runs, and during a run with `restart N`),
 # N more, against 2N straight, on 1 and 2 ranks, written on 1 and read on 2.
 #   ctest --test-dir build -L restart --output-on-failure
-foreach(case damping_local damping_local_friction rolling_work energy_budget slip_work)
+foreach(case damping_local damping_local_friction rolling_work energy_budget slip_work wall_gran_lean)
   add_test(NAME restart.${case}
     COMMAND ${ROCKSHED_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/restart/restart_harness.py ${case}
       --exe $<TARGET_FILE:liggghts-pfc>

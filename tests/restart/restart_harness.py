@@ -109,6 +109,13 @@ CASES = {
     # its sums and E_t(t0) in the file; the springs' energy from the history
     "slip_work": dict(style="slip_work", mu=0.5, roll="off", stale_rows=True, vars=[],
                       controls=[("another ID", [("sid", "fresh")], "between", 2)]),
+    # fix wall/gran/lean's walls (their shear springs, in the energy budget's
+    # rows), sliding on the slab and on each other
+    "wall_gran_lean": dict(style="energy_budget", mu=0.5, roll="off", stale_rows=False,
+                           vars=[("wallstyle", "wall/gran/lean")], still=[15, 16],
+                           why_still="c_ID[14..15], the rolling springs: no rolling resistance",
+                           controls=[("walls under other IDs (no contact history taken)",
+                                      [("wp", "v")], "between", 2)]),
     "energy_budget": dict(style="energy_budget", mu=0.5, roll="epsd2", stale_rows=False, vars=[],
                           controls=[("walls under other IDs (no contact history taken)",
                                      [("wp", "v")], "between", 2)]),
