@@ -165,9 +165,11 @@ def test_restart_continues_bit_for_bit(tmp_path):
 
 def test_the_stock_code_runs_where_the_lean_one_does_not_apply(tmp_path):
     """Rolling resistance (a model the lean kernel does not compute): the
-    style runs fix wall/gran's own code and says so, naming the words."""
+    style runs fix wall/gran's own code and says so, naming the words; fix
+    rolling/work takes its walls as fix wall/gran walls."""
     body = deck(1, 10, tag="roll").replace(
-        "include ${inputs}/defaults.lmp", "variable mu_roll index 0.2\ninclude ${inputs}/defaults.lmp")
+        "include ${inputs}/defaults.lmp", "variable mu_roll index 0.2\ninclude ${inputs}/defaults.lmp").replace(
+        "compute eb all", "fix rw all rolling/work walls wz wx1 wx2 wy1 wy2\ncompute eb all")
     p = run_deck(tmp_path, body)
     assert ("fix wall/gran/lean wz: the stock code of fix wall/gran (the model's words "
             "'rolling_friction epsd2')") in p.stdout, p.stdout[-2000:]
@@ -186,3 +188,15 @@ def test_a_mutant_kernel_is_caught(tmp_path):
     stock = pour(tmp_path / "stock", 0, steps=2000)
     mutant = pour(tmp_path / "mutant", 1, steps=2000, exe=MUTANT)
     assert stock[0] != mutant[0]
+
+
+def test_a_bad_argument_is_refused_naming_it(tmp_path):
+    """The arguments are fix wall/gran's, checked by it: a wall type outside
+    the box's types stops the run with an error naming the fix and the
+    keyword."""
+    body = deck(1, 10).replace("fix grav", "fix wbad all wall/gran/lean model hooke/stiffness tangential history "
+                                           "primitive type 9 zplane 0.5\nfix grav")
+    p = run_deck(tmp_path, body, check=False)
+    assert p.returncode != 0
+    err = next((l for l in p.stdout.splitlines() if l.startswith("ERROR")), "")
+    assert err.startswith("ERROR: Fix wall/gran/lean (id wbad): 1 <= type <= max type"), p.stdout[-1500:]
