@@ -41,6 +41,7 @@ class FixWallGranLean : public FixWallGran {
   std::string stock_reason() const { return args_reason_.empty() ? run_reason_ : args_reason_; }
 
  protected:
+  void post_force_wall(int vflag);
   void post_force_primitive(int vflag);
 
  private:

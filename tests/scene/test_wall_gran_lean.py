@@ -24,6 +24,18 @@ def same_bytes(a, b):
     return a.read_bytes() == b.read_bytes()
 
 
+def first_difference(a, b):
+    """'' if the texts A and B are equal, else their first differing lines
+    (a short message: pytest's own diff of two long texts takes minutes)."""
+    if a == b:
+        return ""
+    la, lb = a.splitlines(), b.splitlines()
+    for k, (x, y) in enumerate(zip(la, lb)):
+        if x != y:
+            return f"line {k + 1}:\n  {x[:300]}\n  {y[:300]}"
+    return f"{len(la)} lines against {len(lb)}"
+
+
 def test_bed_and_drop_are_the_stock_ones_bit_for_bit(tmp_path):
     """The tiny bed built and a drop on it (settling against the five
     walls, the impact, the sink's longer step) with each wall style:
@@ -134,8 +146,9 @@ def test_pour_bit_for_bit(tmp_path, ranks):
     walls' stored forces and shear histories and the energy budget's wall
     springs the same bytes with either wall style, on one and on two ranks."""
     got = {lean: pour(tmp_path / f"l{lean}", lean, ranks=ranks) for lean in (0, 1)}
-    assert got[0][0] == got[1][0]
-    assert got[0][1] == got[1][1]
+    for part in (0, 1):
+        diff = first_difference(got[0][part], got[1][part])
+        assert not diff, ("state", "budget")[part] + ": " + diff
     n, loaded, sheared, sides = touching(got[1][0])
     assert n > 4000 and loaded > 200 and sheared > 200 and sides > 50, (n, loaded, sheared, sides)
     budget = [l.split() for l in got[1][1].splitlines() if l.strip() and not l.startswith("#")]
@@ -158,7 +171,10 @@ def test_restart_continues_bit_for_bit(tmp_path):
         for lean in (0, 1):
             states[wrote, lean] = pour(tmp_path / f"r{wrote}{lean}", lean, steps=8000,
                                        box=f"read_restart {files[wrote]}", start="", tag="second")
-    assert states[0, 0] == states[0, 1] == states[1, 0] == states[1, 1]
+    for key in ((0, 1), (1, 0), (1, 1)):
+        for part in (0, 1):
+            diff = first_difference(states[0, 0][part], states[key][part])
+            assert not diff, f"file of lean_wall={key[0]} read with lean_wall={key[1]}: " + diff
     n, loaded, sheared, sides = touching(states[1, 1][0])
     assert loaded > 100 and sheared > 100 and sides > 20, (n, loaded, sheared, sides)
 
@@ -187,7 +203,7 @@ def test_a_mutant_kernel_is_caught(tmp_path):
                     "ROCKSHED_WALL_MUTANT", pytrace=False)
     stock = pour(tmp_path / "stock", 0, steps=2000)
     mutant = pour(tmp_path / "mutant", 1, steps=2000, exe=MUTANT)
-    assert stock[0] != mutant[0]
+    assert first_difference(stock[0], mutant[0])
 
 
 def test_a_bad_argument_is_refused_naming_it(tmp_path):
