@@ -47,6 +47,7 @@ count() {  # count LEAN: the reference drop under callgrind with lean_wall=LEAN
 }
 
 echo "== the reference bed, built natively once into $work/beds"
+rm -rf "$work/bed_only"
 LIGGGHTS_PFC="$lmp" "$repo/scripts/run_case.sh" "$work/bed_only" h=10 render=0 t_max=0.001 vtk=0 > "$work/bed_only.log" 2>&1
 echo "== callgrind, the drop's first t_max = $cg_tmax s: lean_wall=0 (fix wall/gran), lean_wall=1 (fix wall/gran/lean)"
 read -r s_all s_loop s_wall s_nb < <(count 0)
