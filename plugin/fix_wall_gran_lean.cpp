@@ -168,35 +168,6 @@ bool FixWallGranLean::lean_this_call() const
          neighbor->contactDistanceFactor == 1.0;
 }
 
-void FixWallGranLean::post_force_wall(int vflag)
-{
-  if (!lean_this_call()) {
-    FixWallGran::post_force_wall(vflag);
-    return;
-  }
-  // what the stock pass sets up for the kernel (no rigid bodies, no
-  // per-contact storage to communicate: lean_this_call and init)
-  nlocal_ = atom->nlocal;
-  x_ = atom->x;
-  f_ = atom->f;
-  radius_ = atom->radius;
-  rmass_ = atom->rmass;
-  cutneighmax_ = neighbor->cutneighmax;
-  // the stored force is reset for every atom, as the stock pass does it,
-  // but in one sweep of the array's contiguous block (LIGGGHTS' memory
-  // layout) instead of three stores per atom: a third of the walls'
-  // instructions in the reference drop
-  if (store_force_ && nlocal_ > 0) {
-    wallforce_ = fix_wallforce_->array_atom;
-    double *const first = &wallforce_[0][0];
-    if (&wallforce_[nlocal_ - 1][0] == first + 3 * (nlocal_ - 1))
-      memset(first, 0, 3 * sizeof(double) * nlocal_);
-    else
-      for (int i = 0; i < nlocal_; i++) wallforce_[i][0] = wallforce_[i][1] = wallforce_[i][2] = 0.0;
-  }
-  lean_kernel();
-}
-
 void FixWallGranLean::post_force_primitive(int vflag)
 {
   if (!lean_this_call()) {

@@ -6,7 +6,7 @@
    in the same order, so the same forces, torques, stored wall forces and
    shear histories bit for bit, without the stock code's per-contact
    bookkeeping (a contact-data structure filled, two force structures reset
-   and copied, the sub-models' hooks; the stored forces reset atom by atom). Everything else (arguments, the
+   and copied, the sub-models' hooks). Everything else (arguments, the
    contact history history_<ID>, restart, store_force, compute
    wall/gran/local, any other model, wall or option) is the stock
    FixWallGran's, and the stock code runs whenever the lean one would not
@@ -41,7 +41,6 @@ class FixWallGranLean : public FixWallGran {
   std::string stock_reason() const { return args_reason_.empty() ? run_reason_ : args_reason_; }
 
  protected:
-  void post_force_wall(int vflag);
   void post_force_primitive(int vflag);
 
  private:
