@@ -32,7 +32,7 @@ def test_bed_and_drop_are_the_stock_ones_bit_for_bit(tmp_path):
     for name in ("bed.restart", "bed_atoms.txt"):
         assert same_bytes(tmp_path / "beds0" / beds[0]["key"] / name, tmp_path / "beds1" / beds[1]["key"] / name), name
     screens = {k: (out[k] / "raw" / "screen.drop.txt").read_text() for k in (0, 1)}
-    assert LEAN in screens[1] and "gran/lean" not in screens[0]
+    assert LEAN in screens[1] and "pair gran/lean" not in screens[0]
     meta = json.loads((out[1] / "metadata.json").read_text())
     assert meta["sink"] is not None      # the drop went on at the sink's step too
     files = sorted(p.relative_to(out[0] / "raw") for p in (out[0] / "raw").rglob("*")

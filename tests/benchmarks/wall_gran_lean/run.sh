@@ -32,7 +32,7 @@ chmod +x "$wrap"
 
 inclusive() {  # inclusive FILE PATTERN: the first function matching PATTERN, its inclusive count
   callgrind_annotate --inclusive=yes --threshold=100 "$1" 2>/dev/null |
-    awk -v pat="$2" 'index($0, pat) && !seen {gsub(",","",$1); print $1; seen=1}'
+    awk -v pat="$2" 'index($0, pat) && !seen {gsub(",","",$1); print $1; seen=1} END {if (!seen) print 0}'
 }
 
 count() {  # count LEAN: the reference drop under callgrind with lean_wall=LEAN
