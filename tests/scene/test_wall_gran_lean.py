@@ -142,9 +142,11 @@ def touching(state):
 
 @pytest.mark.parametrize("ranks", [1, 2])
 def test_pour_bit_for_bit(tmp_path, ranks):
-    """The pour, 0.32 s: positions, velocities, spins, forces, torques, the
-    walls' stored forces and shear histories and the energy budget's wall
-    springs the same bytes with either wall style, on one and on two ranks."""
+    """The pour, 0.64 s: positions, velocities, spins, forces, torques, the
+    walls' stored forces and shear histories every 200 steps and the energy
+    budget's wall springs every 50 the same bytes with either wall style, on
+    one and on two ranks; and the walls did work (contacts on the slab and
+    on the side walls, shear springs in them)."""
     got = {lean: pour(tmp_path / f"l{lean}", lean, ranks=ranks) for lean in (0, 1)}
     for part in (0, 1):
         diff = first_difference(got[0][part], got[1][part])
@@ -158,8 +160,9 @@ def test_pour_bit_for_bit(tmp_path, ranks):
 def test_restart_continues_bit_for_bit(tmp_path):
     """8000 steps, write_restart, a new process reads the file and makes
     8000 more: the lean walls continue their contact history from the file
-    as the stock ones do (the same bytes at the end, the file of either
-    style read by either; the two files the same bytes)."""
+    as the stock ones do (the same bytes of the second run's trajectory and
+    wall springs, the file of either style read by either; the two files
+    the same bytes)."""
     files = {}
     for lean in (0, 1):
         d = tmp_path / f"w{lean}"
