@@ -237,13 +237,22 @@ def test_pvd_lists_the_snapshots_at_their_real_times(rendered, kind):
         assert t == approx(time_of_step(step, dt, start, meta.get("sink")))
     p = meta["parameters"]
     assert max(periodic.values()) <= p["slab_tmax"] + 2 * max(dt, meta.get("dt_sink_s") or 0)
-    # every vtk_dt at the impact's step: every as many steps of the sink's after it
+    # every vtk_dt of simulated time: at the impact's step every n_vtk steps,
+    # after the sink every as many of its longer steps as make vtk_dt (the
+    # dump's interval set anew there; the first one after it comes at a
+    # multiple of that interval, so at most one vtk_dt after the last before)
     sink = meta.get("sink")
     n_vtk = int(np.floor(p["vtk_dt"] / dt + 0.5))
-    for a, b in zip(steps, steps[1:]):
+    before = [s for s in steps if not sink or s <= sink["step"]]
+    for a, b in zip(before, before[1:]):
         assert b - a == n_vtk, (a, b, n_vtk)
-    impact = [t for step, t in sorted(periodic.items()) if not sink or step <= sink["step"]]
-    assert np.diff(impact) == pytest.approx(p["vtk_dt"], abs=2 * dt)
+    t = [periodic[s] for s in steps]
+    dt_long = max(dt, meta.get("dt_sink_s") or 0)
+    for a, b, ta, tb in zip(steps, steps[1:], t, t[1:]):
+        across = sink is not None and a <= sink["step"] < b
+        assert tb - ta <= p["vtk_dt"] + 2 * dt_long, (a, b, ta, tb)
+        if not across:
+            assert tb - ta == pytest.approx(p["vtk_dt"], abs=2 * dt_long), (a, b, ta, tb)
 
 
 def test_converted_contacts_have_integer_ids_and_force_magnitudes(rendered):
