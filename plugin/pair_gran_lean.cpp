@@ -11,6 +11,7 @@
 ------------------------------------------------------------------------- */
 
 #include "pair_gran_lean.h"
+#include "tangential_history.h"
 
 #include <cmath>
 #include <cstring>
@@ -237,41 +238,9 @@ void PairGranLean::lean_kernel()
 
       // tangential force (history): shear displacement, Coulomb limit
       double *const shear = &hist[dnum * jj];
-      if (update_history) {
-        shear[0] += vtr1 * dt;
-        shear[1] += vtr2 * dt;
-        shear[2] += vtr3 * dt;
-        const double rsht = shear[0] * enx + shear[1] * eny + shear[2] * enz;
-        shear[0] -= rsht * enx;
-        shear[1] -= rsht * eny;
-        shear[2] -= rsht * enz;
-      }
-      const double shrmag = sqrt(shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
-      double Ft1 = -(kt * shear[0]);
-      double Ft2 = -(kt * shear[1]);
-      double Ft3 = -(kt * shear[2]);
-      const double Ft_shear = kt * shrmag;
-      const double Ft_friction = mu_[tp] * fabs(Fn);
-      if (Ft_shear > Ft_friction) {
-        if (shrmag != 0.0) {
-          const double ratio = Ft_friction / Ft_shear;
-          Ft1 *= ratio;
-          Ft2 *= ratio;
-          Ft3 *= ratio;
-          if (update_history) {
-            shear[0] = -Ft1 / kt;
-            shear[1] = -Ft2 / kt;
-            shear[2] = -Ft3 / kt;
-          }
-        } else {
-          Ft1 = Ft2 = Ft3 = 0.0;
-        }
-      } else {
-        const double gammat = meff * gt_[tp];
-        Ft1 -= gammat * vtr1;
-        Ft2 -= gammat * vtr2;
-        Ft3 -= gammat * vtr3;
-      }
+      double Ft1, Ft2, Ft3;
+      rockshed::tangential_history(shear, update_history, dt, vtr1, vtr2, vtr3, enx, eny, enz, kt, gt_[tp],
+                                   meff, mu_[tp], Fn, Ft1, Ft2, Ft3);
       const double tor1 = eny * Ft3 - enz * Ft2;
       const double tor2 = enz * Ft1 - enx * Ft3;
       const double tor3 = enx * Ft2 - eny * Ft1;

@@ -214,3 +214,33 @@ def check_calibration_reference(runs):
             else:
                 assert res[k] == pytest.approx(ref[k], rel=CALIBRATION_RTOL), \
                     f"{name}: {k} {res[k]!r} against the stored {ref[k]!r}"
+
+
+def same_bytes(a, b):
+    return Path(a).read_bytes() == Path(b).read_bytes()
+
+
+def runs_with_and_without(tmp_path, switch):
+    """The tiny bed built and a drop on it (impact, walls, the sink's longer
+    step) with SWITCH=0 and SWITCH=1 (a lean kernel: lean_pair, lean_wall),
+    each with a bed cache of its own. Asserts that both beds have one key
+    and the same bed.restart and bed_atoms.txt bytes, and that the drops'
+    raw/*.txt outputs (but the screens and drop_summary.txt, which hold wall
+    times) are the same bytes. Returns {0: folder, 1: folder} and
+    {0: screen, 1: screen}."""
+    args = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=0.1", "vtk=0"]
+    out = {}
+    for on in (0, 1):
+        out[on] = tmp_path / f"{switch}{on}"
+        run_case(out[on], args + [f"{switch}={on}"], tmp_path / f"beds{on}")
+    beds = [json.loads((out[k] / "metadata.json").read_text())["bed"] for k in (0, 1)]
+    assert beds[0]["key"] == beds[1]["key"] and not beds[0]["reused"] and not beds[1]["reused"]
+    for name in ("bed.restart", "bed_atoms.txt"):
+        assert same_bytes(tmp_path / "beds0" / beds[0]["key"] / name, tmp_path / "beds1" / beds[1]["key"] / name), name
+    files = sorted(p.relative_to(out[0] / "raw") for p in (out[0] / "raw").rglob("*")
+                   if p.is_file() and (p.suffix == ".txt" and "screen" not in p.name and p.name != "drop_summary.txt"))
+    assert any(f.parts[0] == "slab" for f in files) and len(files) > 3, files
+    assert any(f.name == "energies.txt" for f in files), files
+    for f in files:
+        assert same_bytes(out[0] / "raw" / f, out[1] / "raw" / f), f
+    return out, {k: (out[k] / "raw" / "screen.drop.txt").read_text() for k in (0, 1)}

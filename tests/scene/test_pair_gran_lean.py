@@ -8,13 +8,9 @@ import json
 
 import pytest
 
-from conftest import REPO, TINY_BED, run_case, run_deck
+from conftest import REPO, run_deck, runs_with_and_without
 
 LEAN = "pair gran/lean: the lean kernel (hooke/stiffness, tangential history)"
-
-
-def same_bytes(a, b):
-    return a.read_bytes() == b.read_bytes()
 
 
 def test_bed_and_drop_are_the_stock_ones_bit_for_bit(tmp_path):
@@ -22,24 +18,10 @@ def test_bed_and_drop_are_the_stock_ones_bit_for_bit(tmp_path):
     the block's pairs added by neigh/single, the sink's longer step) with
     each pair style: identical bed.restart, time series, sensors and slab
     maps. About 15 s."""
-    args = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=0.1", "vtk=0"]
-    out = {}
-    for lean in (0, 1):
-        out[lean] = tmp_path / f"lean{lean}"
-        run_case(out[lean], args + [f"lean_pair={lean}"], tmp_path / f"beds{lean}")
-    beds = [json.loads((out[k] / "metadata.json").read_text())["bed"] for k in (0, 1)]
-    assert beds[0]["key"] == beds[1]["key"] and not beds[0]["reused"] and not beds[1]["reused"]
-    for name in ("bed.restart", "bed_atoms.txt"):
-        assert same_bytes(tmp_path / "beds0" / beds[0]["key"] / name, tmp_path / "beds1" / beds[1]["key"] / name), name
-    screens = {k: (out[k] / "raw" / "screen.drop.txt").read_text() for k in (0, 1)}
+    out, screens = runs_with_and_without(tmp_path, "lean_pair")
     assert LEAN in screens[1] and "pair gran/lean" not in screens[0]
     meta = json.loads((out[1] / "metadata.json").read_text())
     assert meta["sink"] is not None      # the drop went on at the sink's step too
-    files = sorted(p.relative_to(out[0] / "raw") for p in (out[0] / "raw").rglob("*")
-                   if p.is_file() and (p.suffix == ".txt" and "screen" not in p.name and p.name != "drop_summary.txt"))
-    assert any(f.parts[0] == "slab" for f in files) and len(files) > 3, files
-    for f in files:
-        assert same_bytes(out[0] / "raw" / f, out[1] / "raw" / f), f
 
 
 POUR = """variable inputs index {inputs}

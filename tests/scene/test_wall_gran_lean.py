@@ -6,22 +6,17 @@ stock code where the lean one does not apply, said on the screen; and a
 mutant kernel (one term computed another way) that the comparison catches.
 lean_wall=0 runs the stock style (inputs/lib/walls.lmp)."""
 
-import json
 import os
 import subprocess
 from pathlib import Path
 
 import pytest
 
-from conftest import LMP, REPO, TINY_BED, run_case, run_deck
+from conftest import LMP, REPO, run_deck, runs_with_and_without, same_bytes
 
 LEAN = "fix wall/gran/lean wz: the lean kernel (plane, hooke/stiffness, tangential history)"
 # the kernel built with one term computed another way (tests/CMakeLists.txt)
 MUTANT = Path(os.environ.get("ROCKSHED_WALL_MUTANT", LMP.parent / "tests" / "liggghts-pfc-wallmutant"))
-
-
-def same_bytes(a, b):
-    return a.read_bytes() == b.read_bytes()
 
 
 def first_difference(a, b):
@@ -42,23 +37,8 @@ def test_bed_and_drop_are_the_stock_ones_bit_for_bit(tmp_path):
     identical bed.restart (positions, velocities and the walls' contact
     history), time series (the energy budget's wall springs among them),
     sensors and slab maps (the slab's stored wall forces). About 15 s."""
-    args = TINY_BED + ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=0.1", "vtk=0"]
-    out = {}
-    for lean in (0, 1):
-        out[lean] = tmp_path / f"lean{lean}"
-        run_case(out[lean], args + [f"lean_wall={lean}"], tmp_path / f"beds{lean}")
-    beds = [json.loads((out[k] / "metadata.json").read_text())["bed"] for k in (0, 1)]
-    assert beds[0]["key"] == beds[1]["key"] and not beds[0]["reused"] and not beds[1]["reused"]
-    for name in ("bed.restart", "bed_atoms.txt"):
-        assert same_bytes(tmp_path / "beds0" / beds[0]["key"] / name, tmp_path / "beds1" / beds[1]["key"] / name), name
-    screens = {k: (out[k] / "raw" / "screen.drop.txt").read_text() for k in (0, 1)}
+    _, screens = runs_with_and_without(tmp_path, "lean_wall")
     assert LEAN in screens[1] and "wall/gran/lean" not in screens[0]
-    files = sorted(p.relative_to(out[0] / "raw") for p in (out[0] / "raw").rglob("*")
-                   if p.is_file() and (p.suffix == ".txt" and "screen" not in p.name and p.name != "drop_summary.txt"))
-    assert any(f.parts[0] == "slab" for f in files) and len(files) > 3, files
-    assert any(f.name == "energies.txt" for f in files), files
-    for f in files:
-        assert same_bytes(out[0] / "raw" / f, out[1] / "raw" / f), f
 
 
 # A pour between the five walls of walls.lmp with viscous damping in every
