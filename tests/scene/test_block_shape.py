@@ -104,6 +104,14 @@ def test_spin_and_oblique_release(tmp_path, cache):
     angle = rotation_angle(ts)[air]
     expected = np.degrees(5.0 * ts["time"][air])
     assert np.max(np.abs(angle - expected) / expected) < 1e-6
+    # and about +y, as block_spin is documented (its bottom towards -x): the
+    # axis of R = B(t) B(0)^-1 from its antisymmetric part
+    centre = np.stack([ts["block_x"], ts["block_y"], ts["block_z"]], axis=1)
+    b = np.stack([np.stack([ts[f"ref{k}_{c}"] for c in "xyz"], axis=1) - centre for k in (1, 2, 3)], axis=2)
+    k = int(np.flatnonzero(air)[-1])
+    r = b[k] @ np.linalg.inv(b[0])
+    axis = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
+    assert axis[1] / np.linalg.norm(axis) > 1 - 1e-9, axis
     v0 = math.sqrt(2 * 9.81 * 0.2)
     assert ts["block_vx"][0] == pytest.approx(v0 * math.sin(math.radians(20)), rel=1e-12)
     assert ts["block_vz"][0] == pytest.approx(-v0 * math.cos(math.radians(20)), rel=1e-12)
