@@ -356,8 +356,10 @@ def main(argv=None):
     line = f"{out}: {len(body.radii)} spheres, mass {body.mass:.6g} kg, principal inertia " \
            f"{eig[0]:.6g} {eig[1]:.6g} {eig[2]:.6g} kg m^2"
     if kw.get("shape", "cube") == "cube":
-        a = cube_side(body.mass, rho_block(body.mass, kw.get("block_radius", 0.36)))
-        line += f" ({eig[0] / (body.mass * a * a / 6):.4f} x the solid cube's)"
+        rho = rho_block(body.mass, kw.get("block_radius", 0.36))
+        a = cube_side(body.mass, rho)
+        line += (f" ({eig[0] / (body.mass * a * a / 6):.4f} x the solid cube's); side {a:.4g} m, "
+                 f"density {rho:.4g} kg/m^3")
     print(line)
     return 0
 
