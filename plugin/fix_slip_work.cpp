@@ -36,6 +36,7 @@
 #include "modify.h"
 #include "neigh_list.h"
 #include "pair_gran.h"
+#include "pair_gran_lean.h"
 #include "pair_gran_proxy.h"
 #include "primitive_wall.h"
 #include "style_error.h"
@@ -59,6 +60,7 @@ struct WallPeek : FixWallGran {
 FixSlipWork::FixSlipWork(LAMMPS *lmp, int narg, char **arg) :
   Fix(lmp, narg, arg),
   pair_(NULL),
+  lean_(NULL),
   ntp_(0),
   started_(false)
 {
@@ -107,6 +109,13 @@ void FixSlipWork::init()
                "(no other rolling model, cohesion history or computeElasticPotential)", id, force->pair_style,
                pg->dnum_pair());
   pair_ = pg;
+  // pair_style gran/lean tallies the tangential loads per sphere as it
+  // applies them: the power is then a pass over the spheres instead of the
+  // contacts (accumulate). Only for the whole system: a contact with one
+  // sphere outside the group counts for neither, which a tally per sphere
+  // cannot tell apart.
+  lean_ = igroup == 0 ? dynamic_cast<PairGranLean *>(pg) : NULL;
+  if (lean_) lean_->request_tangential_tally();
   const int nt = atom->ntypes;
   Fix *fkt = modify->find_fix_property("kt", "property/global", "peratomtypepair", nt, nt, style, false);
   if (!fkt)
@@ -201,77 +210,29 @@ void FixSlipWork::accumulate(double *s)
   const double *radius = atom->radius, *rmass = atom->rmass;
   const int *type = atom->type;
   const int *mask = atom->mask;
-  const int *tag = atom->tag;
   const int nlocal = atom->nlocal;
-  // the half kick per local sphere (solid sphere, as fix nve/sphere), once
-  // per step rather than per contact
+  // the half kick of a sphere (solid sphere, as fix nve/sphere)
   const double half_dt = 0.5 * update->dt * force->ftm2v;
-  kick_.resize(6 * static_cast<size_t>(nlocal));
-  for (int i = 0; i < nlocal; i++) {
-    const double kv = half_dt / rmass[i], kw = kv / (0.4 * radius[i] * radius[i]);
-    double *k = &kick_[6 * i];
-    for (int c = 0; c < 3; c++) {
-      k[c] = kv * f[i][c];
-      k[3 + c] = kw * torque[i][c];
-    }
-  }
   double p = 0.0, q = 0.0, e = 0.0;
-  NeighList *list = pair_->list;
-  NeighList *hist = pair_->listgranhistory;
-  if (list && hist) {
-    const int dnum = pair_->dnum();
-    for (int ii = 0; ii < list->inum; ii++) {
-      const int i = list->ilist[ii];
-      if (!(mask[i] & groupbit)) continue;
-      const int *jlist = list->firstneigh[i];
-      const double *h = hist->firstdouble[i];
-      const double *xi = x[i], *vi = v[i], *wi = omega[i], *ki = &kick_[6 * i];
-      const double ri = radius[i];
-      const double *kti = &kt_[type[i] * ntp_];
-      const int jnum = list->numneigh[i];
-      for (int jj = 0; jj < jnum; jj++) {
-        const double *sh = &h[dnum * jj];
-        if (sh[0] == 0.0 && sh[1] == 0.0 && sh[2] == 0.0) continue;  // no tangential load
-        const int j = jlist[jj] & NEIGHMASK;
-        if (!(mask[j] & groupbit)) continue;
-        const double delta[3] = {xi[0] - x[j][0], xi[1] - x[j][1], xi[2] - x[j][2]};
-        const double rsq = delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2];
-        const double radsum = ri + radius[j];
-        // touching as the pair style decides it (pair_gran_base.h)
-        if (rsq >= radsum * radsum) continue;
-        // as pair_gran_base.h and surface_model_default.h have them
-        const double r = sqrt(rsq);
-        const double rinv = 1.0 / r;
-        const double n[3] = {delta[0] * rinv, delta[1] * rinv, delta[2] * rinv};
-        const double half_deltan = 0.5 * (radsum - r);
-        const double kt = kti[type[j]];
-        const double cri = ri - half_deltan;
-        double c[3];
-        SlipWork::cross(n, sh, c);
-        if (j < nlocal) {
-          // both spheres here: their two shares in one (share's comment)
-          const double crj = radius[j] - half_deltan;
-          const double *vj = v[j], *wj = omega[j], *kj = &kick_[6 * j];
-          const double du[3] = {vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]};
-          const double dw[3] = {cri * wi[0] + crj * wj[0], cri * wi[1] + crj * wj[1], cri * wi[2] + crj * wj[2]};
-          const double dk[3] = {ki[0] - kj[0], ki[1] - kj[1], ki[2] - kj[2]};
-          const double dkw[3] = {cri * ki[3] + crj * kj[3], cri * ki[4] + crj * kj[4], cri * ki[5] + crj * kj[5]};
-          p += SlipWork::share(kt, sh, c, 1.0, du, dw);
-          q += SlipWork::share(kt, sh, c, 1.0, dk, dkw);
-          e += EnergyBudget::tangential_energy(kt, sh);
-        } else {
-          // Each rank books the share of its own spheres, with their
-          // on-step velocities: a ghost's are still the half-step ones at
-          // end_of_step. With newton off (pair gran with history requires
-          // it) a pair across two ranks is in both lists, each rank's
-          // sphere as i with the history as seen from it, so the shares
-          // make the whole; its spring counts on one rank.
-          p += SlipWork::share(kt, sh, c, cri, vi, wi);
-          q += SlipWork::share(kt, sh, c, cri, ki, ki + 3);
-          if (EnergyBudget::counts_here(true, tag[i], tag[j])) e += EnergyBudget::tangential_energy(kt, sh);
-        }
-      }
+  if (lean_ && lean_->tally_step() == update->ntimestep && lean_->tally_nlocal() == nlocal) {
+    // The tally of this step's forces: what a sphere's tangential loads
+    // take is -(F_t.v + T_t.w), summed over the spheres instead of the
+    // contacts (the same sum, in another order: equal to round-off). The
+    // springs' energy is the contact pass's sum, in its order.
+    const double *t = lean_->tally();
+    for (int i = 0; i < nlocal; i++) {
+      const double *ti = &t[6 * i], *vi = v[i], *wi = omega[i], *fi = f[i], *mi = torque[i];
+      double k[6];
+      SlipWork::half_kick(half_dt, rmass[i], radius[i], fi, mi, k);
+      p -= ti[0] * vi[0] + ti[1] * vi[1] + ti[2] * vi[2] + ti[3] * wi[0] + ti[4] * wi[1] + ti[5] * wi[2];
+      q -= ti[0] * k[0] + ti[1] * k[1] + ti[2] * k[2] + ti[3] * k[3] + ti[4] * k[4] + ti[5] * k[5];
     }
+    e = lean_->tally_spring_energy();
+  } else {
+    // once per step rather than per contact
+    kick_.resize(6 * static_cast<size_t>(nlocal));
+    for (int i = 0; i < nlocal; i++) SlipWork::half_kick(half_dt, rmass[i], radius[i], f[i], torque[i], &kick_[6 * i]);
+    contact_pass(p, q, e);
   }
   s[0] = p;
   s[1] = q;
@@ -302,13 +263,83 @@ void FixSlipWork::accumulate(double *s)
       double c[3];
       SlipWork::cross(n, sh, c);
       const double cr = radius[i] - 0.5 * deltan;
+      double k[6];
+      SlipWork::half_kick(half_dt, rmass[i], radius[i], f[i], torque[i], k);
       p += SlipWork::share(kt, sh, c, cr, v[i], omega[i]);
-      q += SlipWork::share(kt, sh, c, cr, &kick_[6 * i], &kick_[6 * i + 3]);
+      q += SlipWork::share(kt, sh, c, cr, k, k + 3);
     }
   }
   s[2] = p;
   s[3] = q;
   et_[1] = e;
+}
+
+// The power, half-kick term and springs' energy of the contacts between
+// spheres, from the contact history (any force computation; kick_ filled).
+void FixSlipWork::contact_pass(double &p, double &q, double &e)
+{
+  double **x = atom->x, **v = atom->v, **omega = atom->omega;
+  const double *radius = atom->radius;
+  const int *type = atom->type;
+  const int *mask = atom->mask;
+  const int *tag = atom->tag;
+  const int nlocal = atom->nlocal;
+  NeighList *list = pair_->list;
+  NeighList *hist = pair_->listgranhistory;
+  if (!list || !hist) return;
+  const int dnum = pair_->dnum();
+  for (int ii = 0; ii < list->inum; ii++) {
+    const int i = list->ilist[ii];
+    if (!(mask[i] & groupbit)) continue;
+    const int *jlist = list->firstneigh[i];
+    const double *h = hist->firstdouble[i];
+    const double *xi = x[i], *vi = v[i], *wi = omega[i], *ki = &kick_[6 * i];
+    const double ri = radius[i];
+    const double *kti = &kt_[type[i] * ntp_];
+    const int jnum = list->numneigh[i];
+    for (int jj = 0; jj < jnum; jj++) {
+      const double *sh = &h[dnum * jj];
+      if (sh[0] == 0.0 && sh[1] == 0.0 && sh[2] == 0.0) continue;  // no tangential load
+      const int j = jlist[jj] & NEIGHMASK;
+      if (!(mask[j] & groupbit)) continue;
+      const double delta[3] = {xi[0] - x[j][0], xi[1] - x[j][1], xi[2] - x[j][2]};
+      const double rsq = delta[0] * delta[0] + delta[1] * delta[1] + delta[2] * delta[2];
+      const double radsum = ri + radius[j];
+      // touching as the pair style decides it (pair_gran_base.h)
+      if (rsq >= radsum * radsum) continue;
+      // as pair_gran_base.h and surface_model_default.h have them
+      const double r = sqrt(rsq);
+      const double rinv = 1.0 / r;
+      const double n[3] = {delta[0] * rinv, delta[1] * rinv, delta[2] * rinv};
+      const double half_deltan = 0.5 * (radsum - r);
+      const double kt = kti[type[j]];
+      const double cri = ri - half_deltan;
+      double c[3];
+      SlipWork::cross(n, sh, c);
+      if (j < nlocal) {
+        // both spheres here: their two shares in one (share's comment)
+        const double crj = radius[j] - half_deltan;
+        const double *vj = v[j], *wj = omega[j], *kj = &kick_[6 * j];
+        const double du[3] = {vi[0] - vj[0], vi[1] - vj[1], vi[2] - vj[2]};
+        const double dw[3] = {cri * wi[0] + crj * wj[0], cri * wi[1] + crj * wj[1], cri * wi[2] + crj * wj[2]};
+        const double dk[3] = {ki[0] - kj[0], ki[1] - kj[1], ki[2] - kj[2]};
+        const double dkw[3] = {cri * ki[3] + crj * kj[3], cri * ki[4] + crj * kj[4], cri * ki[5] + crj * kj[5]};
+        p += SlipWork::share(kt, sh, c, 1.0, du, dw);
+        q += SlipWork::share(kt, sh, c, 1.0, dk, dkw);
+        e += EnergyBudget::tangential_energy(kt, sh);
+      } else {
+        // Each rank books the share of its own spheres, with their
+        // on-step velocities: a ghost's are still the half-step ones at
+        // end_of_step. With newton off (pair gran with history requires
+        // it) a pair across two ranks is in both lists, each rank's
+        // sphere as i with the history as seen from it, so the shares
+        // make the whole; its spring counts on one rank.
+        p += SlipWork::share(kt, sh, c, cri, vi, wi);
+        q += SlipWork::share(kt, sh, c, cri, ki, ki + 3);
+        if (EnergyBudget::counts_here(true, tag[i], tag[j])) e += EnergyBudget::tangential_energy(kt, sh);
+      }
+    }
+  }
 }
 
 // D to t per kind, summed over the ranks at every call (no cache: a value

@@ -9,7 +9,8 @@
    after the Coulomb truncation.
 
    Drop-in compatible with an upstream source build (copy both files,
-   compute_energy_budget.{h,cpp}, style_error.h and wall_list.h into LIGGGHTS' src/).
+   compute_energy_budget.{h,cpp}, pair_gran_lean.{h,cpp}, style_error.h and
+   wall_list.h into LIGGGHTS' src/).
    Manual page: docs/fix_slip_work.md.
 ------------------------------------------------------------------------- */
 
@@ -57,6 +58,17 @@ inline double share(double kt, const double *s, const double *c, double cr, cons
   return kt * (s[0] * u[0] + s[1] * u[1] + s[2] * u[2] - cr * (c[0] * x[0] + c[1] * x[1] + c[2] * x[2]));
 }
 
+// The velocity and spin that the half kick after t adds to a sphere of
+// mass M and radius R (solid, as fix nve/sphere): K = {dt/2 F / M, dt/2 T / I}.
+inline void half_kick(double half_dt, double m, double r, const double *f, const double *t, double *k)
+{
+  const double kv = half_dt / m, kw = kv / (0.4 * r * r);
+  for (int c = 0; c < 3; c++) {
+    k[c] = kv * f[c];
+    k[3 + c] = kw * t[c];
+  }
+}
+
 // Booking to t (as fix rolling/work): at end_of_step the work of step t is
 // dt p (both half kicks around t, on-step velocities); of it, the half
 // kick after t, dt/2 p + dt/4 q, is not done yet. work: the sum to t + dt/2,
@@ -94,6 +106,7 @@ class FixSlipWork : public Fix {
   std::vector<class FixPropertyAtom *> wall_hist_;  // history_<wall ID>, per wall
   std::vector<class FixWallGran *> walls_;
   class PairGran *pair_;
+  class PairGranLean *lean_;  // pair_ when it is gran/lean and the group is all: its tally serves
   std::vector<double> kt_;  // kt / nktv2p by [itype * ntp_ + jtype] (hooke/stiffness)
   int ntp_;                 // ntypes + 1
   // this rank's share (J): [0] sphere-sphere, [1] walls, to t + dt/2; [2],
@@ -104,9 +117,10 @@ class FixSlipWork : public Fix {
   // this rank's share of the springs' energy at the last end_of_step or setup
   double et_[2];
   bool started_;  // et0_ taken (a setup ran, or read from a restart file)
-  // per local sphere: dt/2 f / m and dt/2 T / I, the half kick of the step
+  // per local sphere: its half_kick, for the contact pass
   std::vector<double> kick_;
   void accumulate(double *s);
+  void contact_pass(double &p, double &q, double &e);
   void values(double *out);
 };
 

@@ -51,7 +51,10 @@ bool lean_word(const char *key, const char *value)
 
 }  // namespace
 
-PairGranLean::PairGranLean(LAMMPS *lmp) : PairGranProxy(lmp), lean_(false), ntp_(0) {}
+PairGranLean::PairGranLean(LAMMPS *lmp) :
+  PairGranProxy(lmp), lean_(false), ntp_(0), tally_wanted_(false), tally_step_(-1), tally_nlocal_(0), tally_et_(0.0)
+{
+}
 
 void PairGranLean::settings(int narg, char **arg)
 {
@@ -82,6 +85,10 @@ void PairGranLean::settings(int narg, char **arg)
 void PairGranLean::init_style()
 {
   PairGranProxy::init_style();
+  // a fix that reads the tally asks for it again in its own init, which
+  // comes after this one (LAMMPS::init: the force field, then the fixes)
+  tally_wanted_ = false;
+  tally_step_ = -1;
 
   // What holds for the whole run; what may change from step to step is
   // checked at each call (lean_this_call).
@@ -148,14 +155,27 @@ bool PairGranLean::lean_this_call(int eflag, int vflag, int addflag) const
 
 void PairGranLean::compute_force(int eflag, int vflag, int addflag)
 {
+  tally_step_ = -1;  // until a lean call fills it again
   if (!lean_this_call(eflag, vflag, addflag)) {
     PairGranProxy::compute_force(eflag, vflag, addflag);
     return;
   }
   evflag = vflag_fdotr = 0;
-  lean_kernel();
+  // the tally holds local spheres only: with newton on a ghost's share
+  // would come back by reverse communication, which the tally has not
+  if (tally_wanted_ && !force->newton_pair) {
+    const int nlocal = atom->nlocal;
+    tally_.assign(6 * static_cast<size_t>(nlocal), 0.0);
+    tally_nlocal_ = nlocal;
+    tally_et_ = 0.0;
+    lean_kernel<true>();
+    tally_step_ = update->ntimestep;
+  } else {
+    lean_kernel<false>();
+  }
 }
 
+template <bool TALLY>
 void PairGranLean::lean_kernel()
 {
   double **const x = atom->x;
@@ -169,6 +189,9 @@ void PairGranLean::lean_kernel()
   const int nlocal = atom->nlocal;
   const bool newton_pair = force->newton_pair;
   const bool update_history = shearupdate_ != 0;
+  const int *const tag = atom->tag;
+  double *const tally = TALLY ? tally_.data() : NULL;
+  double et = 0.0;
   const double dt = update->dt;
   const int dnum = this->dnum();
 
@@ -260,6 +283,29 @@ void PairGranLean::lean_kernel()
         torque[j][1] += -crj * tor2;
         torque[j][2] += -crj * tor3;
       }
+      if (TALLY) {
+        // the tangential share of what was just applied (newton off here)
+        double *const ti = &tally[6 * i];
+        ti[0] += Ft1;
+        ti[1] += Ft2;
+        ti[2] += Ft3;
+        ti[3] += -cri * tor1;
+        ti[4] += -cri * tor2;
+        ti[5] += -cri * tor3;
+        if (j < nlocal) {
+          double *const tj = &tally[6 * j];
+          tj[0] += -Ft1;
+          tj[1] += -Ft2;
+          tj[2] += -Ft3;
+          tj[3] += -crj * tor1;
+          tj[4] += -crj * tor2;
+          tj[5] += -crj * tor3;
+        }
+        // as fix slip/work's contact pass sums it, in its order
+        if (j < nlocal || tag[i] > tag[j])
+          et += 0.5 * kt * (shear[0] * shear[0] + shear[1] * shear[1] + shear[2] * shear[2]);
+      }
     }
   }
+  if (TALLY) tally_et_ = et;
 }

@@ -39,11 +39,25 @@ class PairGranLean : public PairGranProxy {
   // why the lean kernel does not run in this run ("" = it runs)
   std::string stock_reason() const { return args_reason_.empty() ? run_reason_ : args_reason_; }
 
+  // The tangential tally, for fix slip/work: asked for at every init (the
+  // pair's init_style forgets it, a fix's init asks again), the lean
+  // kernel then adds up, per local sphere, the tangential contact force
+  // and its torque it applied (6 values: F_t, T_t), and this rank's share
+  // of the tangential springs' energy, 1/2 kt |s|^2 (a pair across ranks
+  // on the rank of the larger ID). tally_step() is the step of the force
+  // computation that filled it, -1 when the last one was the stock
+  // kernel's (which has no tally) or none was asked for.
+  void request_tangential_tally() { tally_wanted_ = true; }
+  bigint tally_step() const { return tally_step_; }
+  const double *tally() const { return tally_.data(); }
+  int tally_nlocal() const { return tally_nlocal_; }
+  double tally_spring_energy() const { return tally_et_; }
+
  protected:
   void compute_force(int eflag, int vflag, int addflag);
 
  private:
-  void lean_kernel();
+  template <bool TALLY> void lean_kernel();
   bool lean_this_call(int eflag, int vflag, int addflag) const;
 
   bool lean_;                // the lean kernel may run in this run
@@ -52,6 +66,11 @@ class PairGranLean : public PairGranProxy {
   std::string said_;         // the last line said about it
   int ntp_;                  // ntypes + 1: the tables below are [itype * ntp_ + jtype]
   std::vector<double> kn_, kt_, gn_, gt_, mu_;
+  bool tally_wanted_;
+  bigint tally_step_;
+  int tally_nlocal_;
+  double tally_et_;
+  std::vector<double> tally_;
 };
 
 }  // namespace LAMMPS_NS

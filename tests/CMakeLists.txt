@@ -55,8 +55,9 @@ foreach(check free_fall oscillator rotation order restart mpi stock bad_input re
 endforeach()
 
 # fix slip/work against exact results (a sliding sphere, a sliding pair on
-# 1 and 2 ranks, a frictional pile's budget, refusals), seconds each.
-foreach(check slide pair pile edits refusals)
+# 1 and 2 ranks, a frictional pile's budget, refusals, pair gran/lean's
+# tally against the contact pass), seconds each.
+foreach(check slide pair pile edits refusals tally)
   add_test(NAME slip.${check}
     COMMAND ${ROCKSHED_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/slip/slip_checks.py ${check}
       --exe $<TARGET_FILE:liggghts-pfc>

@@ -242,5 +242,25 @@ def runs_with_and_without(tmp_path, switch):
     assert any(f.parts[0] == "slab" for f in files) and len(files) > 3, files
     assert any(f.name == "energies.txt" for f in files), files
     for f in files:
-        assert same_bytes(out[0] / "raw" / f, out[1] / "raw" / f), f
+        if f.name == "energies.txt":
+            same_energies(out[0] / "raw" / f, out[1] / "raw" / f)
+        else:
+            assert same_bytes(out[0] / "raw" / f, out[1] / "raw" / f), f
     return out, {k: (out[k] / "raw" / "screen.drop.txt").read_text() for k in (0, 1)}
+
+
+def same_energies(a, b):
+    """Two raw/energies.txt of runs with the same forces: every column the
+    same text but e_friction, which fix slip/work sums per sphere from pair
+    gran/lean's tally and per contact otherwise: the same terms in another
+    order, so equal to round-off (1e-12 of the largest value; measured a
+    difference in the 15th digit of one row in 88)."""
+    la, lb = Path(a).read_text().splitlines(), Path(b).read_text().splitlines()
+    assert len(la) == len(lb) and la[0] == lb[0], (a, b)
+    k = la[0].split().index("e_friction[J]") - 1   # the header's first word is "#"
+    fa = [float(l.split()[k]) for l in la[1:]]
+    fb = [float(l.split()[k]) for l in lb[1:]]
+    scale = max(abs(v) for v in fa + fb) or 1.0
+    assert max(abs(x - y) for x, y in zip(fa, fb)) <= 1e-12 * scale, "e_friction"
+    strip = lambda lines: [l.split()[:k] + l.split()[k + 1:] for l in lines[1:]]
+    assert strip(la) == strip(lb), "energies.txt: a column other than e_friction differs"

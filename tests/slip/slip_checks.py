@@ -13,6 +13,8 @@ One CTest test per check, slip.CHECK (seconds each):
             with D, and does not without it
   edits     reads between runs, after delete_atoms, over a restart file
             (2 ranks)
+  tally     pair gran/lean's per-sphere tally against the contact pass, on
+            the pile, on 1 and 2 ranks
   refusals  bad keyword, wrong model, gammat != 0, mesh and moving walls
 
 Each tolerance is stated where it is used, with the reason for its size.
@@ -240,6 +242,48 @@ def check_pile(runner):
     expect(resb < res / 2.5, "at dt/2 the residual falls from %.3g to %.3g J (second order)" % (res, resb))
 
 
+def check_tally(runner):
+    """fix slip/work takes the power of the tangential loads from pair
+    gran/lean's per-sphere tally for group all, and from its own pass over
+    the contacts otherwise (another group, or pair gran). The same spheres
+    under the name "every" force the contact pass: the same D, on 1 and 2
+    ranks, and the budget closes with either."""
+    runs = {}
+    for pair, group, ranks in (("gran/lean", "all", 1), ("gran/lean", "every", 1), ("gran", "all", 1),
+                               ("gran/lean", "all", 2), ("gran/lean", "every", 2)):
+        tag = "tally_%s_%s_%d" % (pair.replace("/", "_"), group, ranks)
+        folder, proc = run(runner, "pile.lmp", [("pair", pair), ("slipgroup", group), ("nsteps", 4000),
+                                                 ("every", 20)], nprocs=ranks, tag=tag)
+        d = damping_checks.load_table(os.path.join(folder, "pile.txt"))
+        start = [float(v) for v in [l for l in proc.stdout.splitlines() if l.startswith("START ")][0].split()[1:]]
+        runs[(pair, group, ranks)] = (d, start[0])
+    scale = abs(runs[("gran/lean", "every", 1)][0][-1, 9])
+    expect(scale > 10.0, "the pile dissipates by sliding (D = %.4g J)" % scale)
+    for key, (d, e0k) in runs.items():
+        # against the contact pass on as many ranks (two ranks sum the
+        # forces of a pair across them in another order: a pile is chaotic,
+        # and its paths on 1 and 2 ranks part)
+        ref = runs[("gran/lean", "every", key[2])][0]
+        # the same spheres' tangential loads summed per sphere instead of
+        # per contact: round-off alone (the springs' energy is the same sum
+        # in the same order). The forces are the same bit for bit (pair
+        # gran and gran/lean), so any other difference is the tally's.
+        err = np.abs(d[:, 9:12] - ref[:, 9:12]).max()
+        expect(err < 1e-10 * scale, "%s: D as the contact pass's to 1e-10 of D (%.3g J of %.4g J)"
+               % ("/".join(map(str, key)), err, scale))
+        res = np.abs(d[:, 1] + d[:, 9] - e0k).max()
+        expect(res < 1e-3 * scale, "%s: E + D = E(0) to %.3g J, below 1e-3 of D" % ("/".join(map(str, key)), res))
+    for ranks in (1, 2):
+        a, b = runs[("gran/lean", "all", ranks)][0], runs[("gran/lean", "every", ranks)][0]
+        # the tally served: the contact pass of group all would give the
+        # same bytes as that of "every"; the per-sphere order differs in the
+        # last bits somewhere in 200 rows
+        expect(not np.array_equal(a[:, 9:12], b[:, 9:12]), "%d rank(s): group all took the tally, not the "
+               "contact pass (D differs in its last bits)" % ranks)
+        expect(np.array_equal(a[:, :9], b[:, :9]), "%d rank(s): the tally does not touch the trajectory "
+               "(every energy of the budget the same bytes)" % ranks)
+
+
 def tagged(proc, tag):
     """The three numbers of the line `tag ...` a deck printed (f_ID and its vector)."""
     lines = [l for l in proc.stdout.splitlines() if l.startswith(tag + " ")]
@@ -345,7 +389,7 @@ def check_refusals(runner):
 
 
 CHECKS = {"slide": check_slide, "pair": check_pair, "pile": check_pile, "edits": check_edits,
-          "refusals": check_refusals}
+          "refusals": check_refusals, "tally": check_tally}
 
 
 def main():
