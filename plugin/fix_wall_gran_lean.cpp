@@ -65,7 +65,7 @@ std::string quoted(char **arg, int k, int n, int narg)
 
 }  // namespace
 
-FixWallGranLean::FixWallGranLean(LAMMPS *lmp, int narg, char **arg) : FixWallGran(lmp, narg, arg), lean_(false)
+FixWallGranLean::FixWallGranLean(LAMMPS *lmp, int narg, char **arg) : FixWallGran(lmp, narg, arg), lean_(false), stored_known_(false)
 {
   // FixWallGran has parsed and checked the arguments; iarg_ is where its
   // model settings begin. Before: the model's words, then the wall's.
@@ -169,9 +169,41 @@ bool FixWallGranLean::lean_this_call() const
          neighbor->contactDistanceFactor == 1.0;
 }
 
+// With store_force yes the stock pass sets the stored force of every local
+// sphere to 0 before the contacts, five walls x every sphere x every step,
+// although only the spheres that touched the wall at the last step hold
+// one. Between two neighbour builds the spheres keep their places in the
+// arrays, so resetting those the last lean call wrote gives the same
+// stored forces; after a build (spheres sorted, exchanged), at a setup, or
+// when the stock code wrote them, the stock reset runs.
+void FixWallGranLean::post_force_wall(int vflag)
+{
+  const bool sparse = stored_known_ && lean_this_call() && store_force_ && !store_force_contact_ &&
+                      !store_force_contact_stress_ && !update->setupflag && neighbor->ago != 0 &&
+                      atom->nlocal == nlocal_;
+  if (!sparse) {
+    FixWallGran::post_force_wall(vflag);
+    return;
+  }
+  // what the stock pass sets before the contacts (init: spheres with
+  // per-atom radius and mass, no fix rigid, no mesh)
+  x_ = atom->x;
+  f_ = atom->f;
+  radius_ = atom->radius;
+  rmass_ = atom->rmass;
+  wallforce_ = fix_wallforce_->array_atom;
+  cutneighmax_ = neighbor->cutneighmax;
+  for (size_t k = 0; k < stored_.size(); k++) {
+    double *const w = wallforce_[stored_[k]];
+    w[0] = w[1] = w[2] = 0.0;
+  }
+  post_force_primitive(vflag);
+}
+
 void FixWallGranLean::post_force_primitive(int vflag)
 {
   if (!lean_this_call()) {
+    stored_known_ = false;
     FixWallGran::post_force_primitive(vflag);
     return;
   }
@@ -191,6 +223,7 @@ void FixWallGranLean::lean_kernel()
   const double dt = update->dt;
   const double cut = cutneighmax_;
 
+  stored_.clear();
   int *neighbors;
   const int nneigh = primitiveWall_->getNeighbors(neighbors);
   for (int n = 0; n < nneigh; n++) {
@@ -260,6 +293,7 @@ void FixWallGranLean::lean_kernel()
     // the stored wall force is what the atom's force gained, as the stock
     // code books it (not F itself: the two differ in the last bits)
     if (wallforce) {
+      stored_.push_back(i);
 #ifndef FIX_WALL_GRAN_LEAN_MUTANT
       wallforce[i][0] += f[0] - f_old[0];
       wallforce[i][1] += f[1] - f_old[1];
@@ -272,4 +306,5 @@ void FixWallGranLean::lean_kernel()
 #endif
     }
   }
+  stored_known_ = wallforce != NULL;
 }

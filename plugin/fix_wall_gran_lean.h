@@ -41,6 +41,7 @@ class FixWallGranLean : public FixWallGran {
   std::string stock_reason() const { return args_reason_.empty() ? run_reason_ : args_reason_; }
 
  protected:
+  void post_force_wall(int vflag);
   void post_force_primitive(int vflag);
 
  private:
@@ -53,6 +54,10 @@ class FixWallGranLean : public FixWallGran {
   std::string said_;         // the last line said about it
   // the wall's row of the per-type-pair tables, [itype], 1..ntypes
   std::vector<double> kn_, kt_, gn_, gt_, mu_;
+  // the local spheres whose stored wall force the last lean call wrote, and
+  // whether that list tells every nonzero stored force (post_force_wall)
+  std::vector<int> stored_;
+  bool stored_known_;
 };
 
 }  // namespace LAMMPS_NS
