@@ -5,8 +5,9 @@
 # outputs, no snapshots, one core). Both are counted in instructions
 # (callgrind, the whole LIGGGHTS process, deterministic on a shared machine)
 # in one run of this script, on this tree; reported: the whole process, the
-# time loop (Verlet::run), the walls' force pass (FixWallGran::post_force_wall,
-# inclusive: the stock per-contact code or the lean kernel) and their
+# time loop (Verlet::run), the walls' force pass (FixWallGran::post_force,
+# inclusive: the stored forces reset, the stock per-contact code or the lean
+# kernel) and their
 # neighbour lists (FixWallGran::pre_force), and whether the two runs wrote
 # the same bytes.
 # Usage: tests/benchmarks/wall_gran_lean/run.sh [WORK_DIR]
@@ -42,7 +43,7 @@ count() {  # count LEAN: the reference drop under callgrind with lean_wall=LEAN
     "$repo/scripts/run_case.sh" "$out" h=10 render=0 vtk=0 t_max="$cg_tmax" lean_wall="$1" > "$out.log" 2>&1 ||
     { tail "$out.log" >&2; exit 1; }
   echo "$(sed -n 's/^summary: *\([0-9]*\).*/\1/p' "$cg") $(inclusive "$cg" 'LAMMPS_NS::Verlet::run(int)')" \
-    "$(inclusive "$cg" 'LAMMPS_NS::FixWallGran::post_force_wall(int)')" \
+    "$(inclusive "$cg" 'LAMMPS_NS::FixWallGran::post_force(int)')" \
     "$(inclusive "$cg" 'LAMMPS_NS::FixWallGran::pre_force(int)')"
 }
 
@@ -58,7 +59,7 @@ printf '%-34s %16s %16s %8s\n' "instructions" "wall/gran" "wall/gran/lean" "rati
 row() { awk -v n="$1" -v a="$2" -v b="$3" 'BEGIN{printf "%-34s %16.0f %16.0f %8.4f\n", n, a, b, b/a}'; }
 row "whole LIGGGHTS process" "$s_all" "$l_all"
 row "time loop (Verlet::run)" "$s_loop" "$l_loop"
-row "walls' forces (post_force_wall)" "$s_wall" "$l_wall"
+row "walls' forces (post_force)" "$s_wall" "$l_wall"
 row "walls' lists (pre_force)" "$s_nb" "$l_nb"
 awk -v a="$s_all" -v b="$l_all" -v w="$s_wall" -v v="$l_wall" 'BEGIN{
   printf "the walls'"'"' forces: %.1f %% of the stock run, %.1f %% of the lean run; the lean run saves %.1f %% of the process\n",
