@@ -295,13 +295,14 @@ def table(table_path, outdir, prog="calibration.py"):
     return 1 if missing else 0
 
 
-def fit_run(rundir, fit_strain, rate, p0, inertial, particles, size=None, window=WINDOW_OPTION):
+def fit_run(rundir, fit_strain, rate, p0, inertial, particles, size=None, window=WINDOW_OPTION, extra=None):
     """The fit of the triaxial test in RUNDIR (RUNDIR/raw/calibration.txt)
     into RUNDIR/calibration.json; the result lines to print. RATE, P0,
     INERTIAL, PARTICLES are recorded as given (the driver reads them from
     the screen output and the parameters). SIZE is accepted for the CLI's
     --size but not recorded: calibration.json never held it. WINDOW: how
-    the user sets the fit window, for the message of a window too narrow."""
+    the user sets the fit window, for the message of a window too narrow.
+    EXTRA: more entries of calibration.json (the preparation's record)."""
     run = Path(rundir)
     t = read(run / "raw" / "calibration.txt")
     res = analyse(t, fit_strain, rate, window)
@@ -316,6 +317,8 @@ def fit_run(rundir, fit_strain, rate, p0, inertial, particles, size=None, window
         "test": "drained triaxial compression, constant lateral stress, periodic cube",
         "git_commit": git_commit(),
     })
+    # the preparation to a solid fraction (drivers/calibration.py), when any
+    res.update(extra or {})
     (run / "calibration.json").write_text(json.dumps(res, indent=2) + "\n")
     lines = [f"calibration: E = {res['E_Pa'] / 1e6:.3g} MPa (target {TARGET_E_PA / 1e9:g} GPa, ratio "
              f"{res['E_over_target']:.3g}), nu = {res['nu']:.3f} (target {TARGET_NU}); Hooke check "

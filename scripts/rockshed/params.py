@@ -497,9 +497,11 @@ def check_together(values, assignments, command="drop", environ=None):
                       f"to mu_soil = {deck_value(v['mu_soil'])}: the compaction pours and first settles the "
                       "bed with a friction below the soil's own (docs/scene.md \"Compaction\")")
     if command == "calibration":
-        if "compact_mu" in given:
-            warnings.append(f"argument 'compact_mu={assignments['compact_mu'][1]}': compact_mu prepares the "
-                            "drop's bed; the triaxial specimen is not made with it and stays loose")
+        if v.get("cal_phi_target", 0) > 0 and "compact_mu" in given:
+            errors.append(f"argument 'compact_mu={assignments['compact_mu'][1]}': cal_phi_target="
+                          f"{assignments['cal_phi_target'][1]} chooses the friction of the specimen's "
+                          "compression (compact_mu) itself; give compact_mu or cal_phi_target, not both "
+                          "(docs/calibration.md \"Preparation\")")
         return errors, warnings
     errors += bed_errors(v)
     if command == "platetest":

@@ -72,14 +72,30 @@ def take_folder(outdir):
     return take_output_folder(outdir, OURS, "run_calibration.sh")
 
 
-def run_test(setup, out):
-    raw = out / "raw"
+def deck_vars(setup, compact_mu=None, prepare_only=False):
+    """The -var words of the deck: the user's, with compact_mu replaced by
+    COMPACT_MU (a number, or "off" for -1) when given, and the deck stopped
+    once the specimen is at cal_p0 with PREPARE_ONLY."""
+    words, given = [], setup.deck_vars
+    for i in range(0, len(given), 3):
+        if compact_mu is None or given[i + 1] != "compact_mu":
+            words += given[i:i + 3]
+    if compact_mu is not None:
+        words += ["-var", "compact_mu", "-1" if compact_mu == "off" else P.deck_value(compact_mu)]
+    if prepare_only:
+        words += ["-var", "cal_prepare_only", "1"]
+    return words
+
+
+def run_deck(setup, folder, tag, words):
+    """inputs/calibration.lmp in FOLDER with WORDS; its screen output (a
+    failure raises Failed, naming what to change)."""
     inputs = str(P.INPUTS)
-    screen = raw / "screen.calibration.txt"
+    screen = folder / f"screen.{tag}.txt"
     status = process.run_liggghts(setup.ranks, screen,
                                   ["-in", f"{inputs}/calibration.lmp", "-var", "inputs", inputs,
-                                   "-var", "out", str(raw), *setup.deck_vars,
-                                   "-log", str(raw / "log.calibration.lammps")], cwd=raw)
+                                   "-var", "out", str(folder), *words,
+                                   "-log", str(folder / f"log.{tag}.lammps")], cwd=folder)
     if status != 0:
         reason = process.failure_reason(screen, status)
         if "isotropic compression did not converge" in reason:
@@ -90,6 +106,122 @@ def run_test(setup, out):
     return screen
 
 
+def run_test(setup, out, compact_mu=None):
+    return run_deck(setup, out / "raw", "calibration", deck_vars(setup, compact_mu))
+
+
+# ---------------------------------------------------------------- the preparation to a solid fraction
+
+# cal_phi_target is met when the specimen's solid fraction at cal_p0 is
+# within PHI_TOL of it (issue 25: the bed's solid fraction within 0.005).
+PHI_TOL = 0.005
+# preparations of the search at most, the two ends of the range included
+SEARCH_RUNS = 10
+
+
+def solid_fraction(screen):
+    """The specimen's solid fraction at cal_p0 from the volumes of its
+    spheres (the deck's ROCKSHED-PHI line)."""
+    return _first_number(r"ROCKSHED-PHI: solid fraction ([-0-9.e+]*)", screen.read_text(errors="replace"),
+                         float, "'ROCKSHED-PHI: solid fraction'")
+
+
+def search_friction(setup, out):
+    """The friction of the isotropic compression that brings the specimen
+    to cal_phi_target at cal_p0: ("off" or compact_mu, the preparations run
+    as [(compact_mu, solid fraction)], the reachable range or None).
+
+    A lower friction packs denser, so the solid fraction falls with
+    compact_mu from compact_mu = 0 to mu_soil (no compaction): the two ends
+    are run first (the range; a target outside it by more than PHI_TOL
+    fails, naming it), then regula falsi (the Illinois variant) in
+    sqrt(compact_mu), in which the measured solid fraction is nearly linear
+    (docs/calibration.md "Preparation"). Each preparation is a run of the
+    deck to cal_p0 (cal_prepare_only) into raw/search/; the runs are
+    deterministic on one rank, so the test proper repeats the chosen one."""
+    target, v = setup.values["cal_phi_target"], setup.values
+    folder = out / "raw" / "search"
+    folder.mkdir(parents=True, exist_ok=True)
+    runs = []
+
+    def prepare(mu):
+        tag = f"{len(runs) + 1:02d}_mu{'off' if mu == 'off' else P.deck_value(mu)}"
+        phi = solid_fraction(run_deck(setup, folder, tag, deck_vars(setup, mu, prepare_only=True)))
+        runs.append((mu, phi))
+        print(f"{PROG}: preparation {len(runs)}: compact_mu = "
+              f"{'off (mu_soil = ' + P.deck_value(v['mu_soil']) + ')' if mu == 'off' else P.deck_value(mu)}: "
+              f"solid fraction {phi:.4f} at cal_p0 (target {target:g})", flush=True)
+        return phi
+
+    loose = prepare("off")
+    if abs(loose - target) <= PHI_TOL:
+        return "off", runs, None
+    dense = prepare(0.0) if v["mu_soil"] > 0 else loose
+    reach = (loose, dense)
+    if not loose - PHI_TOL <= target <= dense + PHI_TOL:
+        raise Failed(f"argument 'cal_phi_target={P.deck_value(target)}': this specimen cannot reach it: at "
+                     f"cal_p0 = {v['cal_p0']:g} Pa it reaches solid fractions from {loose:.4f} (compressed with "
+                     f"mu_soil = {P.deck_value(v['mu_soil'])}, no compaction) to {dense:.4f} (compact_mu = 0); "
+                     f"give cal_phi_target within [{loose - PHI_TOL:.3f}, {dense + PHI_TOL:.3f}] (the range "
+                     f"+- {PHI_TOL}), or 0 for no target (raw/search/ holds the two preparations)")
+    if abs(dense - target) <= PHI_TOL:
+        return 0.0, runs, reach
+    # f(x) = phi - target at x = sqrt(compact_mu): f(a) > 0 (dense), f(b) < 0 (loose)
+    a, fa = 0.0, dense - target
+    b, fb = v["mu_soil"] ** 0.5, loose - target
+    side = 0
+    while len(runs) < SEARCH_RUNS:
+        x = (a * fb - b * fa) / (fb - fa)
+        # 4 significant digits: the value recorded is the value run
+        mu = float(f"{x * x:.4g}")
+        f = prepare(mu) - target
+        if abs(f) <= PHI_TOL:
+            return mu, runs, reach
+        x = mu ** 0.5
+        if f > 0:
+            a, fa = x, f
+            if side == -1:
+                fb *= 0.5
+            side = -1
+        else:
+            b, fb = x, f
+            if side == 1:
+                fa *= 0.5
+            side = 1
+    best = min(runs, key=lambda r: abs(r[1] - target))
+    raise Failed(f"argument 'cal_phi_target={P.deck_value(target)}': no preparation within {PHI_TOL} of it in "
+                 f"{SEARCH_RUNS} runs (the closest: compact_mu = {best[0]}, solid fraction {best[1]:.4f}; "
+                 f"reachable {reach[0]:.4f} to {reach[1]:.4f}): the solid fraction of this specimen does not "
+                 "fall steadily with compact_mu; a larger cal_size (more spheres) smooths it")
+
+
+def preparation_record(setup, screen, chosen=None, runs=None, reach=None):
+    """What calibration.json says of the preparation (nothing for the
+    default, loose specimen: its calibration.json is what it was), and the
+    line to print."""
+    v = setup.values
+    target = v["cal_phi_target"]
+    if target <= 0 and not P.compaction_on(v):
+        return {}, []
+    mu = chosen if target > 0 else v["compact_mu"]
+    phi = solid_fraction(screen)
+    rec = {"compact_mu": None if mu == "off" else mu, "solid_fraction_spheres": phi}
+    line = (f"calibration: prepared with compact_mu = "
+            f"{'off (mu_soil)' if mu == 'off' else P.deck_value(mu)}: solid fraction {phi:.4f} at cal_p0 "
+            "(from the volumes of the spheres)")
+    if target > 0:
+        rec.update({"phi_target": target, "phi_tolerance": PHI_TOL,
+                    "search": [{"compact_mu": None if m == "off" else m, "solid_fraction_spheres": p}
+                               for m, p in runs],
+                    "reachable": list(reach) if reach else None})
+        line += f", target {target:g} +- {PHI_TOL}, after {len(runs)} preparations"
+        if abs(phi - target) > PHI_TOL:
+            raise Failed(f"argument 'cal_phi_target={P.deck_value(target)}': the test's specimen reached "
+                         f"{phi:.4f}, not the {runs[-1][1]:.4f} of its preparation in raw/search/ (the same "
+                         "run should give the same specimen: more than one rank?)", screen)
+    return {"preparation": rec}, [line]
+
+
 def _first_number(pattern, text, kind, what):
     m = re.search(pattern, text)
     if not m or not m.group(1):
@@ -97,7 +229,7 @@ def _first_number(pattern, text, kind, what):
     return kind(m.group(1))
 
 
-def fit_test(setup, out, screen):
+def fit_test(setup, out, screen, extra=None):
     """The fit, in this process; its result lines. What the deck printed
     (the rate, the inertial number, the spheres) goes into calibration.json."""
     text = screen.read_text(errors="replace")
@@ -112,7 +244,7 @@ def fit_test(setup, out, screen):
                          f"such as {FIT_STRAIN_DEFAULT}, got '{given}'") from None
     # run_calibration.sh takes the window from the environment, not as an option
     return fit.fit_run(out, fit_strain, rate, setup.values["cal_p0"], inertial, particles,
-                       window="CAL_FIT_STRAIN={} in the environment")
+                       window="CAL_FIT_STRAIN={} in the environment", extra=extra)
 
 
 def run_one(setup, out, lock):
@@ -128,9 +260,13 @@ def run_one(setup, out, lock):
 
 def _run_one(setup, out):
     try:
-        screen = run_test(setup, out)
+        chosen, runs, reach = None, [], None
+        if setup.values["cal_phi_target"] > 0:
+            chosen, runs, reach = search_friction(setup, out)
+        screen = run_test(setup, out, chosen)
+        extra, said = preparation_record(setup, screen, chosen, runs, reach)
         try:
-            lines = fit_test(setup, out, screen)
+            lines = fit_test(setup, out, screen, extra) + said
         except process.Interrupted:
             raise
         except Exception as e:      # noqa: BLE001 - any failure of the fit is this test's, said in FAILED
