@@ -45,13 +45,22 @@ into OUTDIR and fits its Young's modulus and Poisson's ratio
 group of inputs/defaults.lmp, plus np=N; the drop's parameters are refused
 (they do nothing here).
 
+The specimen is compressed to cal_p0 with the soil's friction, or with
+compact_mu=C below it (as the bed is compacted), mu_soil then restored; with
+cal_phi_target=PHI the command chooses that friction itself, by a search
+over preparations (raw/search/), until the solid fraction at cal_p0 is
+within 0.005 of PHI, and fails naming the reachable range when it is out of
+reach (docs/calibration.md "Preparation").
+
 Examples:
   scripts/run_calibration.sh runs/cal                      # the seed's soil
   scripts/run_calibration.sh runs/cal_mu05 mu_soil=0.5 np=2
   scripts/run_calibration.sh runs/cal_small cal_size=0.6   # a small specimen
+  scripts/run_calibration.sh runs/cal_dense cal_p0=1e4 cal_phi_target=0.58
 
 Expected time: minutes on one core for the default 1.5 m specimen (about
-1950 spheres; docs/calibration.md), far less for cal_size=0.6.
+1950 spheres; docs/calibration.md), far less for cal_size=0.6; with
+cal_phi_target, a preparation more per step of the search (3 to 10).
 OUTDIR must be new, empty or a calibration folder: anything else in it is
 refused, never deleted. Exit status: 0 done, 1 failed or interrupted
 (OUTDIR/FAILED says why), 2 refused before anything ran.
@@ -116,7 +125,7 @@ def run_test(setup, out, compact_mu=None):
 # within PHI_TOL of it (issue 25: the bed's solid fraction within 0.005).
 PHI_TOL = 0.005
 # preparations of the search at most, the two ends of the range included
-SEARCH_RUNS = 10
+SEARCH_RUNS = 12
 
 
 def solid_fraction(screen):
