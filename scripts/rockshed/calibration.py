@@ -317,7 +317,14 @@ def fit_run(rundir, fit_strain, rate, p0, inertial, particles, size=None, window
         "test": "drained triaxial compression, constant lateral stress, periodic cube",
         "git_commit": git_commit(),
     })
-    # the preparation to a solid fraction (drivers/calibration.py), when any
+    # the preparation to a solid fraction (drivers/calibration.py), when any;
+    # a fit again (fit-calibration) keeps the record the test wrote
+    if extra is None and (run / "calibration.json").is_file():
+        try:
+            old = json.loads((run / "calibration.json").read_text())
+        except ValueError:
+            old = {}
+        extra = {k: old[k] for k in ("preparation",) if k in old}
     res.update(extra or {})
     (run / "calibration.json").write_text(json.dumps(res, indent=2) + "\n")
     lines = [f"calibration: E = {res['E_Pa'] / 1e6:.3g} MPa (target {TARGET_E_PA / 1e9:g} GPa, ratio "
