@@ -122,12 +122,17 @@ add_pytest(scene.pytest ${PROJECT_SOURCE_DIR}/tests/scene
   --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py
   --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_reference.py
   --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_platetest.py
+  --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_calibration_preparation.py
   --ignore=${PROJECT_SOURCE_DIR}/tests/scene/test_reference_run.py)
 add_pytest(scene.extremes ${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py)
 # The plate-load test (run_platetest.sh) on one sphere and on the tiny bed
 # (about 40 s), beside the others under ctest -j2.
 add_pytest(scene.platetest ${PROJECT_SOURCE_DIR}/tests/scene/test_platetest.py)
-set_tests_properties(scene.pytest scene.extremes scene.platetest PROPERTIES LABELS scene TIMEOUT 1200)
+# The calibration specimen prepared like the bed (compact_mu, cal_phi_target;
+# about 13 preparations of the 98-sphere specimen, a minute of one core).
+add_pytest(scene.calibration_preparation ${PROJECT_SOURCE_DIR}/tests/scene/test_calibration_preparation.py)
+set_tests_properties(scene.pytest scene.extremes scene.platetest scene.calibration_preparation
+  PROPERTIES LABELS scene TIMEOUT 1200)
 # The full reference case on 2 ranks (several minutes): skipped, and shown
 # as skipped, unless ROCKSHED_LONG=1 is in the environment:
 #   ROCKSHED_LONG=1 ctest --test-dir build -L long --output-on-failure
@@ -142,3 +147,4 @@ set_tests_properties(scene.reference PROPERTIES LABELS "scene;long" TIMEOUT 3600
 set_tests_properties(scene.extremes PROPERTIES COST 300)
 set_tests_properties(scene.pytest PROPERTIES COST 200)
 set_tests_properties(sweep.tiny PROPERTIES COST 100)
+set_tests_properties(scene.calibration_preparation PROPERTIES COST 80)
