@@ -3,7 +3,8 @@ docs/calibration.md "Preparation"): compact_mu lowers the friction of its
 isotropic compression, mu_soil comes back before the axial loading, and
 cal_phi_target has run_calibration.sh choose that friction so that the
 specimen reaches a solid fraction at cal_p0. On the tiny specimen (98
-spheres, cal_size=0.6) at 10 kPa: about a minute in all.
+spheres, cal_size=0.6) at 10 kPa, and a tiny compacted bed: about a
+minute and a half in all.
 
 Negative controls tried (each made the test named fail):
 - the friction not restored before the axial loading (the deck's line
@@ -20,6 +21,9 @@ Negative controls tried (each made the test named fail):
   calibration.txt counts it) instead of the spheres' own volumes: the
   search measured 0.483 to 0.541 and refused the target 0.60
   (test_the_specimen_reaches_its_target);
+- the search's tolerance 0.02 for 0.005 (drivers/calibration.py PHI_TOL):
+  the loose specimen, 0.010 off the compacted tiny bed's mid-depth value,
+  was taken for it (test_the_specimen_of_a_compacted_bed);
 - no refusal of cal_phi_target with compact_mu (params.py), and the range
   of cal_phi_target in defaults.lmp widened to {0..1}
   (test_bad_values_are_refused).
@@ -34,7 +38,7 @@ import subprocess
 
 import pytest
 
-from conftest import LMP, REPO, RUN_CALIBRATION
+from conftest import LMP, REPO, RUN_CALIBRATION, TINY_BED, TINY_DROP, run_case
 
 from rockshed import params as P
 
@@ -94,6 +98,27 @@ def test_the_specimen_reaches_its_target(tmp_path):
     iso = re.search(r"ROCKSHED-ISO: stresses (\S+) (\S+) (\S+) Pa, .*?, (\d+) spheres", screen)
     assert iso and int(iso.group(4)) == n
     assert all(abs(float(iso.group(i)) / 1e4 - 1) < 0.01 for i in (1, 2, 3)), iso.group(0)
+
+
+def test_the_specimen_of_a_compacted_bed(tmp_path):
+    """The issue's check: the calibration specimen at the solid fraction of
+    the bed it calibrates. The tiny bed compacted with compact_mu = 0.1
+    (L = 0.8 m, seconds) and the tiny specimen brought to its mid-depth solid
+    fraction (bed.json; docs/calibration.md "Preparation": the periodic
+    specimen has none of the walls and surface that loosen the overall
+    value) are within 0.005, where the loose specimen is not."""
+    args = TINY_BED + [a for a in TINY_DROP if not a.startswith("t_max=")] + ["t_max=0.01", "vtk=0",
+                                                                              "compact_mu=0.1"]
+    run_case(tmp_path / "drop", args, tmp_path / "beds")
+    bed = json.loads((tmp_path / "drop" / "metadata.json").read_text())["bed"]
+    mid = json.loads((tmp_path / "beds" / bed["key"] / "bed.json").read_text())["stats"]["solid_fraction_mid"]
+    target = round(mid, 4)
+    out = tmp_path / "cal"
+    _calibrate(out, TINY + [f"cal_phi_target={target}"])
+    phi, _ = _specimen_solid_fraction(out / "raw" / "specimen.txt")
+    assert abs(phi - mid) <= TOL, (phi, mid)
+    loose = json.loads((out / "calibration.json").read_text())["preparation"]["search"][0]
+    assert loose["compact_mu"] is None and abs(loose["solid_fraction_spheres"] - mid) > TOL, (loose, mid)
 
 
 def test_the_friction_comes_back(tmp_path):
