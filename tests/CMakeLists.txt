@@ -129,7 +129,7 @@ add_pytest(scene.extremes ${PROJECT_SOURCE_DIR}/tests/scene/test_extremes.py)
 # (about 40 s), beside the others under ctest -j2.
 add_pytest(scene.platetest ${PROJECT_SOURCE_DIR}/tests/scene/test_platetest.py)
 # The calibration specimen prepared like the bed (compact_mu, cal_phi_target;
-# about 17 preparations of the 98-sphere specimen and a tiny compacted bed,
+# about 20 runs of the 98-sphere specimen and a tiny compacted bed,
 # a minute and a half of one core).
 add_pytest(scene.calibration_preparation ${PROJECT_SOURCE_DIR}/tests/scene/test_calibration_preparation.py)
 set_tests_properties(scene.pytest scene.extremes scene.platetest scene.calibration_preparation
