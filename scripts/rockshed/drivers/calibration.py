@@ -5,8 +5,12 @@ One test, `main_one`, in the order it runs:
   1. `check_arguments` (case.py, params.py): every NAME=VALUE before anything
      is written;
   2. `take_folder`: OUTDIR new, empty or a calibration folder, locked;
-  3. inputs/calibration.lmp into OUTDIR/raw (process.py);
-  4. the fit (rockshed/calibration.py) into OUTDIR/calibration.json, DONE.
+  3. with cal_phi_target, `search_friction`: preparations of the specimen
+     to cal_p0 (raw/search/) until one is within PHI_TOL of the target;
+  4. inputs/calibration.lmp into OUTDIR/raw (process.py), with the
+     compact_mu so chosen;
+  5. the fit (rockshed/calibration.py) into OUTDIR/calibration.json, with
+     the preparation's record (`preparation_record`), DONE.
 A signal (INT, TERM, HUP) stops LIGGGHTS, writes FAILED and exits 130, 143
 or 129. Environment as for run_case.sh (LIGGGHTS_PFC, ROCKSHED_MPIRUN,
 ROCKSHED_QUIET), and CAL_FIT_STRAIN, the fit window (default 5e-5).
