@@ -34,7 +34,8 @@
 # (half the smallest radius) and our skin (skin=0.5 x r_min).
 # vz is YADE's velocity at the half step before t (leapfrog).
 #
-# Prints one line: YADE-PEER-END: t, step, block z, vz, loop wall time, bodies.
+# Prints YADE-PEER-CONTACTS: the distinct Kn, Kt, mu of the contacts at t_max,
+# and YADE-PEER-END: t, step, block z, vz, loop wall time, bodies.
 
 import math
 import sys
@@ -126,5 +127,10 @@ t0 = time.time()
 O.run(steps, True)
 loop = time.time() - t0
 s = O.bodies[block].state
+# the mapping, checked on the contacts at t_max (after the timed loop): the
+# distinct Kn, Kt and friction coefficients the Ip2 functor gave them
+laws = sorted({(i.phys.kn, i.phys.ks, round(i.phys.tangensOfFrictionAngle, 12))
+               for i in O.interactions if i.isReal})
+print("YADE-PEER-CONTACTS: " + "; ".join(f"Kn {kn!r} Kt {ks!r} mu {mu!r}" for kn, ks, mu in laws))
 print(f"YADE-PEER-END: t = {O.time!r} s, step {O.iter}, block z {s.pos[2]!r} m, vz {s.vel[2]!r} m/s, "
       f"loop {loop:.3f} s, bodies {len(O.bodies)}, damping {damping!r}")

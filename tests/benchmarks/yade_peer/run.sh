@@ -154,6 +154,7 @@ pairing() {  # pairing NAME YADE_DAMPING [OUR ARGS]: PAIRS interleaved pairs, th
     echo "   pair $p: ours $ow s wall ($oc s CPU), YADE $yw s wall ($yc s CPU; its loop $yl s wall)"
     echo "           YADE / ours $r (CPU $rc)"
     echo "           block centre z at t = $ot s: ours $oz m; YADE (t = $yt s) $yz m"
+    [ "$p" != 1 ] || echo "           YADE's contacts at t_max (distinct laws): $(sed -n 's/^YADE-PEER-CONTACTS: //p' "$work/${name}_yade_$p/screen.txt")"
   done
   echo "   medians over $pairs pairs: ours $(med "${ours[@]}") s, YADE $(med "${peers[@]}") s (its loop $(med "${loops[@]}") s)"
   echo "   YADE / ours $(med "${ratios[@]}") wall (per pair ${ratios[*]}), $(med "${cratios[@]}") CPU (per pair ${cratios[*]})"
