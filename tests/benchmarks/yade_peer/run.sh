@@ -24,8 +24,8 @@
 #         one alpha for every body (the block too: 0.3, not 0.05).
 # Ours: wall_time_drop_s of OUT/metadata.json (the LIGGGHTS process of the
 # drop) and its CPU user time (/usr/bin/time); YADE: the whole process's wall
-# and CPU user time (/usr/bin/time; its start-up of about 1.5 s CPU
-# included, and the loop's own wall time printed beside it). Prints the
+# and CPU user time (/usr/bin/time; its start-up included, measured once
+# on an empty script and printed, and the loop's own wall time beside it). Prints the
 # times, the ratios YADE / ours per pair (above 1: ours faster; the goal is
 # 4) and their medians, and the block centre z at T_MAX of both codes, which
 # shows the work is the same. Then a control, untimed: our build with the
@@ -36,8 +36,8 @@
 # integrators, against ours the effect of the bed's history.
 #
 # Usage: tests/benchmarks/yade_peer/run.sh [WORK_DIR] [PAIRS]
-# Defaults: /tmp/yade_peer and 3 pairs (both pairings: about 8 minutes).
-# A smoke test, about 30 s: T_MAX=0.02 DAMPED=0 tests/benchmarks/yade_peer/run.sh
+# Defaults: /tmp/yade_peer and 3 pairs (both pairings: about 5 minutes).
+# A smoke test, under a minute: T_MAX=0.02 DAMPED=0 tests/benchmarks/yade_peer/run.sh
 # /tmp/yade_smoke 1. Environment: T_MAX (0.1 s), DAMPED (1: both pairings;
 # 0: the undamped one only),
 # YADE_PEER (the YADE launcher, default yade), LIGGGHTS_PFC and
@@ -137,6 +137,12 @@ if not m:
 print(wall, cpu, m.group(2), m.group(1), m.group(3))
 EOF
 }
+
+# YADE's start-up alone (loading its plugins and Python), in every YADE time below
+: > "$work/empty.py"
+(cd "$work" && /usr/bin/time -o empty.time -f "%e %U" "$yade" -n -j1 -x empty.py > empty.log 2>&1) \
+  || { tail -20 "$work/empty.log" >&2; exit 1; }
+echo "   YADE's start-up (yade -n -j1 -x on an empty script): $(cut -d' ' -f1 "$work/empty.time") s wall, $(cut -d' ' -f2 "$work/empty.time") s CPU"
 
 med() { printf '%s\n' "$@" | "$py" -c "import statistics,sys; print(statistics.median(float(v) for v in sys.stdin))"; }
 ratio() { awk -v a="$1" -v b="$2" 'BEGIN{printf "%.3f", a/b}'; }
