@@ -2,7 +2,7 @@
 # drop against (tests/benchmarks/yade_peer/run.sh), never a dependency of
 # the project. Run by YADE's own Python:
 #
-#   yade -n -j1 -x drop_yade.py DATA [T_MAX 0.1] [DT 5e-5] [DAMPING 0]
+#   yade -n -j1 -x drop_yade.py DATA [T_MAX 0.1] [DT 5e-5] [DAMPING 0] [ROTATIONS 1]
 #
 # DATA: the LAMMPS data file that tests/benchmarks/lammps_peer/bed_to_data.py
 # writes from the cached bed (soil type 1, the block type 2 placed and
@@ -30,6 +30,10 @@
 # positions to O(dt^2)); DAMPING > 0 is NewtonIntegrator(damping=DAMPING),
 # Cundall's local damping with one alpha for every body (gravity damped too,
 # dampGravity True, as fix damping/local damps the whole force).
+# ROTATIONS 0: no sphere turns (blockedDOFs "XYZ"), as fix nve in
+# lammps_peer/in.drop_from_data.liggghts: the two laws without the parts
+# that differ only through the spins (the turn of the tangential spring, the
+# lever arm at the walls).
 # Neighbours: InsertionSortCollider with verletDist 0.02 m, YADE's default
 # (half the smallest radius) and our skin (skin=0.5 x r_min).
 # vz is YADE's velocity at the half step before t (leapfrog).
@@ -47,12 +51,15 @@ repo = here.parents[2]
 sys.path.insert(0, str(repo / "tests" / "benchmarks" / "lammps_peer"))
 from bed_to_data import read_defaults  # noqa: E402  (the decks' defaults parser)
 
-if not 2 <= len(sys.argv) <= 5:
-    sys.exit("usage: yade -n -j1 -x drop_yade.py DATA [T_MAX] [DT] [DAMPING]")
+if not 2 <= len(sys.argv) <= 6:
+    sys.exit("usage: yade -n -j1 -x drop_yade.py DATA [T_MAX] [DT] [DAMPING] [ROTATIONS 0|1]")
 data = sys.argv[1]
 t_max = float(sys.argv[2]) if len(sys.argv) > 2 else 0.1
 dt = float(sys.argv[3]) if len(sys.argv) > 3 else 5e-5
 damping = float(sys.argv[4]) if len(sys.argv) > 4 else 0.0
+rotations = sys.argv[5] if len(sys.argv) > 5 else "1"
+if rotations not in ("0", "1"):
+    sys.exit(f"drop_yade.py: ROTATIONS {rotations!r}: 0 or 1")
 if not (t_max > 0 and dt > 0 and 0 <= damping < 1):
     sys.exit(f"drop_yade.py: t_max {t_max}, dt {dt} (> 0) or damping {damping} (0 .. <1) out of range")
 
@@ -106,6 +113,8 @@ for i in sorted(atoms):
     b.state.mass = rho * 4.0 / 3.0 * math.pi * r ** 3
     b.state.inertia = Vector3(1, 1, 1) * 0.4 * b.state.mass * r * r
     b.state.vel = Vector3(*vels[i])
+    if rotations == "0":
+        b.state.blockedDOFs = "XYZ"
     ids[i] = O.bodies.append(b)
 block = ids[blocks[0]]
 half_L = 0.5 * d["L"]
@@ -133,4 +142,4 @@ laws = sorted({(i.phys.kn, i.phys.ks, round(i.phys.tangensOfFrictionAngle, 12))
                for i in O.interactions if i.isReal})
 print("YADE-PEER-CONTACTS: " + "; ".join(f"Kn {kn!r} Kt {ks!r} mu {mu!r}" for kn, ks, mu in laws))
 print(f"YADE-PEER-END: t = {O.time!r} s, step {O.iter}, block z {s.pos[2]!r} m, vz {s.vel[2]!r} m/s, "
-      f"loop {loop:.3f} s, bodies {len(O.bodies)}, damping {damping!r}")
+      f"loop {loop:.3f} s, bodies {len(O.bodies)}, damping {damping!r}, rotations {rotations}")

@@ -33,7 +33,9 @@
 # (tests/benchmarks/lammps_peer/in.drop_from_data.liggghts), without the
 # bed's tangential contact history that bed.restart gives our drop: its block
 # z against YADE's is the difference of the two codes' contact laws and
-# integrators, against ours the effect of the bed's history.
+# integrators, against ours the effect of the bed's history; and both again
+# with no sphere turning (ours fix nve, YADE blockedDOFs "XYZ"), the two laws
+# without the parts that act through the spins.
 #
 # Usage: tests/benchmarks/yade_peer/run.sh [WORK_DIR] [PAIRS]
 # Defaults: /tmp/yade_peer and 3 pairs (both pairings: about 5 minutes).
@@ -119,11 +121,11 @@ print(m["wall_time_drop_s"], cpu, last[1], last[0])
 EOF
 }
 
-yade_run() {  # yade_run DIR DAMPING: prints whole-process wall s, CPU user s, block z at t_max, time, loop wall s
-  local dir=$1 damping=$2
+yade_run() {  # yade_run DIR DAMPING [ROTATIONS]: prints whole-process wall s, CPU user s, block z at t_max, time, loop wall s
+  local dir=$1 damping=$2 rotations=${3:-1}
   rm -rf "$dir"; mkdir -p "$dir"
   (cd "$dir" && /usr/bin/time -o time.txt -f "%e %U" "$yade" -n -j1 -x "$here/drop_yade.py" \
-     "$work/bed.data" "$t_max" "$dt" "$damping" > screen.txt 2>&1) \
+     "$work/bed.data" "$t_max" "$dt" "$damping" "$rotations" > screen.txt 2>&1) \
     || { tail -20 "$dir/screen.txt" >&2; exit 1; }
   "$py" - "$dir" <<'EOF'
 import re, sys
@@ -180,14 +182,25 @@ if [ "$damped" = 1 ]; then
   pairing damped "$alpha_yade"
 fi
 
-# the control, untimed: our build and the decks' contact law from the data
-# file YADE reads (no tangential history at the start, as in YADE)
-echo "== control: our LIGGGHTS build, the decks' contact law and walls (inputs/lib), from YADE's data file (lammps_peer/in.drop_from_data.liggghts), undamped"
-rm -rf "$work/control"; mkdir -p "$work/control"
-(cd "$work/control" && /usr/bin/time -o time.txt -f "%e %U" "$lig" -in "$peer/in.drop_from_data.liggghts" \
-   -var inputs "$repo/inputs" -var data "$work/bed4.data" -var t_max "$t_max" -var dt "$dt" -log log.liggghts -echo none > screen.txt 2>&1) \
-  || { tail -20 "$work/control/screen.txt" >&2; exit 1; }
-cz=$(sed -n 's/^LIGGGHTS-FROM-DATA-END: .* block z \([^ ]*\) m.*/\1/p' "$work/control/screen.txt")
-[ -n "$cz" ] || { echo "run.sh: the control printed no block z" >&2; tail -20 "$work/control/screen.txt" >&2; exit 1; }
-echo "   block centre z at t = $t_max s: $cz m (undamped: ours from bed.restart $uz_ours m, YADE $uz_yade m); its whole process $(cut -d' ' -f1 "$work/control/time.txt") s wall, $(cut -d' ' -f2 "$work/control/time.txt") s CPU"
+# the controls, untimed: our build and the decks' contact law from the data
+# file YADE reads (no tangential history at the start, as in YADE); then both
+# codes with no sphere turning
+control() {  # control DIR INTEG: prints the block z at t_max
+  local dir=$1 integ=$2
+  rm -rf "$dir"; mkdir -p "$dir"
+  (cd "$dir" && /usr/bin/time -o time.txt -f "%e %U" "$lig" -in "$peer/in.drop_from_data.liggghts" \
+     -var inputs "$repo/inputs" -var data "$work/bed4.data" -var t_max "$t_max" -var dt "$dt" -var integ "$integ" \
+     -log log.liggghts -echo none > screen.txt 2>&1) \
+    || { tail -20 "$dir/screen.txt" >&2; exit 1; }
+  local z
+  z=$(sed -n 's/^LIGGGHTS-FROM-DATA-END: .* block z \([^ ]*\) m.*/\1/p' "$dir/screen.txt")
+  [ -n "$z" ] || { echo "run.sh: $dir: the control printed no block z" >&2; tail -20 "$dir/screen.txt" >&2; exit 1; }
+  echo "$z"
+}
+echo "== controls, untimed, undamped: our LIGGGHTS build with the decks' contact law and walls (inputs/lib) from YADE's data file (lammps_peer/in.drop_from_data.liggghts)"
+cz=$(control "$work/control" nve/sphere)
+echo "   block centre z at t = $t_max s: $cz m (ours from bed.restart $uz_ours m, YADE $uz_yade m); its whole process $(cut -d' ' -f1 "$work/control/time.txt") s wall, $(cut -d' ' -f2 "$work/control/time.txt") s CPU"
+nz=$(control "$work/control_norot" nve)
+res=$(yade_run "$work/yade_norot" 0 0); read -r _ _ yn _ _ <<< "$res"
+echo "   no sphere turning (ours fix nve, YADE blockedDOFs XYZ): block centre z at t = $t_max s: ours $nz m, YADE $yn m"
 echo "   load at the end: $(uptime)"
