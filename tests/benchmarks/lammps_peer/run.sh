@@ -51,51 +51,17 @@ mkdir -p "$work"
 work=$(cd "$work" && pwd)
 export ROCKSHED_QUIET=1 OMP_NUM_THREADS=1
 
+. "$repo/tests/benchmarks/peer_common.sh"
 echo "== LAMMPS peer benchmark: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
 echo "   command: $0 $*  (T_MAX=$t_max)"
 echo "   load: $(uptime)"
-echo "   commit: $(git -C "$repo" rev-parse HEAD) ($(if [ -n "$(git -C "$repo" status --porcelain --untracked-files=no)" ]; then echo "tree modified"; else echo "tree clean"; fi))"
+echo "   commit: $(peer_commit)"
 echo "   LAMMPS: $("$lammps" -h | sed -n '/Large-scale/{s/^Large-scale Atomic\/Molecular Massively Parallel Simulator - //p;q}') (Debian package lammps $(dpkg-query -W -f '${Version}' lammps 2>/dev/null || echo '?')), $(command -v "$lammps")"
 echo "   ours: $lig"
 
-# our drop's LIGGGHTS under /usr/bin/time: its CPU (user) time as well
-timed="$work/timed_lig.sh"
-cat > "$timed" <<WRAP
-#!/bin/sh
-case " \$* " in *" -h "*) exec "$lig" "\$@";; esac
-exec /usr/bin/time -o "\$TIME_OUT" -f "%e %U" "$lig" "\$@"
-WRAP
-chmod +x "$timed"
-
-echo "== the bed (the cached reference bed, or built into the cache)"
-rm -rf "$work/bed_only"
-TIME_OUT="$work/bed_only.time" LIGGGHTS_PFC="$timed" "$repo/scripts/run_case.sh" "$work/bed_only" \
-  h=10 t_max=0.001 vtk=0 render=0 > "$work/bed_only.log" 2>&1 || { cat "$work/bed_only.log" >&2; exit 1; }
-res=$("$py" -c "import json,sys; b=json.load(open(sys.argv[1]))['bed']; print(b['key'], b['path'])" "$work/bed_only/metadata.json")
-read -r bed_key bed_dir <<< "$res"
-echo "   bed $bed_key: $bed_dir/bed_atoms.txt"
-"$py" "$here/bed_to_data.py" "$bed_dir/bed_atoms.txt" "$work/bed.data" | sed 's/^/   /'
-"$py" "$here/bed_to_data.py" "$bed_dir/bed_atoms.txt" "$work/bed4.data" --types 4 > /dev/null
-
-ours_run() {  # ours_run OUT [ARGS]: prints wall_time_drop_s, CPU user s, block z at t_max, end time
-  local out=$1; shift
-  rm -rf "$out"
-  TIME_OUT="$out.time" LIGGGHTS_PFC="$timed" "$repo/scripts/run_case.sh" "$out" h=10 render=0 vtk=0 \
-    t_max="$t_max" out_dt="$out_dt" alpha_soil=0 alpha_block=0 dt="$dt" dt_fraction_sink=0 "$@" \
-    > "$out.log" 2>&1 || { cat "$out.log" >&2; exit 1; }
-  "$py" - "$out" "$(cut -d' ' -f2 "$out.time")" <<'EOF'
-import json, sys
-out, cpu = sys.argv[1], sys.argv[2]
-m = json.load(open(f"{out}/metadata.json"))
-if m["end"]["reason"] != "t_max":
-    sys.exit(f"run.sh: {out}: the drop ended by {m['end']['reason']}, not t_max")
-last = None
-for line in open(f"{out}/raw/timeseries.txt"):
-    if line.strip() and not line.startswith("#"):
-        last = line.split()
-print(m["wall_time_drop_s"], cpu, last[1], last[0])
-EOF
-}
+peer_bed
+# ours, undamped, minimal outputs (the header's (a)); ARGS after them
+minimal=(vtk=0 out_dt="$out_dt" alpha_soil=0 alpha_block=0)
 
 lammps_run() {  # lammps_run DIR: prints whole-process wall s, CPU user s, block z at t_max (thermo), time, loop time
   local dir=$1
@@ -127,9 +93,9 @@ echo "== $pairs interleaved triples: (a) ours, (b) LAMMPS, (c) ours with LIGGGHT
 ratios=(); cratios=(); sratios=(); scratios=(); ours=(); peers=(); stocks=()
 for p in $(seq "$pairs"); do
   # $(...), not < <(...): a failed run stops the benchmark (set -e)
-  res=$(ours_run "$work/ours_$p"); read -r ow oc oz ot <<< "$res"
+  res=$(ours_run "$work/ours_$p" "${minimal[@]}"); read -r ow oc oz ot <<< "$res"
   res=$(lammps_run "$work/lammps_$p"); read -r lw lc lz lt ll <<< "$res"
-  res=$(ours_run "$work/stock_$p" lean_pair=0); read -r sw sc sz st <<< "$res"
+  res=$(ours_run "$work/stock_$p" "${minimal[@]}" lean_pair=0); read -r sw sc sz st <<< "$res"
   r=$(awk -v a="$ow" -v b="$lw" 'BEGIN{printf "%.3f", a/b}')
   rc=$(awk -v a="$oc" -v b="$lc" 'BEGIN{printf "%.3f", a/b}')
   rs=$(awk -v a="$sw" -v b="$lw" 'BEGIN{printf "%.3f", a/b}')

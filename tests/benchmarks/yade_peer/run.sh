@@ -74,52 +74,15 @@ mkdir -p "$work"
 work=$(cd "$work" && pwd)
 export ROCKSHED_QUIET=1 OMP_NUM_THREADS=1
 
+. "$repo/tests/benchmarks/peer_common.sh"
 echo "== YADE peer benchmark: $(date -u '+%Y-%m-%d %H:%M:%S UTC')"
 echo "   command: $0 $*  (T_MAX=$t_max DAMPED=$damped)"
 echo "   load: $(uptime)"
-echo "   commit: $(git -C "$repo" rev-parse HEAD) ($(if [ -n "$(git -C "$repo" status --porcelain --untracked-files=no)" ]; then echo "tree modified"; else echo "tree clean"; fi))"
+echo "   commit: $(peer_commit)"
 echo "   YADE: $("$yade" --version 2>&1 | sed -n 's/^Yade version: *//p' | head -1) (Debian package yade $(dpkg-query -W -f '${Version}' yade 2>/dev/null || echo '?')), $(command -v "$yade"), one thread (-j1)"
 echo "   ours: $lig"
 
-# our drop's LIGGGHTS under /usr/bin/time: its CPU (user) time as well
-timed="$work/timed_lig.sh"
-cat > "$timed" <<WRAP
-#!/bin/sh
-case " \$* " in *" -h "*) exec "$lig" "\$@";; esac
-exec /usr/bin/time -o "\$TIME_OUT" -f "%e %U" "$lig" "\$@"
-WRAP
-chmod +x "$timed"
-
-echo "== the bed (the cached reference bed, or built into the cache)"
-rm -rf "$work/bed_only"
-TIME_OUT="$work/bed_only.time" LIGGGHTS_PFC="$timed" "$repo/scripts/run_case.sh" "$work/bed_only" \
-  h=10 t_max=0.001 vtk=0 render=0 > "$work/bed_only.log" 2>&1 || { cat "$work/bed_only.log" >&2; exit 1; }
-res=$("$py" -c "import json,sys; b=json.load(open(sys.argv[1]))['bed']; print(b['key'], b['path'])" "$work/bed_only/metadata.json")
-read -r bed_key bed_dir <<< "$res"
-echo "   bed $bed_key: $bed_dir/bed_atoms.txt"
-# the drop's initial state (z_touch, z0, v0) as lammps_peer writes it, for YADE
-"$py" "$peer/bed_to_data.py" "$bed_dir/bed_atoms.txt" "$work/bed.data" | sed 's/^/   /'
-"$py" "$peer/bed_to_data.py" "$bed_dir/bed_atoms.txt" "$work/bed4.data" --types 4 > /dev/null
-
-ours_run() {  # ours_run OUT [ARGS]: prints wall_time_drop_s, CPU user s, block z at t_max, end time
-  local out=$1; shift
-  rm -rf "$out"
-  TIME_OUT="$out.time" LIGGGHTS_PFC="$timed" "$repo/scripts/run_case.sh" "$out" h=10 render=0 \
-    t_max="$t_max" dt="$dt" dt_fraction_sink=0 "$@" \
-    > "$out.log" 2>&1 || { cat "$out.log" >&2; exit 1; }
-  "$py" - "$out" "$(cut -d' ' -f2 "$out.time")" <<'EOF'
-import json, sys
-out, cpu = sys.argv[1], sys.argv[2]
-m = json.load(open(f"{out}/metadata.json"))
-if m["end"]["reason"] != "t_max":
-    sys.exit(f"run.sh: {out}: the drop ended by {m['end']['reason']}, not t_max")
-last = None
-for line in open(f"{out}/raw/timeseries.txt"):
-    if line.strip() and not line.startswith("#"):
-        last = line.split()
-print(m["wall_time_drop_s"], cpu, last[1], last[0])
-EOF
-}
+peer_bed
 
 yade_run() {  # yade_run DIR DAMPING [ROTATIONS]: prints whole-process wall s, CPU user s, block z at t_max, time, loop wall s
   local dir=$1 damping=$2 rotations=${3:-1}
