@@ -52,7 +52,7 @@ bool lean_word(const char *key, const char *value)
 }  // namespace
 
 PairGranLean::PairGranLean(LAMMPS *lmp) :
-  PairGranProxy(lmp), lean_(false), ntp_(0), tally_wanted_(false), tally_step_(-1), tally_nlocal_(0), tally_et_(0.0)
+  PairGranProxy(lmp), lean_(false), ntp_(0), tally_wanted_(false), tally_step_(-1), tally_et_(0.0)
 {
 }
 
@@ -166,7 +166,6 @@ void PairGranLean::compute_force(int eflag, int vflag, int addflag)
   if (tally_wanted_ && !force->newton_pair) {
     const int nlocal = atom->nlocal;
     tally_.assign(6 * static_cast<size_t>(nlocal), 0.0);
-    tally_nlocal_ = nlocal;
     tally_et_ = 0.0;
     lean_kernel<true>();
     tally_step_ = update->ntimestep;

@@ -50,7 +50,7 @@ class PairGranLean : public PairGranProxy {
   void request_tangential_tally() { tally_wanted_ = true; }
   bigint tally_step() const { return tally_step_; }
   const double *tally() const { return tally_.data(); }
-  int tally_nlocal() const { return tally_nlocal_; }
+  int tally_nlocal() const { return static_cast<int>(tally_.size() / 6); }
   double tally_spring_energy() const { return tally_et_; }
 
  protected:
@@ -68,7 +68,6 @@ class PairGranLean : public PairGranProxy {
   std::vector<double> kn_, kt_, gn_, gt_, mu_;
   bool tally_wanted_;
   bigint tally_step_;
-  int tally_nlocal_;
   double tally_et_;
   std::vector<double> tally_;
 };

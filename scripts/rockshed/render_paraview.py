@@ -352,22 +352,30 @@ def force_chains(view, scene, path, size):
             "threshold_3d_N": f3, "contacts_3d": n3}
 
 
+def _cut_at_y0(soil, resolution):
+    """(the cut, the crossing points): the spheres of SOIL that the plane
+    y = 0 crosses, as spheres of RESOLUTION cut by it with the half y >= 0
+    kept (the camera at -y looks into the cut), and those spheres' points."""
+    c = Calculator(Input=soil)
+    c.ResultArrayName = "reach"
+    c.Function = "radius-abs(coordsY)"
+    crossing = _threshold(c, "reach", 0.0, 1.0)
+    clip = Clip(Input=_spheres(crossing, resolution))
+    clip.ClipType = "Plane"
+    clip.ClipType.Origin = [0, 0, 0]
+    clip.ClipType.Normal = [0, -1, 0]
+    if hasattr(clip, "Crinkleclip"):
+        clip.Crinkleclip = 0
+    return clip, crossing
+
+
 def particles_section(view, scene, path, size, time_s):
     """Spheres of their radius cut by the plane y = 0, seen from -y, coloured
     by speed on a log scale."""
     w, h = size
     pic = Picture(view, w, h)
-    c = Calculator(Input=scene.soil)
-    c.ResultArrayName = "reach"
-    c.Function = "radius-abs(coordsY)"
-    crossing = _threshold(c, "reach", 0.0, 1.0)
-    clip = Clip(Input=_spheres(crossing, 24))
-    clip.ClipType = "Plane"
-    clip.ClipType.Origin = [0, 0, 0]
-    clip.ClipType.Normal = [0, -1, 0]        # keep y >= 0: the camera at -y looks into the cut
-    if hasattr(clip, "Crinkleclip"):
-        clip.Crinkleclip = 0
-    d = pic.show(clip)
+    cut, crossing = _cut_at_y0(scene.soil, 24)
+    d = pic.show(cut)
     d.ColorArrayName = ["POINTS", "speed"]
     vmax = max(_range(scene.particles, "speed", "POINTS")[1], 1e-3)
     lut = GetColorTransferFunction("speed")
@@ -470,16 +478,7 @@ def movie(view, vtkdir, frames, path, size, fps=MOVIE_FPS):
 
     pic = Picture(view, w, h)
     lut = _force_lut(fmin, fmax)
-    c = Calculator(Input=soil)
-    c.ResultArrayName = "reach"
-    c.Function = "radius-abs(coordsY)"
-    clip = Clip(Input=_spheres(_threshold(c, "reach", 0.0, 1.0), 16))
-    clip.ClipType = "Plane"
-    clip.ClipType.Origin = [0, 0, 0]
-    clip.ClipType.Normal = [0, -1, 0]        # keep y >= 0: the camera at -y looks into the cut
-    if hasattr(clip, "Crinkleclip"):
-        clip.Crinkleclip = 0
-    d = pic.show(clip)
+    d = pic.show(_cut_at_y0(soil, 16)[0])
     d.ColorArrayName = [None, ""]
     d.DiffuseColor = d.AmbientColor = SOIL_COLOUR
     d.Opacity = 0.3

@@ -162,3 +162,18 @@ TEST(SlipWork, DissipationIsTheWorkLessTheSpringsGain)
   EXPECT_DOUBLE_EQ(SW::dissipation(5.0, 1.5, 1.0), 4.5);
   EXPECT_DOUBLE_EQ(SW::dissipation(5.0, 0.0, 1.0), 6.0);
 }
+
+TEST(SlipWork, HalfKickIsNveSpheresOfASolidSphere)
+{
+  // fix nve/sphere's half step: dv = dt/2 F / m, dw = dt/2 T / I with
+  // I = 2/5 m r^2. m = 3 kg, r = 0.1 m: I = 0.012 kg m^2; dt/2 = 0.5 s.
+  const double f[3] = {6.0, -3.0, 0.0}, t[3] = {0.0, 0.024, -0.012};
+  double k[6];
+  SW::half_kick(0.5, 3.0, 0.1, f, t, k);
+  EXPECT_DOUBLE_EQ(k[0], 1.0);
+  EXPECT_DOUBLE_EQ(k[1], -0.5);
+  EXPECT_DOUBLE_EQ(k[2], 0.0);
+  EXPECT_DOUBLE_EQ(k[3], 0.0);
+  EXPECT_DOUBLE_EQ(k[4], 1.0);
+  EXPECT_DOUBLE_EQ(k[5], -0.5);
+}

@@ -180,6 +180,28 @@ def _tell(tell):
     return tell or (lambda m: print(f"{PROG}: {m}", file=sys.stderr, flush=True))
 
 
+def _render(run, tell, what, args, outputs, also_stale, log_path):
+    """The steps the pictures and the movie share: ParaView and a display
+    there, the VTK files converted, RUN/figures' OUTPUTS (and ALSO_STALE)
+    of an earlier render removed, then render_paraview.py with ARGS under
+    pvbatch into LOG_PATH, which must write OUTPUTS. 0, or the exit status
+    (3: no ParaView, 2: conversion failed, 1: the render failed)."""
+    ready = _paraview_ready(run, tell, what)
+    if ready == 3:
+        return 3
+    own_x, pvbatch = ready
+    if not _convert_if_stale(run):
+        return 2
+    figures = run / "figures"
+    figures.mkdir(exist_ok=True)
+    for name in tuple(outputs) + tuple(also_stale):
+        (figures / name).unlink(missing_ok=True)
+    if not _pvbatch(pvbatch, [str(SCRIPT), str(run)] + list(args), own_x, [figures / n for n in outputs],
+                    log_path, tell):
+        return 1
+    return 0
+
+
 def _paraview_ready(run, tell, what="figures"):
     """(own_x, pvbatch) when pvbatch and a display are there (a stale
     DISPLAY told), else 3 with what to install told."""
@@ -247,19 +269,11 @@ def render_case(run, tell=None, list_pictures=False):
     if not (run / "raw" / "vtk").is_dir():
         tell(f"{run} has no VTK snapshots (raw/vtk; the case ran with vtk=0): nothing to render")
         return 2
-    ready = _paraview_ready(run, tell)
-    if ready == 3:
-        return 3
-    own_x, pvbatch = ready
-    if not _convert_if_stale(run):
-        return 2
     figures = run / "figures"
-    figures.mkdir(exist_ok=True)
-    for name in PICTURES + ("paraview_render.json",):
-        (figures / name).unlink(missing_ok=True)
     log_path = figures / "render.log"
-    if not _pvbatch(pvbatch, [str(SCRIPT), str(run)], own_x, [figures / p for p in PICTURES], log_path, tell):
-        return 1
+    status = _render(run, tell, "figures", [], PICTURES, ("paraview_render.json",), log_path)
+    if status:
+        return status
     if list_pictures:
         for line in sorted({l for l in log_path.read_text(errors="replace").splitlines() if l.endswith(".png")}):
             print(line)
@@ -332,20 +346,10 @@ def render_movie(run, tell=None, list_movie=False):
         tell(f"{run} has {why}; a movie needs frames every vtk_dt > 0 (s). Run the case again with them "
              f"and make the movie of that run:\n  {rerun}\n  {movie}")
         return 2
-    ready = _paraview_ready(run, tell, "movie")
-    if ready == 3:
-        return 3
-    own_x, pvbatch = ready
-    if not _convert_if_stale(run):
-        return 2
     figures = run / "figures"
-    figures.mkdir(exist_ok=True)
-    for name in (MOVIE, MOVIE_JSON):
-        (figures / name).unlink(missing_ok=True)
-    log_path = figures / "movie.log"
-    if not _pvbatch(pvbatch, [str(SCRIPT), str(run), "--movie"], own_x, [figures / MOVIE, figures / MOVIE_JSON],
-                    log_path, tell):
-        return 1
+    status = _render(run, tell, "movie", ["--movie"], (MOVIE, MOVIE_JSON), (), figures / "movie.log")
+    if status:
+        return status
     if list_movie:
         print(figures / MOVIE)
     return 0
