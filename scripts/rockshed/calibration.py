@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from .paths import git_commit
+from . import params as P
 
 TARGET_E_PA = 1.2e9
 TARGET_NU = 0.27
@@ -263,6 +264,8 @@ def table(table_path, outdir, prog="calibration.py"):
             continue
         res = json.loads((d / "calibration.json").read_text())
         kv = dict(a.split("=", 1) for a in args)
+        if "soil" in kv and "mu_roll" not in kv:      # a soil of inputs/soils.txt sets it
+            kv["mu_roll"] = P.parse_assignments(args)["mu_roll"][1]
         screen = (d / "raw" / "screen.calibration.txt").read_text(errors="replace")
         m = re.search(r"ROCKSHED-SHEAR: .*inertial number ([-+0-9.eE]+)", screen)
         res.update(case=case, mu_roll=kv.get("mu_roll", "0"), p0_kPa=res["confining_stress_Pa"] / 1e3,

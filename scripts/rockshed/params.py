@@ -19,6 +19,7 @@ from .paths import REPO_ROOT as REPO
 INPUTS = REPO / "inputs"
 DEFAULTS = INPUTS / "defaults.lmp"
 PRESETS = INPUTS / "presets.txt"
+SOILS = INPUTS / "soils.txt"
 PLUGIN = REPO / "plugin"
 
 # Run-control names that run_case.sh accepts besides the deck parameters.
@@ -28,6 +29,9 @@ RUN_CONTROL = {
     "preset": {"default": "reference", "range": "preset", "unit": "-",
                "description": "a named set of settings from inputs/presets.txt; "
                               "NAME=VALUE arguments override it"},
+    "soil": {"default": "seed", "range": "soil", "unit": "-",
+             "description": "a named soil from inputs/soils.txt (seed, gravel): its [bed] settings; "
+                            "a preset and NAME=VALUE arguments override them"},
 }
 
 # The deck that builds the settled bed. Its content and that of every file
@@ -228,33 +232,66 @@ def _check_range(name, value, spec):
     return range_text(spec)
 
 
-def read_presets(path=PRESETS):
-    """{preset name: [NAME=VALUE, ...]} in file order (format: the head of
-    inputs/presets.txt). The assignments are checked when a preset is used."""
-    presets = {}
+def _read_named_lines(path, kind):
+    """{name: [NAME=VALUE, ...]} of a file of named settings (presets.txt,
+    soils.txt: a line "NAME  [NAME=VALUE ...]  # description")."""
+    named = {}
     for lineno, raw in enumerate(Path(path).read_text().splitlines(), 1):
         fields = raw.split("#", 1)[0].split()
         if not fields:
             continue
         name, args = fields[0], fields[1:]
         if not re.match(r"^[A-Za-z][A-Za-z0-9_-]*$", name) or "=" in name:
-            raise ParameterError(f"{path}:{lineno}: '{name}' is not a preset name (letters, digits, _ -)")
-        if name in presets:
-            raise ParameterError(f"{path}:{lineno}: preset '{name}' defined twice")
-        bad = [a for a in args if "=" not in a or a.startswith(("preset=", "np="))]
+            raise ParameterError(f"{path}:{lineno}: '{name}' is not a {kind} name (letters, digits, _ -)")
+        if name in named:
+            raise ParameterError(f"{path}:{lineno}: {kind} '{name}' defined twice")
+        bad = [a for a in args if "=" not in a or a.startswith(tuple(f"{n}=" for n in RUN_CONTROL))]
         if bad:
-            raise ParameterError(f"{path}:{lineno}: preset '{name}': '{bad[0]}' is not a deck "
+            raise ParameterError(f"{path}:{lineno}: {kind} '{name}': '{bad[0]}' is not a deck "
                                  "parameter assignment NAME=VALUE")
-        presets[name] = args
-    return presets
+        named[name] = args
+    return named
+
+
+def read_presets(path=PRESETS):
+    """{preset name: [NAME=VALUE, ...]} in file order (format: the head of
+    inputs/presets.txt). The assignments are checked when a preset is used."""
+    return _read_named_lines(path, "preset")
+
+
+# What a soil may not set: the bed's size and packing are the case's, not
+# the soil's, so that soil=NAME changes the material and its preparation only.
+NOT_SOIL = ("L", "thickness", "seed", "fill_factor", "fill_fraction", "settle_tmax")
+
+
+def read_soils(path=SOILS, params=None):
+    """{soil name: [NAME=VALUE, ...]} in file order (format: the head of
+    inputs/soils.txt). A soil sets [bed] parameters only, and not the bed's
+    size or packing (NOT_SOIL): the bed, the plate-load test and the
+    calibration all take them. The values are checked when a soil is used."""
+    soils = _read_named_lines(path, "soil")
+    params = params if params is not None else read_defaults()
+    for name, args in soils.items():
+        for a in args:
+            n = a.partition("=")[0]
+            if params.get(n, {}).get("group") != "bed" or n in NOT_SOIL:
+                raise ParameterError(f"{path}: soil '{name}': '{a}' is not a soil property: a soil sets "
+                                     "parameters of the [bed] group of inputs/defaults.lmp, except "
+                                     + ", ".join(NOT_SOIL))
+    return soils
+
+
+def _chosen(args, name):
+    """(the NAME=... arguments, the others)."""
+    chosen = [a for a in args if a.strip().startswith(f"{name}=")]
+    return chosen, [a for a in args if not a.strip().startswith(f"{name}=")]
 
 
 def expand_preset(args, presets=None):
     """(preset name, arguments): a preset=NAME among ARGS replaced by the
     preset's assignments, which the other arguments then override (an
     argument given explicitly always wins, wherever it stands)."""
-    chosen = [a for a in args if a.strip().startswith("preset=")]
-    rest = [a for a in args if not a.strip().startswith("preset=")]
+    chosen, rest = _chosen(args, "preset")
     if not chosen:
         return "reference", rest
     if len(chosen) > 1:
@@ -268,13 +305,40 @@ def expand_preset(args, presets=None):
     return name, [a for a in presets[name] if a.partition("=")[0] not in given] + rest
 
 
-def parse_assignments(args, params=None, presets=None):
+def expand_soil(args, soils=None):
+    """(soil name, arguments): a soil=NAME among ARGS replaced by the soil's
+    assignments, which every other argument (a preset's too) overrides.
+    With cal_phi_target the calibration chooses the specimen's compaction
+    itself, so the soil's compact_mu (the bed's preparation) is left out
+    then (docs/calibration.md "Preparation")."""
+    chosen, rest = _chosen(args, "soil")
+    if not chosen:
+        return "seed", rest
+    if len(chosen) > 1:
+        raise ParameterError(f"argument '{chosen[1]}': soil given twice ({chosen[0]}, {chosen[1]})")
+    name = chosen[0].partition("=")[2].strip()
+    soils = soils if soils is not None else read_soils()
+    if name not in soils:
+        raise ParameterError(f"argument '{chosen[0]}': unknown soil '{name}'; soils "
+                             f"(inputs/soils.txt): {' '.join(soils)}")
+    given = {a.partition("=")[0].strip() for a in rest}
+    targets = [a for a in rest if a.partition("=")[0].strip() == "cal_phi_target"
+               and a.partition("=")[2].strip() not in ("0", "0.0", "")]
+    if targets:
+        given.add("compact_mu")
+    return name, [a for a in soils[name] if a.partition("=")[0] not in given] + rest
+
+
+def parse_assignments(args, params=None, presets=None, soils=None):
     """NAME=VALUE strings -> {name: (value_float, text)}; raises ParameterError
     naming the argument and what is allowed. Nothing is run before this.
-    A preset=NAME is expanded first (expand_preset); its name is returned
-    as the entry 'preset': (None, NAME)."""
+    A preset=NAME and a soil=NAME are expanded first (expand_preset,
+    expand_soil: the arguments win over the preset, the preset over the
+    soil); their names are returned as the entries 'preset': (None, NAME)
+    and 'soil': (None, NAME)."""
     params = params if params is not None else read_defaults()
     preset, args = expand_preset(list(args), presets)
+    soil, args = expand_soil(args, soils)
     allowed = {n: p for n, p in params.items() if p["group"] != "internal"}
     allowed.update(RUN_CONTROL)
     out = {}
@@ -335,8 +399,12 @@ def parse_assignments(args, params=None, presets=None):
         if preset != "reference":
             errors.append(f"(preset '{preset}' of inputs/presets.txt was expanded to: "
                           + " ".join(read_presets()[preset] if presets is None else presets[preset]) + ")")
+        if soil != "seed":
+            errors.append(f"(soil '{soil}' of inputs/soils.txt was expanded to: "
+                          + " ".join(read_soils()[soil] if soils is None else soils[soil]) + ")")
         raise ParameterError("\n".join(errors))
     out["preset"] = (None, preset)
+    out["soil"] = (None, soil)
     return out
 
 

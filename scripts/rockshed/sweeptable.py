@@ -10,7 +10,8 @@ Format (docs/sweeps.md)::
 The optional column ``case`` names the case folder; without it a case is
 named from its values (``h=10_mu_soil=0.7``). The optional column
 ``preset`` names a preset of inputs/presets.txt for each row (the row's
-other values override it). Every other column is a parameter of
+other values override it), and ``soil`` a soil of inputs/soils.txt (the
+preset and the row's other values override it). Every other column is a parameter of
 scripts/run_case.sh, and its values must be numbers (a choice's names
 where it is one, a file name for ``block_clump``), or ``-`` for "not
 given" (the default, or the preset's value): a table that varies one setting
@@ -31,6 +32,9 @@ from .errors import InputFileError
 
 CASE_COLUMN = "case"
 PRESET_COLUMN = "preset"
+SOIL_COLUMN = "soil"
+# what metadata.json records when the column is not given
+NAMED_DEFAULT = {PRESET_COLUMN: "reference", SOIL_COLUMN: "seed"}
 NOT_GIVEN = "-"
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 _CASE = re.compile(r"^[A-Za-z0-9_][A-Za-z0-9_.+=-]*$")
@@ -136,8 +140,8 @@ def case_status(outdir, case, extra=()):
     if isinstance(meta, dict):
         params = meta.get("parameters") or {}
         for k, v in want.items():
-            if k == PRESET_COLUMN:
-                got = meta.get("preset", "reference")
+            if k in NAMED_DEFAULT:
+                got = meta.get(k, NAMED_DEFAULT[k])
             elif k in params:
                 got = params[k]
             else:
@@ -214,9 +218,9 @@ def read_table(path):
             if col == CASE_COLUMN:
                 check_case_name(path, text, number)
                 name = text
-            elif col == PRESET_COLUMN:
+            elif col in NAMED_DEFAULT:
                 if not _NAME.match(text.replace("-", "_")):
-                    raise InputFileError(path, "preset '%s' is not a preset name" % text, line=number)
+                    raise InputFileError(path, "%s '%s' is not a %s name" % (col, text, col), line=number)
                 values.append((col, text))
             elif col in choice_columns():
                 # a choice parameter (rolling_model): one of its names

@@ -232,6 +232,68 @@ def test_bad_preset_file_is_refused(tmp_path):
         P.parse_assignments(["preset=fast"], presets=P.read_presets(f))
 
 
+def test_soils_expand_and_presets_and_arguments_win():
+    """soil=NAME (inputs/soils.txt): the soil's [bed] settings, under a
+    preset and the arguments; recorded by name; the same bed key as the
+    settings given one by one."""
+    soils = P.read_soils()
+    assert list(soils)[:2] == ["seed", "gravel"] and soils["seed"] == []
+    gravel = P.parse_assignments(["soil=gravel"])
+    assert gravel["soil"] == (None, "gravel") and P.parse_assignments([])["soil"] == (None, "seed")
+    for a in soils["gravel"]:
+        name, value = a.split("=")
+        assert gravel[name][1] == value, a
+    by_hand = P.parse_assignments(soils["gravel"])
+    assert (P.bed_key(P.case_parameters(gravel), "v") == P.bed_key(P.case_parameters(by_hand), "v")
+            != P.bed_key(P.case_parameters(P.parse_assignments([])), "v"))
+    for args in (["soil=gravel", "mu_roll=0.2"], ["mu_roll=0.2", "soil=gravel"]):
+        assert P.parse_assignments(args)["mu_roll"][0] == 0.2
+    own = {"gravel": ["mu_roll=0.5"]}
+    assert P.parse_assignments(["soil=gravel", "preset=p"], presets={"p": ["mu_roll=0.1"]},
+                               soils=own)["mu_roll"][0] == 0.1
+    # a target density leaves the bed's compaction to the calibration's search
+    assert "compact_mu" in gravel
+    assert "compact_mu" not in P.parse_assignments(["soil=gravel", "cal_phi_target=0.59"])
+    assert "compact_mu" in P.parse_assignments(["soil=gravel", "cal_phi_target=0"])
+    with pytest.raises(P.ParameterError, match="soil given twice"):
+        P.parse_assignments(["soil=gravel", "soil=seed"])
+    with pytest.raises(P.ParameterError, match=r"argument 'soil=sand': unknown soil 'sand'; soils "
+                                               r"\(inputs/soils.txt\): seed gravel"):
+        P.parse_assignments(["soil=sand"])
+    for name in soils:
+        P.case_parameters(P.parse_assignments([f"soil={name}"]))
+
+
+def test_bad_soil_file_is_refused(tmp_path):
+    f = tmp_path / "soils.txt"
+    for text, message in (("a mu_roll=0.1\na mu_roll=0.2\n", "defined twice"),
+                          ("a soil=seed\n", "not a deck parameter assignment"),
+                          ("a h=4\n", "'h=4' is not a soil property"),
+                          ("a L=2\n", "'L=2' is not a soil property")):
+        f.write_text(text)
+        with pytest.raises(P.ParameterError, match=message):
+            P.read_soils(f)
+    f.write_text("a mu_roll=2\n")
+    with pytest.raises(P.ParameterError, match=r"mu_roll must be .*\n\(soil 'a' of inputs/soils.txt was "
+                                               r"expanded to: mu_roll=2\)"):
+        P.parse_assignments(["soil=a"], soils=P.read_soils(f))
+
+
+def test_the_soil_reaches_every_command(tmp_path):
+    """run_case.sh --check names the soil; the calibration and the plate
+    test take it (their --check-free refusals would name it)."""
+    p = subprocess.run([str(RUN_CASE), "--check", "soil=gravel"], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr
+    assert "soil        gravel (inputs/soils.txt)" in p.stdout and "mu_roll=0.5" in p.stdout, p.stdout
+    p = subprocess.run([str(RUN_CASE), "--check", "soil=sand"], capture_output=True, text=True)
+    assert p.returncode == 2 and "unknown soil 'sand'" in p.stderr, p.stderr
+    for script in ("run_calibration.sh", "run_platetest.sh"):
+        p = subprocess.run([str(RUN_CASE.parent / script), str(tmp_path / script), "soil=sand"],
+                           capture_output=True, text=True)
+        assert p.returncode == 2 and "unknown soil 'sand'" in p.stderr, (script, p.stderr)
+        assert not (tmp_path / script).exists()
+
+
 def test_rest_speed_is_small_against_the_impact_speed():
     # issue 28, case 3: a rest speed of the order of v0 ends the drop at the impact
     p = subprocess.run([str(RUN_CASE), "--check", "h=0.01", "rest_v=0.05"], capture_output=True, text=True)

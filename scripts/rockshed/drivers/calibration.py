@@ -278,6 +278,9 @@ def _run_one(setup, out):
             chosen, runs, reach = search_friction(setup, out)
         screen = run_test(setup, out, chosen)
         extra, said = preparation_record(setup, screen, chosen, runs, reach)
+        soil = setup.assignments["soil"][1]
+        if soil != "seed":      # the seed's soil: calibration.json as it was
+            extra["soil"] = soil
         try:
             lines = fit_test(setup, out, screen, extra) + said
         except process.Interrupted:

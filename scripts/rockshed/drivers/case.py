@@ -39,7 +39,8 @@ Runs one drop case into the folder OUTDIR: the settled soil bed (built once
 per soil and cached), the block's drop, the post-processing. NAME=VALUE
 overrides a default of inputs/defaults.lmp (every name, its range and unit
 are listed there); np=N runs on N MPI ranks; preset=NAME applies a line of
-inputs/presets.txt (reference, fast, small, converged).
+inputs/presets.txt (reference, fast, small, converged); soil=NAME one of
+inputs/soils.txt (seed, the default, or gravel).
 
   --check   check the arguments and print what would run (the parameters
             changed, the ranks, whether the bed is cached or will be built);
@@ -145,6 +146,8 @@ def print_plan(setup, key, cache):
     changed = [f"{n}={t}" for n, (v, t) in a.items() if n not in P.RUN_CONTROL]
     print("run_case.sh --check: the arguments are accepted; a case with them would run:")
     print(f"  preset      {a['preset'][1]}" + ("" if a["preset"][1] == "reference" else " (inputs/presets.txt)"))
+    print(f"  soil        {a['soil'][1]}" + (" (the seed's, the defaults)" if a["soil"][1] == "seed"
+                                              else " (inputs/soils.txt)"))
     print(f"  changed     {' '.join(changed) if changed else 'nothing (the defaults of inputs/defaults.lmp)'}")
     print(f"  ranks       {np_}" + (" (serial, no mpirun)" if np_ == 1 else " MPI ranks (mpirun)"))
     bed = Path(cache) / key

@@ -82,6 +82,7 @@ def write_metadata(outdir, assignments, values, bed_json, bed_reused, lig_versio
     meta = {
         "case": out.resolve().name,
         "preset": assignments["preset"][1],
+        "soil": assignments["soil"][1],
         "parameters": {n: values[n] for n in values},
         "seed": int(values["seed"]),
         "seed_size_classes": int(values["seed_psd"]),
