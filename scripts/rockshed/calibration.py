@@ -249,6 +249,10 @@ TABLE_COLUMNS = [  # (heading, key of calibration.json or of the row, format)
 ]
 
 
+PREPARED_COLUMNS = [("solid fraction target (cal_phi_target)", "phi_target", "{:.4f}"),
+                    ("compression friction found (compact_mu)", "compact_mu_chosen", "{:.4g}")]
+
+
 def table(table_path, outdir, prog="calibration.py"):
     """OUTDIR/calibration_table.md and .csv from the tests of a table; 1 if
     a test is not done (its row is left out), else 0. PROG: the command the
@@ -279,9 +283,17 @@ def table(table_path, outdir, prog="calibration.py"):
                       .read_text(errors="replace"))
         version = m.group(1) if m else version
     fmt = lambda r, k, f: "n/a" if r.get(k) is None else f.format(r[k])  # noqa: E731
-    lines = ["| " + " | ".join(h for h, _, _ in TABLE_COLUMNS) + " |",
-             "|" + "---|" * len(TABLE_COLUMNS)]
-    lines += ["| " + " | ".join(fmt(r, k, f) for _, k, f in TABLE_COLUMNS) + " |" for r in out]
+    columns = list(TABLE_COLUMNS)
+    # a prepared specimen (cal_phi_target): its target and the friction its
+    # search chose, so that the table shows what the specimen was made to be
+    for r in out:
+        prep = r.get("preparation") or {}
+        r["phi_target"], r["compact_mu_chosen"] = prep.get("phi_target"), prep.get("compact_mu")
+    if any(r["phi_target"] for r in out):
+        columns += PREPARED_COLUMNS
+    lines = ["| " + " | ".join(h for h, _, _ in columns) + " |",
+             "|" + "---|" * len(columns)]
+    lines += ["| " + " | ".join(fmt(r, k, f) for _, k, f in columns) + " |" for r in out]
     common = common_parameters(table_path)
     lines += ["", f"Tests of `{Path(table_path).name}` (common parameters: {' '.join(common) or 'none'}), "
               f"{commit}, LIGGGHTS {version or 'version unknown'}."]
@@ -290,9 +302,9 @@ def table(table_path, outdir, prog="calibration.py"):
     (outdir / "calibration_table.md").write_text("\n".join(lines) + "\n")
     with open(outdir / "calibration_table.csv", "w", newline="") as fh:
         w = csv.writer(fh)
-        w.writerow([k for _, k, _ in TABLE_COLUMNS])
+        w.writerow([k for _, k, _ in columns])
         for r in out:
-            w.writerow(["" if r.get(k) is None else r[k] for _, k, _ in TABLE_COLUMNS])
+            w.writerow(["" if r.get(k) is None else r[k] for _, k, _ in columns])
     print(f"{prog}: {len(out)} tests in {outdir / 'calibration_table.md'}"
           + (f"; not done: {', '.join(missing)}" if missing else ""))
     return 1 if missing else 0

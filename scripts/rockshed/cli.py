@@ -246,6 +246,16 @@ def cmd_rolling(args):
     return 0
 
 
+def cmd_soils(args):
+    from .soil_study import study
+    try:
+        print(study(args.sweepdir, args.plates, args.out))
+    except (OSError, ValueError, KeyError) as e:
+        print(f"rockshed-post soils: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
 def cmd_shapes(args):
     from .shape_study import study
     try:
@@ -504,6 +514,14 @@ def build_parser():
                    "inputs/calibration/cushion.txt (friction angles, E)")
     p.add_argument("--out", default=None, help="where rolling.md/.csv/_penetration.png go (default SWEEPDIR)")
     p.set_defaults(func=cmd_rolling)
+
+    p = sub.add_parser("soils", help="table of the soils side by side (inputs/sweeps/gravel.txt, "
+                       "gravel_candidates.txt) and the tests of docs/scene.md \"Soils\"")
+    p.add_argument("sweepdir")
+    p.add_argument("--plates", default=None, help="folder of plate tests (scripts/run_platetest.sh) of the "
+                   "sweep's beds: each case against Labiouse et al. (1996) with its own bed's M_E1")
+    p.add_argument("--out", default=None, help="where soils.md/.csv go (default SWEEPDIR)")
+    p.set_defaults(func=cmd_soils)
 
     p = sub.add_parser("shapes", help="table and figure of the block-shape sweep (inputs/sweeps/shapes.txt): "
                        "sphere and cube, face, edge and corner first, by impact angle")

@@ -170,3 +170,35 @@ def test_hooke_check_with_a_lateral_stress_that_drifts():
     assert res["nu_hooke"] == pytest.approx(NU_KNOWN, rel=REL)
     # q = E ea + (2 NU - 1) d sig_lat (the elastic law at these increments)
     assert abs(res["E_Pa"] / E_KNOWN - 1) > 1e-3
+
+
+def test_table_of_prepared_specimens_and_a_soil(tmp_path):
+    """A table whose specimens were prepared to a target (cal_phi_target)
+    shows the target and the friction the search found; a soil of
+    inputs/soils.txt gives the mu_roll column; a table without a target
+    keeps its columns (the stored ones)."""
+    import csv
+    import json
+    from rockshed import calibration as C
+    t = tmp_path / "t.txt"
+    t.write_text("common soil=gravel cal_phi_target=0.56\ncase cal_p0\na 5e3\nb 1e4\n")
+    for case, p0, mu in (("a", 5e3, 0.2), ("b", 1e4, 0.19)):
+        d = tmp_path / "out" / case
+        (d / "raw").mkdir(parents=True)
+        (d / "DONE").write_text("")
+        (d / "raw" / "screen.calibration.txt").write_text("LIGGGHTS (Version test)\n")
+        (d / "calibration.json").write_text(json.dumps({
+            "confining_stress_Pa": p0, "E_Pa": 1e7, "solid_fraction": 0.561,
+            "preparation": {"compact_mu": mu, "phi_target": 0.56}}))
+    assert C.table(t, tmp_path / "out") == 0
+    md = (tmp_path / "out" / "calibration_table.md").read_text().splitlines()
+    assert md[0].endswith("| solid fraction target (cal_phi_target) | compression friction found (compact_mu) |")
+    assert md[2].startswith("| a | 0.5 | 5 |") and md[2].endswith("| 0.5600 | 0.2 |"), md[2]
+    with open(tmp_path / "out" / "calibration_table.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["compact_mu_chosen"] for r in rows] == ["0.2", "0.19"]
+    t.write_text("case mu_roll\na 0.3\n")
+    (tmp_path / "out" / "a" / "calibration.json").write_text(json.dumps({"confining_stress_Pa": 5e3, "E_Pa": 1e7}))
+    assert C.table(t, tmp_path / "out") == 0
+    head = (tmp_path / "out" / "calibration_table.md").read_text().splitlines()[0]
+    assert "target" not in head and head.endswith("| inertial number (shear) |")
