@@ -36,7 +36,7 @@ MODULI = {"ME1": "plate_modulus_ME1_Pa", "ME2": "plate_modulus_ME2_Pa"}
 CSV_PARAM = "param."
 
 
-def _bed_of(values):
+def bed_of(values):
     """The bed parameters (with sentinels resolved) as a comparable tuple."""
     eff = P.effective_values(values)
     try:
@@ -75,7 +75,7 @@ def read_plate_tests(folder):
                                      "scripts/run_platetest.sh?)")
         par = dict(par["bed"], **par["plate"])
         try:
-            bed = _bed_of(par)
+            bed = bed_of(par)
         except ValueError as e:
             raise InputFileError(sj, str(e)) from None
         tests.append({"bed": bed, "seed": par.get("seed"), "thickness_m": par.get("thickness"),
@@ -101,24 +101,31 @@ def read_drops(sweepdir):
             continue
         values = {k[len(CSV_PARAM):]: v for k, v in r.items() if k.startswith(CSV_PARAM)}
         try:
-            bed = _bed_of(values)
+            drops.append(drop_of(r["case"], values, r))
         except ValueError as e:
             raise InputFileError(path, f"case {r.get('case')}: {e}") from None
-        need = ("block_mass_kg", "block_radius_m", "drop_height_m", "peak_block_acceleration_m_s2",
-                "peak_slab_force_N", "static_slab_force_N", "gravity_m_s2")
-        missing = [k for k in need if not isinstance(r.get(k), (int, float))]
-        if missing:
-            raise InputFileError(path, f"case {r.get('case')}: no number for {', '.join(missing)}")
-        drops.append({"case": r["case"], "bed": bed, "seed": values.get("seed"),
-                      "thickness_m": values.get("thickness"), "mass_kg": r["block_mass_kg"],
-                      "radius_m": r["block_radius_m"], "h_m": r["drop_height_m"], "g": r["gravity_m_s2"],
-                      "impact_force_N": r["block_mass_kg"] * r["peak_block_acceleration_m_s2"],
-                      "peak_block_force_N": r.get("peak_block_force_N"),
-                      "peak_slab_force_N": r["peak_slab_force_N"],
-                      "static_slab_force_N": r["static_slab_force_N"]})
     if not drops:
         raise InputFileError(path, "no finished case (status done)")
     return drops
+
+
+DROP_NEEDS = ("block_mass_kg", "block_radius_m", "drop_height_m", "peak_block_acceleration_m_s2",
+              "peak_slab_force_N", "static_slab_force_N", "gravity_m_s2")
+
+
+def drop_of(case, values, summary):
+    """One drop for compare(), from its parameters and its summary's
+    measures; ValueError naming what is missing."""
+    bed = bed_of(values)
+    missing = [k for k in DROP_NEEDS if not isinstance(summary.get(k), (int, float))]
+    if missing:
+        raise ValueError(f"no number for {', '.join(missing)}")
+    s = summary
+    return {"case": case, "bed": bed, "seed": values.get("seed"), "thickness_m": values.get("thickness"),
+            "mass_kg": s["block_mass_kg"], "radius_m": s["block_radius_m"], "h_m": s["drop_height_m"],
+            "g": s["gravity_m_s2"], "impact_force_N": s["block_mass_kg"] * s["peak_block_acceleration_m_s2"],
+            "peak_block_force_N": s.get("peak_block_force_N"), "peak_slab_force_N": s["peak_slab_force_N"],
+            "static_slab_force_N": s["static_slab_force_N"]}
 
 
 # ---------------------------------------------------------------- statistics

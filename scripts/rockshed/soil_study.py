@@ -117,16 +117,10 @@ def _formula(cases, platedir):
     plates = labiouse.read_plate_tests(platedir)
     drops = []
     for r in cases:
-        s = r.summary
-        need = ("block_mass_kg", "block_radius_m", "drop_height_m", "peak_block_acceleration_m_s2",
-                "peak_slab_force_N", "static_slab_force_N", "gravity_m_s2")
-        if any(not isinstance(s.get(k), (int, float)) for k in need):
-            continue
-        drops.append({"case": r.name, "bed": labiouse._bed_of(r.parameters), "seed": r.parameters.get("seed"),
-                      "thickness_m": r.parameters.get("thickness"), "mass_kg": s["block_mass_kg"],
-                      "radius_m": s["block_radius_m"], "h_m": s["drop_height_m"], "g": s["gravity_m_s2"],
-                      "impact_force_N": s["block_mass_kg"] * s["peak_block_acceleration_m_s2"],
-                      "peak_slab_force_N": s["peak_slab_force_N"], "static_slab_force_N": s["static_slab_force_N"]})
+        try:
+            drops.append(labiouse.drop_of(r.name, r.parameters, r.summary))
+        except ValueError:
+            continue        # a case without the measures: no formula value for it
     rows, _ = labiouse.compare(drops, plates)
     return {r["case"]: (r["ME_Pa"], r["ratio"]) for r in rows if math.isfinite(r["ratio"])}
 

@@ -83,3 +83,34 @@ def test_no_finished_case_is_an_error(tmp_path, capsys):
     (tmp_path / "empty").mkdir()
     assert main(["soils", str(tmp_path / "empty")]) == 2
     assert "no finished case" in capsys.readouterr().err
+
+
+def test_each_soil_against_labiouse_with_its_own_plate_modulus(tmp_path):
+    """--plates: a case meets the plate test of its own bed (same [bed]
+    parameters, the gravel's settings among them), not the other soil's."""
+    from rockshed import params as P
+    from rockshed.design import labiouse_peak_force_N
+    sweep, plates = tmp_path / "soils", tmp_path / "plates"
+    defaults = {n: p["default"] for n, p in P.read_defaults().items()}
+    gravel = P.case_parameters(P.parse_assignments(["soil=gravel"]))
+    me = {"seed": 2e6, "gravel": 6e6}
+    for soil, values in (("seed", defaults), ("gravel", gravel)):
+        _case(sweep, f"{soil}_h10", soil, 10.0, 32452843, rebound=0.01, final=0.2,
+              extra={k: v for k, v in values.items() if k != "h"})
+        d = plates / soil
+        d.mkdir(parents=True)
+        bed = {k: v for k, v in values.items() if P.read_defaults()[k]["group"] == "bed"}
+        (d / "summary.json").write_text(json.dumps({
+            "plate_modulus_ME1_Pa": me[soil], "plate_modulus_ME2_Pa": 2 * me[soil],
+            "parameters": {"bed": dict(bed, seed=32452843, seed_psd=32452867), "plate": {"plate_diameter": 0.3, "plate_bed_p": 0.0}}}))
+    assert main(["soils", str(sweep), "--plates", str(plates)]) == 0
+    with open(sweep / "soils.csv") as fh:
+        rows = {r["soil"]: r for r in csv.DictReader(fh)}
+    for soil in ("seed", "gravel"):
+        s = json.loads((sweep / f"{soil}_h10" / "summary.json").read_text())
+        want = s["block_mass_kg"] * s["peak_block_acceleration_m_s2"] / labiouse_peak_force_N(
+            me[soil], s["block_radius_m"], s["block_mass_kg"], 10.0, s["gravity_m_s2"])
+        assert float(rows[soil]["ME1_Pa"]) == me[soil]
+        assert float(rows[soil]["model_over_labiouse"]) == pytest.approx(want, rel=1e-12)
+    head = (sweep / "soils.md").read_text().splitlines()[0]
+    assert head.endswith("| M_E1 (MPa) | model / Labiouse |")

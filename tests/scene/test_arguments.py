@@ -285,6 +285,10 @@ def test_the_soil_reaches_every_command(tmp_path):
     p = subprocess.run([str(RUN_CASE), "--check", "soil=gravel"], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
     assert "soil        gravel (inputs/soils.txt)" in p.stdout and "mu_roll=0.5" in p.stdout, p.stdout
+    # the same bed as its settings given one by one
+    by_hand = subprocess.run([str(RUN_CASE), "--check"] + P.read_soils()["gravel"], capture_output=True, text=True)
+    bed = [l for l in p.stdout.splitlines() if l.strip().startswith("bed ")]
+    assert bed and bed == [l for l in by_hand.stdout.splitlines() if l.strip().startswith("bed ")], by_hand.stdout
     p = subprocess.run([str(RUN_CASE), "--check", "soil=sand"], capture_output=True, text=True)
     assert p.returncode == 2 and "unknown soil 'sand'" in p.stderr, p.stderr
     for script in ("run_calibration.sh", "run_platetest.sh"):
