@@ -236,34 +236,30 @@ def cmd_sink_step(args):
     return 0
 
 
-def cmd_rolling(args):
-    from .rolling import study
+def _study(name, make):
+    """A study table's command: the path MAKE() returns, or its error in
+    one line (exit 2)."""
     try:
-        print(study(args.sweepdir, args.calibration, args.out))
+        print(make())
     except (OSError, ValueError, KeyError) as e:
-        print(f"rockshed-post rolling: {e}", file=sys.stderr)
+        print(f"rockshed-post {name}: {e}", file=sys.stderr)
         return 2
     return 0
+
+
+def cmd_rolling(args):
+    from .rolling import study
+    return _study("rolling", lambda: study(args.sweepdir, args.calibration, args.out))
 
 
 def cmd_soils(args):
     from .soil_study import study
-    try:
-        print(study(args.sweepdir, args.plates, args.out))
-    except (OSError, ValueError, KeyError) as e:
-        print(f"rockshed-post soils: {e}", file=sys.stderr)
-        return 2
-    return 0
+    return _study("soils", lambda: study(args.sweepdir, args.plates, args.out))
 
 
 def cmd_shapes(args):
     from .shape_study import study
-    try:
-        print(study(args.sweepdir, args.out))
-    except (OSError, ValueError, KeyError) as e:
-        print(f"rockshed-post shapes: {e}", file=sys.stderr)
-        return 2
-    return 0
+    return _study("shapes", lambda: study(args.sweepdir, args.out))
 
 
 def cmd_stability(args):

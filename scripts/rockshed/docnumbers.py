@@ -30,6 +30,7 @@ from pathlib import Path
 from . import paths
 from .errors import InputFileError
 from .plotting import fmt
+from .sweeptable import read_table
 
 BEGIN = re.compile(r"<!-- generated from results-ref/(?P<src>\S+) \((?P<kind>\w+)\): "
                    r"scripts/rockshed-post docs -->\n")
@@ -134,10 +135,15 @@ def _sweeptimes(src):
     rows = ["| sweep | cases | done | sum of case wall times [s] | sweep wall time [s] |", "|---|---|---|---|---|"]
     for d in sorted(p for p in src.iterdir() if (p / "sweep.log").is_file()):
         log = (d / "sweep.log").read_text().splitlines()
-        times = [int(m.group(1)) for m in (re.match(r"done\s+\S+ \((\d+) s\)", l) for l in log) if m]
+        names = {c.name for c in read_table(d / "table.txt")}
+        # a resumed sweep's log holds the runs before: each case of the table
+        # counts once, with its last time (a case since dropped not at all)
+        last = {}
+        for m in (re.match(r"done\s+(\S+) \((\d+) s\)", l) for l in log):
+            if m and m.group(1) in names:
+                last[m.group(1)] = int(m.group(2))
         ended = [int(m.group(1)) for m in (re.match(r"# sweep ended after (\d+) s", l) for l in log) if m]
-        table = [l for l in (d / "table.txt").read_text().splitlines() if l.strip() and not l.startswith("#")]
-        rows.append(f"| {d.name} | {len(table) - 1} | {len(times)} | {sum(times)} | "
+        rows.append(f"| {d.name} | {len(names)} | {len(last)} | {sum(last.values())} | "
                     f"{ended[-1] if ended else '-'} |")
     return "\n".join(rows) + "\n"
 

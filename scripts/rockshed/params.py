@@ -281,28 +281,36 @@ def read_soils(path=SOILS, params=None):
     return soils
 
 
-def _chosen(args, name):
-    """(the NAME=... arguments, the others)."""
-    chosen = [a for a in args if a.strip().startswith(f"{name}=")]
-    return chosen, [a for a in args if not a.strip().startswith(f"{name}=")]
+def _pick(args, kind, default, read, where):
+    """(name, its settings, the other arguments) of a KIND=NAME among ARGS
+    (a preset, a soil): DEFAULT and no settings without one; READ() gives
+    the named sets of the file WHERE."""
+    chosen = [a for a in args if a.strip().startswith(f"{kind}=")]
+    rest = [a for a in args if not a.strip().startswith(f"{kind}=")]
+    if not chosen:
+        return default, [], rest
+    if len(chosen) > 1:
+        raise ParameterError(f"argument '{chosen[1]}': {kind} given twice ({chosen[0]}, {chosen[1]})")
+    name = chosen[0].partition("=")[2].strip()
+    table = read()
+    if name not in table:
+        raise ParameterError(f"argument '{chosen[0]}': unknown {kind} '{name}'; {kind}s "
+                             f"({where}): {' '.join(table)}")
+    return name, table[name], rest
+
+
+def _given(args):
+    return {a.partition("=")[0].strip() for a in args}
 
 
 def expand_preset(args, presets=None):
     """(preset name, arguments): a preset=NAME among ARGS replaced by the
     preset's assignments, which the other arguments then override (an
     argument given explicitly always wins, wherever it stands)."""
-    chosen, rest = _chosen(args, "preset")
-    if not chosen:
-        return "reference", rest
-    if len(chosen) > 1:
-        raise ParameterError(f"argument '{chosen[1]}': preset given twice ({chosen[0]}, {chosen[1]})")
-    name = chosen[0].partition("=")[2].strip()
-    presets = presets if presets is not None else read_presets()
-    if name not in presets:
-        raise ParameterError(f"argument '{chosen[0]}': unknown preset '{name}'; presets "
-                             f"(inputs/presets.txt): {' '.join(presets)}")
-    given = {a.partition("=")[0].strip() for a in rest}
-    return name, [a for a in presets[name] if a.partition("=")[0] not in given] + rest
+    name, settings, rest = _pick(args, "preset", "reference",
+                                 lambda: presets if presets is not None else read_presets(), "inputs/presets.txt")
+    given = _given(rest)
+    return name, [a for a in settings if a.partition("=")[0] not in given] + rest
 
 
 def expand_soil(args, soils=None):
@@ -311,22 +319,18 @@ def expand_soil(args, soils=None):
     With cal_phi_target the calibration chooses the specimen's compaction
     itself, so the soil's compact_mu (the bed's preparation) is left out
     then (docs/calibration.md "Preparation")."""
-    chosen, rest = _chosen(args, "soil")
-    if not chosen:
-        return "seed", rest
-    if len(chosen) > 1:
-        raise ParameterError(f"argument '{chosen[1]}': soil given twice ({chosen[0]}, {chosen[1]})")
-    name = chosen[0].partition("=")[2].strip()
-    soils = soils if soils is not None else read_soils()
-    if name not in soils:
-        raise ParameterError(f"argument '{chosen[0]}': unknown soil '{name}'; soils "
-                             f"(inputs/soils.txt): {' '.join(soils)}")
-    given = {a.partition("=")[0].strip() for a in rest}
-    targets = [a for a in rest if a.partition("=")[0].strip() == "cal_phi_target"
-               and a.partition("=")[2].strip() not in ("0", "0.0", "")]
-    if targets:
-        given.add("compact_mu")
-    return name, [a for a in soils[name] if a.partition("=")[0] not in given] + rest
+    name, settings, rest = _pick(args, "soil", "seed",
+                                 lambda: soils if soils is not None else read_soils(), "inputs/soils.txt")
+    given = _given(rest)
+    for a in rest:
+        n, _, text = a.partition("=")
+        try:
+            target = n.strip() == "cal_phi_target" and float(text) > 0
+        except ValueError:
+            target = False      # not a number: parse_assignments says so
+        if target:
+            given.add("compact_mu")
+    return name, [a for a in settings if a.partition("=")[0] not in given] + rest
 
 
 def parse_assignments(args, params=None, presets=None, soils=None):

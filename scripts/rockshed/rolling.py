@@ -22,10 +22,9 @@ from pathlib import Path
 import numpy as np
 
 from . import analysis, readers, sweep
-from .errors import InputFileError
 from .plotting import finish, new_figure, plt
 from .seed_study import SEED_SOLID_FRACTION, SEED_SPHERES
-from .study_tables import mean_sd, write_table
+from .study_tables import mean_sd, open_study, write_table
 
 # (key, heading, scale to the unit of the heading, digits), from summary.json
 RESPONSES = [
@@ -60,17 +59,6 @@ def _text(v):
     return f"{v:g}" if isinstance(v, (int, float)) else str(v)
 
 
-def _cases(sweepdir):
-    """The finished cases of the sweep (rockshed.sweep's records)."""
-    try:
-        recs = sweep.done(sweep.collect(sweepdir))
-    except InputFileError:
-        recs = []
-    if not recs:
-        raise ValueError(f"{sweepdir}: no finished case (DONE and summary.json)")
-    return recs
-
-
 def _calibration(caldir):
     """{mu_roll: {p0_kPa: row}} from calibration_table.csv."""
     res = {}
@@ -83,10 +71,7 @@ def _calibration(caldir):
 
 
 def study(sweepdir, caldir=None, outdir=None):
-    sweepdir = Path(sweepdir)
-    outdir = Path(outdir) if outdir else sweepdir
-    outdir.mkdir(parents=True, exist_ok=True)
-    cases = _cases(sweepdir)
+    sweepdir, outdir, cases = open_study(sweepdir, outdir)
     cal = _calibration(caldir)
     others = _other_varied(cases)
     by = {}

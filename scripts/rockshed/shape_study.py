@@ -12,14 +12,12 @@ that both share cancels). The values at rest (penetration at rest, rotation
 at rest, rest time) are those of the cases that came to rest only.
 """
 
-from pathlib import Path
 
 import numpy as np
 
 from . import analysis, readers, sweep
-from .errors import InputFileError
 from .plotting import finish, new_figure
-from .study_tables import mean_sd, write_table
+from .study_tables import mean_sd, open_study, write_table
 
 # (key, heading, scale to the heading's unit, digits)
 RESPONSES = [
@@ -56,15 +54,7 @@ def _value(r, k):
 
 
 def study(sweepdir, outdir=None):
-    sweepdir = Path(sweepdir)
-    outdir = Path(outdir) if outdir else sweepdir
-    outdir.mkdir(parents=True, exist_ok=True)
-    try:
-        cases = sweep.done(sweep.collect(sweepdir))
-    except InputFileError:
-        cases = []
-    if not cases:
-        raise ValueError(f"{sweepdir}: no finished case (DONE and summary.json)")
+    sweepdir, outdir, cases = open_study(sweepdir, outdir)
     by = {}
     for r in cases:
         by.setdefault(_key(r), []).append(r)

@@ -25,11 +25,10 @@ at its largest drop height, every packing:
 """
 
 import math
-from pathlib import Path
 
-from . import labiouse, params as P, sweep
+from . import labiouse, params as P
 from .errors import InputFileError
-from .study_tables import mean_sd, write_table
+from .study_tables import mean_sd, open_study, write_table
 from .sweeptable import read_table
 
 CREEP_LIMIT = 1.15
@@ -153,15 +152,7 @@ def tests(by, derived):
 
 
 def study(sweepdir, platedir=None, outdir=None):
-    sweepdir = Path(sweepdir)
-    outdir = Path(outdir) if outdir else sweepdir
-    outdir.mkdir(parents=True, exist_ok=True)
-    try:
-        cases = sweep.done(sweep.collect(sweepdir))
-    except InputFileError:
-        cases = []
-    if not cases:
-        raise ValueError(f"{sweepdir}: no finished case (DONE and summary.json)")
+    sweepdir, outdir, cases = open_study(sweepdir, outdir)
     settings = _settings(cases)
     derived = {r.name: _derived(r) for r in cases}
     formula = _formula(cases, platedir)

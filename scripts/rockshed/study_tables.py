@@ -1,11 +1,36 @@
-"""Pieces the study tables share (rockshed.rolling, rockshed.shape_study):
-a cell of mean and spread over packings, and the Markdown and CSV files of
-a table."""
+"""Pieces the study tables share (rockshed.rolling, rockshed.shape_study,
+rockshed.soil_study): the sweep's finished cases, a cell of mean and spread
+over packings, and the Markdown and CSV files of a table."""
 
 import csv
 import sys
+from pathlib import Path
 
 import numpy as np
+
+from . import sweep
+from .errors import InputFileError
+
+
+def open_study(sweepdir, outdir=None):
+    """(sweep folder, output folder, made, and the sweep's finished cases)
+    of a study table; OUTDIR defaults to the sweep folder."""
+    sweepdir = Path(sweepdir)
+    outdir = Path(outdir) if outdir else sweepdir
+    outdir.mkdir(parents=True, exist_ok=True)
+    return sweepdir, outdir, finished_cases(sweepdir)
+
+
+def finished_cases(sweepdir):
+    """The finished cases of a sweep folder (rockshed.sweep's records);
+    ValueError when there is none."""
+    try:
+        recs = sweep.done(sweep.collect(sweepdir))
+    except InputFileError:
+        recs = []
+    if not recs:
+        raise ValueError(f"{sweepdir}: no finished case (DONE and summary.json)")
+    return recs
 
 
 def mean_sd(values, scale, digits):

@@ -72,6 +72,13 @@ def test_sweep_times_from_the_logs(tmp_path):
                                  "start  c\nFAILED c: drop failed\n# sweep ended after 70 s\n")
     body = docnumbers.KINDS["sweeptimes"](tmp_path / "sweeps")
     assert "| heights | 3 | 2 | 95 | 70 |" in body
+    # a resumed sweep: its log holds the run before, with a case the table
+    # has since dropped and a case run again; each case of the table counts
+    # once, with its last time
+    (d / "sweep.log").write_text((d / "sweep.log").read_text() + "# sweep started y\nstart  old\ndone   old (9 s)\n"
+                                 "start  c\ndone   c (30 s)\nstart  b\ndone   b (50 s)\n# sweep ended after 80 s\n")
+    body = docnumbers.KINDS["sweeptimes"](tmp_path / "sweeps")
+    assert "| heights | 3 | 3 | 120 | 80 |" in body
 
 
 def test_no_number_left_to_fill_in_the_docs():
@@ -81,7 +88,7 @@ def test_no_number_left_to_fill_in_the_docs():
     left = []
     for page in docnumbers.pages():
         for k, line in enumerate(page.read_text().splitlines(), start=1):
-            if re.search(r"@[A-Z][A-Z0-9_]*@|\b(STUDY_READING|RESTTIMES|REST_A05|REST_KN4|FRICTIONLESS_NUMBERS|BED_TABLE|SPEED_READING|SPEED_MIN)\b", line):
+            if re.search(r"@[A-Z][A-Z0-9_]*@|\b(STUDY_READING|GRAVEL_READING|CAL_READING|RESTTIMES|REST_A05|REST_KN4|FRICTIONLESS_NUMBERS|BED_TABLE|SPEED_READING|SPEED_MIN)\b", line):
                 left.append(f"{page.name}:{k}: {line.strip()[:60]}")
     assert not left, left
 
