@@ -24,7 +24,7 @@ import numpy as np
 from . import analysis, readers, sweep
 from .plotting import finish, new_figure, plt
 from .seed_study import SEED_SOLID_FRACTION, SEED_SPHERES
-from .study_tables import mean_sd, open_study, write_table
+from .study_tables import at_rest, mean_sd, open_study, response_cells, write_table
 
 # (key, heading, scale to the unit of the heading, digits), from summary.json
 RESPONSES = [
@@ -38,10 +38,6 @@ RESPONSES = [
 ]
 # the responses that mean something only for a case that came to rest
 AT_REST = ("final_penetration_m", "rest_time_s")
-
-
-def at_rest(record):
-    return record.summary.get("came_to_rest") is True
 
 
 def _not_at_rest_why(record):
@@ -93,15 +89,7 @@ def study(sweepdir, caldir=None, outdir=None):
         sf = [r.metadata["bed"]["stats"]["solid_fraction_overall"] for r in group]
         cells = [f"{mu:g}"] + [_text(v) for v in key[1:]] + [phi, e10, mean_sd(n, 1, 0), mean_sd(sf, 1, 3),
                                                              str(len(group))]
-        resting = [r for r in group if at_rest(r)]
-        for k, _, sc, dg in RESPONSES:
-            if k not in AT_REST:
-                cells.append(mean_sd([sweep.response(r, k) for r in group], sc, dg))
-            elif not resting:
-                cells.append("none at rest")
-            else:
-                cell = mean_sd([sweep.response(r, k) for r in resting], sc, dg)
-                cells.append(cell if len(resting) == len(group) else f"{cell} ({len(resting)} of {len(group)} at rest)")
+        cells += response_cells(group, RESPONSES, AT_REST, sweep.response)
         lines.append("| " + " | ".join(cells) + " |")
         for r in group:
             stats = r.metadata["bed"]["stats"]

@@ -28,7 +28,7 @@ import math
 
 from . import labiouse, params as P
 from .errors import InputFileError
-from .study_tables import mean_sd, open_study, write_table
+from .study_tables import at_rest, mean_sd, open_study, response_cells, write_table
 from .sweeptable import read_table
 
 CREEP_LIMIT = 1.15
@@ -54,10 +54,6 @@ RESPONSES = [
 AT_REST = ("final_penetration_m", "creep_ratio", "rest_time_s")
 # what does not tell one soil's rows apart
 NOT_A_SETTING = ("seed", "seed_psd", "h")
-
-
-def at_rest(record):
-    return record.summary.get("came_to_rest") is True
 
 
 def _number(v):
@@ -181,15 +177,7 @@ def study(sweepdir, platedir=None, outdir=None):
         cells = [key[0], key[1] or "-", f"{key[2]:g}", str(len(group)),
                  mean_sd([s["particles"] for s in stats], 1, 0),
                  mean_sd([s.get("solid_fraction_mid") for s in stats], 1, 3)]
-        resting = [r for r in group if at_rest(r)]
-        for k, _, sc, dg in RESPONSES:
-            if k not in AT_REST:
-                cells.append(mean_sd([_number(derived[r.name].get(k)) for r in group], sc, dg))
-            elif not resting:
-                cells.append("none at rest")
-            else:
-                cell = mean_sd([_number(derived[r.name].get(k)) for r in resting], sc, dg)
-                cells.append(cell if len(resting) == len(group) else f"{cell} ({len(resting)} of {len(group)})")
+        cells += response_cells(group, RESPONSES, AT_REST, lambda r, k: _number(derived[r.name].get(k)), of="")
         if formula:
             cells += [mean_sd([formula[r.name][0] for r in group if r.name in formula], 1e-6, 1),
                       mean_sd([formula[r.name][1] for r in group if r.name in formula], 1, 2)]

@@ -44,6 +44,29 @@ def mean_sd(values, scale, digits):
     return f"{v.mean():.{digits}f} ± {v.std(ddof=1):.{digits}f}"
 
 
+def at_rest(record):
+    """Whether the case's block came to rest (summary.json came_to_rest)."""
+    return record.summary.get("came_to_rest") is True
+
+
+def response_cells(group, responses, at_rest_keys, value, of=" at rest"):
+    """A cell per (key, heading, scale, digits) of RESPONSES over the cases
+    of GROUP, VALUE(case, key) each. A key of AT_REST_KEYS means something
+    only for a case at rest: its cell takes those alone, says how many
+    ("(k of n" + OF + ")"), or "none at rest"."""
+    resting = [r for r in group if at_rest(r)]
+    cells = []
+    for k, _, sc, dg in responses:
+        if k not in at_rest_keys:
+            cells.append(mean_sd([value(r, k) for r in group], sc, dg))
+        elif not resting:
+            cells.append("none at rest")
+        else:
+            cell = mean_sd([value(r, k) for r in resting], sc, dg)
+            cells.append(cell if len(resting) == len(group) else f"{cell} ({len(resting)} of {len(group)}{of})")
+    return cells
+
+
 def write_table(outdir, stem, lines, rows, note=None, command=None):
     """OUTDIR/STEM.md (LINES, then NOTE as a paragraph, which also goes to
     stderr as COMMAND's warning) and OUTDIR/STEM.csv (ROWS, dicts with the

@@ -54,6 +54,7 @@ def test_rows_by_soil_and_height_and_the_tests(tmp_path):
     assert g10["rebound (mm)"] == "350 ± 71" and g10["rebound / h (%)"] == "3.5 ± 0.7"
     assert g10["at rest / end of deceleration"] == "1.10 ± 0.00"
     assert g10["damping (% of E in)"] == "60.0 ± 0.0" and g10["rolling (% of E in)"] == "10.0 ± 0.0"
+    assert g10["friction (% of E in)"] == "30.0 ± 0.0"
     # a case not at rest is left out of the values at rest, and said
     assert rows[3]["penetration at rest (mm)"] == "250.0 (1 of 2)"
     assert any("gravel_a_h10_s1 (ended by t_max)" in l for l in md)
@@ -77,6 +78,17 @@ def test_the_rebound_test_fails_at_five_percent(tmp_path):
     assert main(["soils", str(sweep)]) == 0
     line = [l for l in (sweep / "soils.md").read_text().splitlines() if "rebound below" in l][0]
     assert "| NO |" in line and "5.0 %" in line
+
+
+def test_a_case_not_at_rest_fails_the_creep_test(tmp_path):
+    """A packing whose block has not come to rest cannot show that it does
+    not creep: the test fails even when the resting ones pass."""
+    sweep = tmp_path / "soils"
+    _case(sweep, "g1", "gravel", 10.0, 1009, rebound=0.1, final=0.2)            # at rest, ratio 1.0
+    _case(sweep, "g2", "gravel", 10.0, 1013, rebound=0.1, final=0.2, at_rest=False)
+    assert main(["soils", str(sweep)]) == 0
+    line = [l for l in (sweep / "soils.md").read_text().splitlines() if "penetration at rest <=" in l][0]
+    assert "| NO |" in line and "largest 1.00; 1 of 2 not at rest" in line, line
 
 
 def test_no_finished_case_is_an_error(tmp_path, capsys):
