@@ -177,11 +177,13 @@ void PairGranLean::compute_force(int eflag, int vflag, int addflag)
 template <bool TALLY>
 void PairGranLean::lean_kernel()
 {
-  double **const x = atom->x;
-  double **const v = atom->v;
-  double **const f = atom->f;
-  double **const omega = atom->omega;
-  double **const torque = atom->torque;
+  // the per-atom arrays are contiguous (LAMMPS' memory->create): flat
+  // indexing saves the row pointer's load per neighbour
+  const double *const x = atom->x[0];
+  const double *const v = atom->v[0];
+  double *const f = atom->f[0];
+  const double *const omega = atom->omega[0];
+  double *const torque = atom->torque[0];
   const double *const radius = atom->radius;
   const double *const rmass = atom->rmass;
   const int *const type = atom->type;
@@ -205,7 +207,7 @@ void PairGranLean::lean_kernel()
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
-    const double xi = x[i][0], yi = x[i][1], zi = x[i][2];
+    const double xi = x[3 * i], yi = x[3 * i + 1], zi = x[3 * i + 2];
     const double radi = radius[i];
     const int itype = type[i];
     int *const flags = first_flag ? first_flag[i] : NULL;
@@ -215,9 +217,9 @@ void PairGranLean::lean_kernel()
 
     for (int jj = 0; jj < jnum; jj++) {
       const int j = jlist[jj] & NEIGHMASK;
-      const double delx = xi - x[j][0];
-      const double dely = yi - x[j][1];
-      const double delz = zi - x[j][2];
+      const double delx = xi - x[3 * j];
+      const double dely = yi - x[3 * j + 1];
+      const double delz = zi - x[3 * j + 2];
       const double rsq = delx * delx + dely * dely + delz * delz;
       const double radj = radius[j];
       const double radsum = radi + radj;
@@ -234,9 +236,9 @@ void PairGranLean::lean_kernel()
       const int tp = itype * ntp_ + jtype;
 
       // kinematics (surface model "default")
-      const double vr1 = v[i][0] - v[j][0];
-      const double vr2 = v[i][1] - v[j][1];
-      const double vr3 = v[i][2] - v[j][2];
+      const double vr1 = v[3 * i] - v[3 * j];
+      const double vr2 = v[3 * i + 1] - v[3 * j + 1];
+      const double vr3 = v[3 * i + 2] - v[3 * j + 2];
       const double vn = vr1 * enx + vr2 * eny + vr3 * enz;
       const double vt1 = vr1 - vn * enx;
       const double vt2 = vr2 - vn * eny;
@@ -244,9 +246,9 @@ void PairGranLean::lean_kernel()
       const double deltan = radsum - r;
       const double cri = radi - 0.5 * deltan;
       const double crj = radj - 0.5 * deltan;
-      const double wr1 = (cri * omega[i][0] + crj * omega[j][0]) * rinv;
-      const double wr2 = (cri * omega[i][1] + crj * omega[j][1]) * rinv;
-      const double wr3 = (cri * omega[i][2] + crj * omega[j][2]) * rinv;
+      const double wr1 = (cri * omega[3 * i] + crj * omega[3 * j]) * rinv;
+      const double wr2 = (cri * omega[3 * i + 1] + crj * omega[3 * j + 1]) * rinv;
+      const double wr3 = (cri * omega[3 * i + 2] + crj * omega[3 * j + 2]) * rinv;
       const double vtr1 = vt1 - (delz * wr2 - dely * wr3);
       const double vtr2 = vt2 - (delx * wr3 - delz * wr1);
       const double vtr3 = vt3 - (dely * wr1 - delx * wr2);
@@ -268,19 +270,19 @@ void PairGranLean::lean_kernel()
       const double tor3 = enx * Ft2 - eny * Ft1;
 
       const double F1 = Fn1 + Ft1, F2 = Fn2 + Ft2, F3 = Fn3 + Ft3;
-      f[i][0] += F1;
-      f[i][1] += F2;
-      f[i][2] += F3;
-      torque[i][0] += -cri * tor1;
-      torque[i][1] += -cri * tor2;
-      torque[i][2] += -cri * tor3;
+      f[3 * i] += F1;
+      f[3 * i + 1] += F2;
+      f[3 * i + 2] += F3;
+      torque[3 * i] += -cri * tor1;
+      torque[3 * i + 1] += -cri * tor2;
+      torque[3 * i + 2] += -cri * tor3;
       if (newton_pair || j < nlocal) {
-        f[j][0] += -F1;
-        f[j][1] += -F2;
-        f[j][2] += -F3;
-        torque[j][0] += -crj * tor1;
-        torque[j][1] += -crj * tor2;
-        torque[j][2] += -crj * tor3;
+        f[3 * j] += -F1;
+        f[3 * j + 1] += -F2;
+        f[3 * j + 2] += -F3;
+        torque[3 * j] += -crj * tor1;
+        torque[3 * j + 1] += -crj * tor2;
+        torque[3 * j + 2] += -crj * tor3;
       }
       if (TALLY) {
         // the tangential share of what was just applied (newton off here)
