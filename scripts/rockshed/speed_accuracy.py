@@ -44,6 +44,10 @@ SETTINGS = {
     "novtk": ("no VTK snapshots", None, True),
     "minimal": ("minimal outputs", None, True),
     "fast": ("preset fast", None, False),
+    # the bed's protocol: its cost is the bed's, and each bed is a packing
+    # of its own, so these compare as means over packings
+    "dtsettle": ("settling step / critical step", 0.3, False),
+    "fill": ("volume poured / bed volume", 1.3, False),
 }
 RADIUS_REF = 0.04  # r_min of the reference: the radius scale is r_min / this
 CONVERGED = ("dt", 0.02)

@@ -38,6 +38,9 @@ def bench(tmp_path):
     make_case(tmp_path, "L2.0_s1", 90.0, 50.0, 0.20, 3.0, 30.0, particles=2000)
     make_case(tmp_path, "L2.0_s2", 100.0, 50.0, 0.20, 5.0, 40.0, particles=2000)
     make_case(tmp_path, "skin1.0_s1", 0, 0, 0, 0, 0, failed="drop failed: ROCKSHED-ERROR: unstable")
+    # a faster settling: a bed of its own, cheaper, the same drop cost
+    make_case(tmp_path, "dtsettle0.45_s1", 104.0, 50.0, 0.20, 10.0, 70.0)
+    make_case(tmp_path, "dtsettle0.45_s2", 114.0, 50.0, 0.20, 10.0, 70.0)
     (tmp_path / "not_a_case").mkdir()
     return tmp_path
 
@@ -47,6 +50,8 @@ def test_case_names():
     assert sa.parse_case_name("ref_s1") == ("ref", None, "s1")
     assert sa.parse_case_name("fast_s3") == ("fast", None, "s3")
     assert sa.parse_case_name("out5e-5_s1") == ("out", 5e-5, "s1")
+    assert sa.parse_case_name("dtsettle0.45_s2") == ("dtsettle", 0.45, "s2")
+    assert sa.parse_case_name("fill1.15_s3") == ("fill", 1.15, "s3")
     assert sa.parse_case_name("beds") is None
     assert sa.parse_case_name("foo1_s1") is None
 
@@ -70,6 +75,12 @@ def test_costs_errors_and_spread(bench):
     # every curve holds the reference point at its reference value
     assert by[("dt", 0.1)]["cost_drop"] == pytest.approx(1.0)
     assert by[("L", 3.4)]["peak_block_force_N_err"] == pytest.approx(0.02)
+    # the bed's protocol: its cost is the bed's, compared as a mean (own beds)
+    settle = by[("dtsettle", 0.45)]
+    assert settle["cost_bed"] == pytest.approx(0.7) and settle["cost_drop"] == pytest.approx(1.0)
+    assert settle["peak_slab_force_N_err"] == pytest.approx(4.0 / 105.0)
+    assert math.isnan(settle["peak_slab_force_N_err_paired"])
+    assert by[("dtsettle", 0.3)]["cost_bed"] == pytest.approx(1.0)   # its curve's reference point
     assert rows[0]["setting"] == "reference"
     assert any("skin1.0_s1: failed" in n for n in notes)
 
@@ -88,8 +99,9 @@ def test_command_writes_table_and_plot(bench):
     assert "skin1.0_s1: failed" in md and "skin1.0_s1" in p.stderr
     assert (bench / "speed_accuracy.png").stat().st_size > 10000
     lines = (bench / "speed_accuracy.csv").read_text().splitlines()
-    # reference; dt 0.02, 0.1, 0.3; L 2.0, 3.4; skin 0.5 (its failed 1.0 is left out)
-    assert lines[0].startswith("setting,label,value") and len(lines) == 1 + 7
+    # reference; dt 0.02, 0.1, 0.3; L 2.0, 3.4; skin 0.5 (its failed 1.0 is
+    # left out); settling step 0.3, 0.45
+    assert lines[0].startswith("setting,label,value") and len(lines) == 1 + 9
 
 
 def test_stored_benchmark_remade_from_its_files(tmp_path):
