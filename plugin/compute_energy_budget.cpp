@@ -18,6 +18,8 @@
 ------------------------------------------------------------------------- */
 
 #include "compute_energy_budget.h"
+#include "pair_gran_lean.h"
+#include "plastic_normal.h"
 
 #include <cmath>
 #include <cstdlib>
@@ -85,6 +87,8 @@ ComputeEnergyBudget::ComputeEnergyBudget(LAMMPS *lmp, int &iarg, int narg, char 
   Compute(lmp, iarg, narg, arg),
   g_(0.0),
   pair_(NULL),
+  lean_(NULL),
+  plastic_offset_(-1),
   shear_offset_(-1),
   roll_offset_(-1),
   roll_model_(0),
@@ -144,7 +148,7 @@ ComputeEnergyBudget::ComputeEnergyBudget(LAMMPS *lmp, int &iarg, int narg, char 
   extscalar = 1;
   vector_flag = 1;
   roll_index_ = NFIXED + 3 * static_cast<int>(groupbits_.size());
-  size_vector = roll_index_ + NROLL;
+  size_vector = roll_index_ + NTAIL;
   extvector = 1;
   vector = new double[size_vector];
   local_ = new double[size_vector];
@@ -176,7 +180,11 @@ void ComputeEnergyBudget::init()
   std::string who = std::string("Compute energy/budget ") + id;
   roll_model_ = check_rolling_model(lmp, who.c_str(), &mu_r_);
   const bool rolling = roll_model_ != EnergyBudget::ROLLING_NONE;
-  if (pg->dnum_pair() != (rolling ? 6 : 3))
+  // pair gran/lean's plastic contacts keep their largest overlap after
+  // the shear values (and are refused with a rolling model)
+  lean_ = dynamic_cast<PairGranLean *>(pg);
+  plastic_offset_ = lean_ ? lean_->plastic_offset() : -1;
+  if (pg->dnum_pair() != (rolling ? 6 : 3) + (plastic_offset_ >= 0 ? 1 : 0))
     style_fail(lmp, "Compute energy/budget %s: the pair style keeps %d contact-history values per contact; "
                "only the 3 of tangential history (and 3 more with rolling_friction epsd2 or epsd) are "
                "supported (no cohesion or computeElasticPotential with history)", id, pg->dnum_pair());
@@ -265,7 +273,14 @@ void ComputeEnergyBudget::sum_contacts(double *e)
       if (rsq >= radsum * radsum) continue;
       if (!EnergyBudget::counts_here(j >= nlocal, tag[i], tag[j])) continue;
       const int ti = type[i] - 1, tj = type[j] - 1;
-      en += EnergyBudget::normal_energy(kn_[ti][tj], radsum - sqrt(rsq));
+      const double delta = radsum - sqrt(rsq);
+      const double ratio = plastic_offset_ >= 0 ? lean_->unloading_ratio(type[i], type[j]) : 1.0;
+      if (ratio > 1.0) {
+        const double dm = h[dnum * jj + plastic_offset_];
+        en += rockshed::plastic_normal_energy(kn_[ti][tj], ratio, delta, delta > dm ? delta : dm);
+      } else {
+        en += EnergyBudget::normal_energy(kn_[ti][tj], delta);
+      }
       et += EnergyBudget::tangential_energy(kt_[ti][tj], &h[dnum * jj + shear_offset_]);
       if (roll_offset_ >= 0) {
         const double reff = radius[i] * radius[j] / radsum;
@@ -363,6 +378,7 @@ void ComputeEnergyBudget::compute_vector()
   sum_contacts(local_);
   sum_walls(local_);
   sum_atoms(local_);
+  local_[roll_index_ + E_PLASTIC] = plastic_offset_ >= 0 ? lean_->plastic_work() : 0.0;
   MPI_Allreduce(local_, vector, size_vector, MPI_DOUBLE, MPI_SUM, world);
 }
 

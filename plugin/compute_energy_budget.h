@@ -127,9 +127,11 @@ class ComputeEnergyBudget : public Compute {
   void compute_vector();
 
   // layout of the vector (0-based here; c_ID[k+1] in a deck)
-  // (the groups' 3 elements each follow NFIXED, then the 2 rolling elements)
+  // (the groups' 3 elements each follow NFIXED, then the 2 rolling elements
+  // and the work of pair gran/lean's plastic contacts, cumulative: not an
+  // energy held, so not in the scalar)
   enum { E_NORMAL, E_TANGENTIAL, E_WALL_NORMAL, E_WALL_TANGENTIAL, KE_TRANS, KE_ROT, PE, NFIXED };
-  enum { E_ROLL, E_WALL_ROLL, NROLL };
+  enum { E_ROLL, E_WALL_ROLL, E_PLASTIC, NTAIL };
 
  private:
   double g_;                             // gravity magnitude, along -z
@@ -137,6 +139,8 @@ class ComputeEnergyBudget : public Compute {
   std::vector<class FixWallGran *> walls_;
   std::vector<int> groupbits_;           // groups of the keyword groups
   class PairGran *pair_;
+  class PairGranLean *lean_;             // the pair as gran/lean (plastic contacts), NULL otherwise
+  int plastic_offset_;                   // history value of the largest overlap, -1: elastic
   int shear_offset_;                     // first of the 3 shear history values
   int roll_offset_;                      // first of the 3 rolling torque values, -1: no rolling
   int roll_model_;                       // EnergyBudget::Rolling

@@ -102,10 +102,14 @@ void FixSlipWork::init()
                id, force->pair_style);
   // the shear values come first in the history; a rolling model adds 3
   const int roll = EnergyBudget::rolling_model_of(pg);
-  const int dnum = roll == EnergyBudget::ROLLING_NONE ? 3 : 6;
+  // (and pair gran/lean's plastic contacts their largest overlap after them)
+  PairGranLean *lean = dynamic_cast<PairGranLean *>(pg);
+  const int dnum_walls = roll == EnergyBudget::ROLLING_NONE ? 3 : 6;  // the walls are elastic
+  const int dnum = dnum_walls + (lean && lean->plastic_offset() >= 0 ? 1 : 0);
   if (roll < 0 || pg->dnum_pair() != dnum)
     style_fail(lmp, "Fix slip/work %s: pair_style %s keeps %d contact-history values per contact; allowed: "
-               "the 3 shear values of tangential history, and 3 more of rolling_friction epsd2 or epsd "
+               "the 3 shear values of tangential history, 3 more of rolling_friction epsd2 or epsd, 1 more of "
+               "pair gran/lean's plastic contacts "
                "(no other rolling model, cohesion history or computeElasticPotential)", id, force->pair_style,
                pg->dnum_pair());
   pair_ = pg;
@@ -152,7 +156,7 @@ void FixSlipWork::init()
       style_fail(lmp, "Fix slip/work %s: walls: fix '%s' is a mesh wall; only primitive walls (planes, "
                  "cylinders) are supported", id, wid);
     if (!w->contact_match("normal", "hooke/stiffness") || !w->contact_match("tangential", "history") ||
-        EnergyBudget::rolling_model_of(w) != roll || w->dnum() != dnum)
+        EnergyBudget::rolling_model_of(w) != roll || w->dnum() != dnum_walls)
       style_fail(lmp, "Fix slip/work %s: walls: fix '%s' must have the pair style's model (hooke/stiffness "
                  "tangential history, same rolling_friction, nothing else with contact history)", id,
                  wid);

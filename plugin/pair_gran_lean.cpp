@@ -11,9 +11,11 @@
 ------------------------------------------------------------------------- */
 
 #include "pair_gran_lean.h"
+#include "plastic_normal.h"
 #include "tangential_history.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 #include "atom.h"
@@ -52,7 +54,8 @@ bool lean_word(const char *key, const char *value)
 }  // namespace
 
 PairGranLean::PairGranLean(LAMMPS *lmp) :
-  PairGranProxy(lmp), lean_(false), ntp_(0), tally_wanted_(false), tally_step_(-1), tally_et_(0.0)
+  PairGranProxy(lmp), plastic_offset_(-1), plastic_work_(0.0), warned_cpl_(false), lean_(false), ntp_(0), tally_wanted_(false),
+  tally_step_(-1), tally_et_(0.0)
 {
 }
 
@@ -80,6 +83,21 @@ void PairGranLean::settings(int narg, char **arg)
   }
   if (args_reason_.empty() && !(model && tangential))
     args_reason_ = "no 'model hooke/stiffness tangential history'";
+
+  // Plastic contacts: their largest overlap is one more contact-history
+  // value, registered here as the models register theirs, so that it moves
+  // with the contact between steps, ranks and restarts. Only the lean
+  // kernel applies them: a model it does not run is refused.
+  plastic_offset_ = -1;
+  if (modify->find_fix_property("unloadingStiffnessRatio", "property/global", "peratomtypepair", 0, 0,
+                                "pair gran/lean", false)) {
+    if (!args_reason_.empty())
+      style_fail(lmp, "Pair gran/lean: plastic contacts (fix property/global unloadingStiffnessRatio) need the lean "
+                 "kernel, and the pair style's arguments name what it does not compute (%s): only 'model "
+                 "hooke/stiffness tangential history' without rolling friction or cohesion",
+                 args_reason_.c_str());
+    plastic_offset_ = add_history_value("plasticMaxOverlap", "0");
+  }
 }
 
 void PairGranLean::init_style()
@@ -95,7 +113,7 @@ void PairGranLean::init_style()
   run_reason_.clear();
   if (!args_reason_.empty())
     {}  // the arguments say it already
-  else if (!is_history() || dnum_pair() != 3)
+  else if (!is_history() || dnum_pair() != 3 + (plastic_offset_ >= 0 ? 1 : 0))
     run_reason_ = "the model keeps other contact history than the 3 shear values (elastic or dissipated energy)";
   else if (!atom->sphere_flag || !atom->rmass || atom->superquadric_flag || atom->shapetype_flag)
     run_reason_ = "atoms that are not plain spheres with per-atom mass";
@@ -132,8 +150,35 @@ void PairGranLean::init_style()
   }
   const std::string why = stock_reason();
   lean_ = why.empty();
-  const std::string line = lean_ ? "pair gran/lean: the lean kernel (hooke/stiffness, tangential history)"
-                                 : "pair gran/lean: the stock kernel of pair gran (" + why + ")";
+  if (plastic_offset_ >= 0) {
+    if (!lean_)
+      style_fail(lmp, "Pair gran/lean: plastic contacts (fix property/global unloadingStiffnessRatio) need the lean "
+                 "kernel, which cannot run here: %s", why.c_str());
+    const int nt = atom->ntypes;
+    Fix *fr = modify->find_fix_property("unloadingStiffnessRatio", "property/global", "peratomtypepair", nt, nt,
+                                        "pair gran/lean", false);
+    if (!fr)
+      style_fail(lmp, "Pair gran/lean: fix property/global unloadingStiffnessRatio must be peratomtypepair %d "
+                 "(one ratio k2/kn per pair of the %d atom types)", nt, nt);
+    ratio_.assign(ntp_ * ntp_, 1.0);
+    for (int i = 1; i <= nt; i++)
+      for (int j = 1; j <= nt; j++) {
+        const double r = static_cast<FixPropertyGlobal *>(fr)->compute_array(i - 1, j - 1);
+        if (!(r >= 1.0 && r <= 1e3))
+          style_fail(lmp, "Pair gran/lean: unloadingStiffnessRatio of types %d and %d is %g; allowed: 1 "
+                     "(elastic) to 1000 (the unloading stiffness k2 = ratio x kn)", i, j, r);
+        ratio_[i * ntp_ + j] = r;
+      }
+  }
+  std::string line = lean_ ? "pair gran/lean: the lean kernel (hooke/stiffness, tangential history)"
+                           : "pair gran/lean: the stock kernel of pair gran (" + why + ")";
+  if (plastic_offset_ >= 0) {
+    double rmax = 1.0;
+    for (size_t k = 0; k < ratio_.size(); k++) rmax = ratio_[k] > rmax ? ratio_[k] : rmax;
+    char buf[128];
+    snprintf(buf, sizeof buf, ", plastic contacts: unloading stiffness up to %g x kn", rmax);
+    line += buf;
+  }
   if (line != said_ && comm->me == 0) {
     if (screen) fprintf(screen, "%s\n", line.c_str());
     if (logfile) fprintf(logfile, "%s\n", line.c_str());
@@ -156,7 +201,21 @@ bool PairGranLean::lean_this_call(int eflag, int vflag, int addflag) const
 void PairGranLean::compute_force(int eflag, int vflag, int addflag)
 {
   tally_step_ = -1;  // until a lean call fills it again
+  if (plastic_offset_ >= 0 && addflag && cpl() && !computeflag_ && !eflag && !vflag) {
+    // compute pair/gran/local: it lists what the stock kernel computes,
+    // the elastic force kn delta (a plastic contact's is less on unloading)
+    if (!warned_cpl_)
+      style_warn(lmp, "pair gran/lean: compute pair/gran/local lists the elastic normal force kn x overlap of "
+                 "plastic contacts, not their force (docs/pair_gran_lean.md)");
+    warned_cpl_ = true;
+    PairGranProxy::compute_force(eflag, vflag, addflag);
+    return;
+  }
   if (!lean_this_call(eflag, vflag, addflag)) {
+    if (plastic_offset_ >= 0)
+      style_fail(lmp, "Pair gran/lean: plastic contacts need the lean kernel, and this force computation asks "
+                 "for what it does not do (an energy or virial tally: compute pe, pressure or thermo pe/press "
+                 "with pair_style gran/lean and unloadingStiffnessRatio are not supported)");
     PairGranProxy::compute_force(eflag, vflag, addflag);
     return;
   }
@@ -204,6 +263,8 @@ void PairGranLean::lean_kernel()
   double **const first_hist = listgranhistory->firstdouble;
   const int touch = LIGGGHTS::ContactModels::CONTACT_NORMAL_MODEL |
                     LIGGGHTS::ContactModels::CONTACT_TANGENTIAL_MODEL;
+  const int hoff = plastic_offset_;  // -1: every contact elastic
+  double wp = 0.0;                    // plastic work of this call
 
   for (int ii = 0; ii < inum; ii++) {
     const int i = ilist[ii];
@@ -225,7 +286,11 @@ void PairGranLean::lean_kernel()
       const double radsum = radi + radj;
       // not touching: the stock kernel does nothing either (with a contact
       // distance factor of 1, its "close" branch is never taken)
-      if (!(rsq < radsum * radsum)) continue;
+      if (!(rsq < radsum * radsum)) {
+        // apart: a plastic contact that closes again starts anew
+        if (hoff >= 0 && update_history) hist[dnum * jj + hoff] = 0.0;
+        continue;
+      }
 
       const double r = sqrt(rsq);
       const double rinv = 1.0 / r;
@@ -257,7 +322,17 @@ void PairGranLean::lean_kernel()
 
       // normal force (hooke/stiffness)
       const double kt = kt_[tp];
-      const double Fn = -(meff * gn_[tp]) * vn + kn_[tp] * deltan;
+      double fel = kn_[tp] * deltan;
+      if (hoff >= 0 && ratio_[tp] > 1.0) {
+        double *const dm = &hist[dnum * jj + hoff];
+        const double dmax = deltan > *dm ? deltan : *dm;
+        fel = rockshed::plastic_normal_force(kn_[tp], ratio_[tp], deltan, dmax);
+        if (update_history && dmax > *dm) {
+          if (j < nlocal || tag[i] > tag[j]) wp += rockshed::plastic_work(kn_[tp], ratio_[tp], *dm, dmax);
+          *dm = dmax;
+        }
+      }
+      const double Fn = -(meff * gn_[tp]) * vn + fel;
       const double Fn1 = Fn * enx, Fn2 = Fn * eny, Fn3 = Fn * enz;
 
       // tangential force (history): shear displacement, Coulomb limit
@@ -309,4 +384,5 @@ void PairGranLean::lean_kernel()
     }
   }
   if (TALLY) tally_et_ = et;
+  plastic_work_ += wp;
 }

@@ -9,6 +9,9 @@
    compute pair/gran/local, energy tracking, any other model or option)
    is the stock PairGranProxy's, and the stock kernel runs whenever the
    lean one would not give the same result. For LIGGGHTS 3.8.
+   It also has a capability of its own: plastic contacts, a hysteretic
+   normal spring (plastic_normal.h), which stock LIGGGHTS has only with
+   Young's-modulus stiffnesses (hooke/hysteresis).
 
    Drop-in compatible with an upstream source build (copy both files and
    style_error.h into LIGGGHTS' src/). Manual page: docs/pair_gran_lean.md.
@@ -53,6 +56,20 @@ class PairGranLean : public PairGranProxy {
   int tally_nlocal() const { return static_cast<int>(tally_.size() / 6); }
   double tally_spring_energy() const { return tally_et_; }
 
+  // Plastic contacts (plastic_normal.h), on where a fix property/global
+  // unloadingStiffnessRatio peratomtypepair gives a type pair a ratio
+  // k2 / kn above 1 (docs/pair_gran_lean.md): the history offset of the
+  // contact's largest overlap (-1: every contact elastic), the ratio of a
+  // type pair, and the work the plastic contacts have dissipated on this
+  // rank since the pair style was defined (a pair across ranks on the rank
+  // of the larger ID; not in a restart file: a reader takes differences).
+  int plastic_offset() const { return plastic_offset_; }
+  double unloading_ratio(int itype, int jtype) const
+  {
+    return plastic_offset_ < 0 ? 1.0 : ratio_[itype * ntp_ + jtype];
+  }
+  double plastic_work() const { return plastic_work_; }
+
  protected:
   void compute_force(int eflag, int vflag, int addflag);
 
@@ -60,6 +77,10 @@ class PairGranLean : public PairGranProxy {
   template <bool TALLY> void lean_kernel();
   bool lean_this_call(int eflag, int vflag, int addflag) const;
 
+  int plastic_offset_;        // history value of the largest overlap, -1: no plastic contacts
+  std::vector<double> ratio_;  // k2 / kn per type pair (1: elastic)
+  double plastic_work_;
+  bool warned_cpl_;           // the warning of compute pair/gran/local with plastic contacts, once
   bool lean_;                // the lean kernel may run in this run
   std::string args_reason_;  // why not, from the arguments ("" = they name its model)
   std::string run_reason_;   // why not, from the set-up of the run

@@ -264,6 +264,8 @@ def analyze(run, energy_tolerance=energy.DEFAULT_TOLERANCE):
                 "energy_balance_error", "energy_balance_definition", "energy_residual_drawdown_rel",
                 "frictionless"):
         s[key] = getattr(eb, key)
+    if eb.e_plastic is not None:  # plastic contacts (plastic_ratio > 1): their dissipation
+        s["energy_plastic_J"] = eb.energy_plastic_J
     s["energy_created_by_numerics"] = bool(np.isfinite(eb.energy_negative_residual_rel)
                                            and eb.energy_negative_residual_rel > eb.tolerance)
     s["energy_tolerance"] = eb.tolerance

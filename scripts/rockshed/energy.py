@@ -69,12 +69,13 @@ class EnergyBudget:
     t: np.ndarray
     e_mech: np.ndarray
     e_damp: np.ndarray          # dissipated by damping since t[0]
-    residual: np.ndarray        # R(t) = E_mech(0) - E_mech(t) - e_damp(t) - e_rolling(t) [- e_friction(t)]
+    residual: np.ndarray        # R(t) = E_mech(0) - E_mech(t) - e_damp(t) - e_rolling(t) - e_plastic(t) [- e_friction(t)]
     components: dict            # each mechanical term minus its value at t[0]
     energy_input_J: float
     energy_dissipated_damping_J: float
     energy_dissipated_friction_J: float
     energy_rolling_J: float     # work of the rolling torques (0 without rolling resistance)
+    energy_plastic_J: float     # dissipated by the plastic contacts (0 with elastic ones)
     energy_residual_end_J: float
     energy_residual_min_J: float
     energy_negative_residual_rel: float
@@ -86,6 +87,7 @@ class EnergyBudget:
     warnings: list = field(default_factory=list)
     e_rolling: np.ndarray = None  # work of the rolling torques since t[0] (zeros without)
     e_friction: np.ndarray = None  # measured slip dissipation since t[0] (None: not measured)
+    e_plastic: np.ndarray = None  # dissipated by the plastic contacts since t[0] (None: elastic contacts)
 
     @property
     def ok(self):
@@ -99,6 +101,10 @@ def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
     # runs before rolling resistance have no e_rolling column: no such work
     e_roll = table["e_rolling"] - table["e_rolling"][0] if "e_rolling" in table else np.zeros_like(t)
     residual = e_mech[0] - e_mech - e_damp - e_roll
+    # drops with elastic contacts (plastic_ratio = 1) have no e_plastic column
+    e_plast = table["e_plastic"] - table["e_plastic"][0] if "e_plastic" in table else None
+    if e_plast is not None:
+        residual = residual - e_plast
     # runs before fix slip/work have no e_friction column: friction is R
     e_fric = table["e_friction"] - table["e_friction"][0] if "e_friction" in table else None
     if e_fric is not None:
@@ -122,7 +128,7 @@ def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
             springs = ("" if tangential_measured(parameters) else
                        " and the tangential springs between spheres, not in e_elastic")
             definition = ("max|R|/E_in (friction measured, e_friction: R = E_mech(0) - E_mech - e_damp "
-                          "- e_rolling - e_friction is the numerical error" + springs + ")")
+                          "- e_rolling - e_plastic - e_friction is the numerical error" + springs + ")")
             err = float(np.max(np.abs(residual))) / e_in
         elif tangential_measured(parameters):
             definition = ("max drawdown of R/E_in (frictional, tangential springs measured: "
@@ -155,7 +161,9 @@ def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
         energy_dissipated_damping_J=float(e_damp[-1]),
         energy_dissipated_friction_J=friction,
         energy_rolling_J=float(e_roll[-1]),
+        energy_plastic_J=float(e_plast[-1]) if e_plast is not None else 0.0,
         e_rolling=e_roll,
+        e_plastic=e_plast,
         e_friction=e_fric,
         energy_residual_end_J=float(residual[-1]),
         energy_residual_min_J=float(residual.min()),

@@ -222,6 +222,8 @@ def fig_energy(a, out, series):
         axb.plot(tau, e.e_rolling / 1e3, label="work of the rolling torques e_rolling")
     if e.e_friction is not None:
         axb.plot(tau, e.e_friction / 1e3, label="slip dissipation measured e_friction")
+    if e.e_plastic is not None:
+        axb.plot(tau, e.e_plastic / 1e3, label="dissipated by the plastic contacts e_plastic")
     if e.frictionless:
         r_label = "residual R (numerical error: frictionless run)"
     elif e.e_friction is not None:
@@ -238,6 +240,7 @@ def fig_energy(a, out, series):
     title = (f"Energy budget: input {e.energy_input_J / 1e3:.2f} kJ, damping {e.energy_dissipated_damping_J / 1e3:.2f} kJ, "
              f"friction {e.energy_dissipated_friction_J / 1e3:.2f} kJ, "
              + (f"rolling {e.energy_rolling_J / 1e3:.2f} kJ, " if e.energy_rolling_J != 0.0 else "")
+             + (f"plastic {e.energy_plastic_J / 1e3:.2f} kJ, " if e.e_plastic is not None else "")
              + f"balance error {e.energy_balance_error:.2g}")
     return finish(fig, out / "energy_budget.png", title, run_caption(a.run.metadata))
 

@@ -568,6 +568,13 @@ def check_together(values, assignments, command="drop", environ=None):
         errors.append(f"argument 'compact_mu={deck_value(c)}': compact_mu must be -1 (no compaction) or from 0 "
                       f"to mu_soil = {deck_value(v['mu_soil'])}: the compaction pours and first settles the "
                       "bed with a friction below the soil's own (docs/scene.md \"Compaction\")")
+    if v.get("plastic_ratio", 1) > 1 and v.get("mu_roll", 0) > 0:
+        errors.append(f"argument 'plastic_ratio={deck_value(v['plastic_ratio'])}': plastic contacts are "
+                      "computed by pair gran/lean, which has no rolling friction: give plastic_ratio=1 or "
+                      f"mu_roll=0 (mu_roll is {deck_value(v['mu_roll'])}; docs/scene.md \"Plastic contacts\")")
+    if v.get("plastic_ratio", 1) > 1 and v.get("lean_pair", 1) == 0:
+        errors.append(f"argument 'plastic_ratio={deck_value(v['plastic_ratio'])}': only pair gran/lean "
+                      "computes plastic contacts (lean_pair=1); stock pair gran would ignore them")
     if command == "calibration":
         if v.get("cal_phi_target", 0) > 0 and "compact_mu" in given:
             errors.append(f"argument 'compact_mu={assignments['compact_mu'][1]}': cal_phi_target="
@@ -793,6 +800,10 @@ def bed_parameters(values, params=None):
     # of it, bed_key)
     if not compaction_on(values):
         names = [n for n in names if n != "compact_mu"]
+    # elastic contacts (plastic_ratio 1) are the seed's: their key is what it
+    # was (and the deck's plastic block is left out of it, bed_key)
+    if values.get("plastic_ratio", 1) == 1:
+        names = [n for n in names if n != "plastic_ratio"]
     # -0 is 0 to the decks (deck_value writes both as 0): one bed, one key
     return {n: (0.0 if isinstance(values[n], float) and values[n] == 0 else values[n]) for n in names}
 

@@ -49,6 +49,7 @@ RESPONSES = [
     ("damping_share", "damping (% of E in)", 100.0, 1),
     ("friction_share", "friction (% of E in)", 100.0, 1),
     ("rolling_share", "rolling (% of E in)", 100.0, 1),
+    ("plastic_share", "plastic contacts (% of E in)", 100.0, 1),
     ("energy_balance_error", "budget error (of E in)", 1.0, 6),
 ]
 AT_REST = ("final_penetration_m", "creep_ratio", "rest_time_s")
@@ -65,8 +66,12 @@ def _derived(record):
     s = dict(record.summary)
     e_in = _number(s.get("energy_input_J"))
     for key, share in (("energy_dissipated_damping_J", "damping_share"),
-                       ("energy_dissipated_friction_J", "friction_share"), ("energy_rolling_J", "rolling_share")):
+                       ("energy_dissipated_friction_J", "friction_share"), ("energy_rolling_J", "rolling_share"),
+                       ("energy_plastic_J", "plastic_share")):
         s[share] = _number(s.get(key)) / e_in if e_in > 0 else math.nan
+    # elastic contacts (plastic_ratio 1) write no plastic work: none
+    if "energy_plastic_J" not in s and e_in > 0:
+        s["plastic_share"] = 0.0
     h = _number(s.get("drop_height_m"))
     s["rebound_share"] = _number(s.get("rebound_m")) / h if h > 0 else math.nan
     end = _number(s.get("penetration_end_of_deceleration_m"))
