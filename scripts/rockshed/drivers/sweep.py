@@ -754,7 +754,7 @@ STUDY_USAGE = """usage: scripts/run_study.sh OUTDIR [-j JOBS] [--np RANKS] [--qu
 
 Runs every shipped sweep of inputs/sweeps/ (every table there: validation,
 stiffness, friction, friction_rebuilt, damping, repeatability, rolling,
-labiouse, shapes, cube_resolution, gravel, gravel_candidates), each with scripts/sweep.sh into
+labiouse, shapes, cube_resolution, gravel, gravel_candidates, plastic), each with scripts/sweep.sh into
 OUTDIR/<sweep>/, then writes a report of each (scripts/rockshed-post report).
 
   SWEEP        names of inputs/sweeps/*.txt to run (default: all of them)
