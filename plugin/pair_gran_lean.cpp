@@ -226,14 +226,22 @@ void PairGranLean::compute_force(int eflag, int vflag, int addflag)
     const int nlocal = atom->nlocal;
     tally_.assign(6 * static_cast<size_t>(nlocal), 0.0);
     tally_et_ = 0.0;
-    lean_kernel<true>();
+    if (plastic_offset_ >= 0)
+      lean_kernel<true, true>();
+    else
+      lean_kernel<true, false>();
     tally_step_ = update->ntimestep;
   } else {
-    lean_kernel<false>();
+    if (plastic_offset_ >= 0)
+      lean_kernel<false, true>();
+    else
+      lean_kernel<false, false>();
   }
 }
 
-template <bool TALLY>
+// PLASTIC: with plastic contacts (plastic_offset_ >= 0); a template
+// argument, so that the seed's elastic kernel has no test of it per contact
+template <bool TALLY, bool PLASTIC>
 void PairGranLean::lean_kernel()
 {
   // the per-atom arrays are contiguous (LAMMPS' memory->create): flat
@@ -263,7 +271,7 @@ void PairGranLean::lean_kernel()
   double **const first_hist = listgranhistory->firstdouble;
   const int touch = LIGGGHTS::ContactModels::CONTACT_NORMAL_MODEL |
                     LIGGGHTS::ContactModels::CONTACT_TANGENTIAL_MODEL;
-  const int hoff = plastic_offset_;  // -1: every contact elastic
+  const int hoff = plastic_offset_;
   double wp = 0.0;                    // plastic work of this call
 
   for (int ii = 0; ii < inum; ii++) {
@@ -288,7 +296,7 @@ void PairGranLean::lean_kernel()
       // distance factor of 1, its "close" branch is never taken)
       if (!(rsq < radsum * radsum)) {
         // apart: a plastic contact that closes again starts anew
-        if (hoff >= 0 && update_history) hist[dnum * jj + hoff] = 0.0;
+        if (PLASTIC && update_history) hist[dnum * jj + hoff] = 0.0;
         continue;
       }
 
@@ -323,7 +331,7 @@ void PairGranLean::lean_kernel()
       // normal force (hooke/stiffness)
       const double kt = kt_[tp];
       double fel = kn_[tp] * deltan;
-      if (hoff >= 0 && ratio_[tp] > 1.0) {
+      if (PLASTIC && ratio_[tp] > 1.0) {
         double *const dm = &hist[dnum * jj + hoff];
         const double dmax = deltan > *dm ? deltan : *dm;
         fel = rockshed::plastic_normal_force(kn_[tp], ratio_[tp], deltan, dmax);
@@ -384,5 +392,5 @@ void PairGranLean::lean_kernel()
     }
   }
   if (TALLY) tally_et_ = et;
-  plastic_work_ += wp;
+  if (PLASTIC) plastic_work_ += wp;
 }

@@ -74,7 +74,7 @@ class PairGranLean : public PairGranProxy {
   void compute_force(int eflag, int vflag, int addflag);
 
  private:
-  template <bool TALLY> void lean_kernel();
+  template <bool TALLY, bool PLASTIC> void lean_kernel();
   bool lean_this_call(int eflag, int vflag, int addflag) const;
 
   int plastic_offset_;        // history value of the largest overlap, -1: no plastic contacts
