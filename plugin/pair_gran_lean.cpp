@@ -211,15 +211,22 @@ void PairGranLean::compute_force(int eflag, int vflag, int addflag)
     PairGranProxy::compute_force(eflag, vflag, addflag);
     return;
   }
-  if (!lean_this_call(eflag, vflag, addflag)) {
+  // plastic contacts tally the virial (compute pressure: the triaxial
+  // test's stresses) in the lean kernel itself, as the stock kernel does
+  // for its forces (ev_tally_xyz of each contact's force, zero energy)
+  const bool ev_plastic = plastic_offset_ >= 0 && (eflag || vflag);
+  if (!lean_this_call(ev_plastic ? 0 : eflag, ev_plastic ? 0 : vflag, addflag)) {
     if (plastic_offset_ >= 0)
-      style_fail(lmp, "Pair gran/lean: plastic contacts need the lean kernel, and this force computation asks "
-                 "for what it does not do (an energy or virial tally: compute pe, pressure or thermo pe/press "
-                 "with pair_style gran/lean and unloadingStiffnessRatio are not supported)");
+      style_fail(lmp, "Pair gran/lean: plastic contacts need the lean kernel, which cannot run for this force "
+                 "computation (a fix rigid or freeze, stored per-contact forces or a contact distance factor "
+                 "other than 1; docs/pair_gran_lean.md, Restrictions)");
     PairGranProxy::compute_force(eflag, vflag, addflag);
     return;
   }
-  evflag = vflag_fdotr = 0;
+  if (ev_plastic)
+    ev_setup(eflag, vflag);
+  else
+    evflag = vflag_fdotr = 0;
   // the tally holds local spheres only: with newton on a ghost's share
   // would come back by reverse communication, which the tally has not
   if (tally_wanted_ && !force->newton_pair) {
@@ -353,6 +360,7 @@ void PairGranLean::lean_kernel()
       const double tor3 = enx * Ft2 - eny * Ft1;
 
       const double F1 = Fn1 + Ft1, F2 = Fn2 + Ft2, F3 = Fn3 + Ft3;
+      if (PLASTIC && evflag) ev_tally_xyz(i, j, nlocal, newton_pair, 0.0, 0.0, F1, F2, F3, delx, dely, delz);
       f[3 * i] += F1;
       f[3 * i + 1] += F2;
       f[3 * i + 2] += F3;

@@ -9,7 +9,7 @@ import subprocess
 
 import pytest
 
-from conftest import REPO, RUN_CASE, TINY_BED, TINY_DROP, run_case, run_deck
+from conftest import LMP, REPO, RUN_CALIBRATION, RUN_CASE, TINY_BED, TINY_DROP, run_case, run_deck
 
 # the tiny drop, 0.3 s of it
 SHORT_DROP = [a for a in TINY_DROP if not a.startswith("t_max=")] + ["t_max=0.3", "vtk=0"]
@@ -133,3 +133,82 @@ def test_pair_style_refuses_plastic_with_rolling_friction(tmp_path):
     p = run_deck(tmp_path, body, check=False)
     assert p.returncode != 0
     assert "unloadingStiffnessRatio" in p.stdout and "rolling_friction epsd2" in p.stdout, p.stdout[-2000:]
+
+
+# A pour of 5 and 7 cm spheres between the five walls, with compute pressure
+# on every thermo step (the triaxial test's stresses are its virial).
+POUR = """variable inputs index {inputs}
+variable L index 0.6
+{pre}
+include ${{inputs}}/defaults.lmp
+include ${{inputs}}/lib/setup.lmp
+include ${{inputs}}/lib/derived.lmp
+region box block -${{half_L}} ${{half_L}} -${{half_L}} ${{half_L}} -0.04 0.6 units box
+create_box ${{ntypes}} box
+neighbor 0.01 bin
+neigh_modify delay 0
+{prop}
+include ${{inputs}}/lib/contact.lmp
+include ${{inputs}}/lib/walls.lmp
+fix grav  all gravity 9.81 vector 0 0 -1
+fix integ all nve/sphere
+timestep 4e-5
+fix t1 all particletemplate/sphere 10007 atom_type 1 density constant 2600 radius constant 0.025
+fix t2 all particletemplate/sphere 10009 atom_type 1 density constant 2600 radius constant 0.035
+fix d  all particledistribution/discrete/numberbased 15485863 2 t1 0.5 t2 0.5
+region pour block -0.24 0.24 -0.24 0.24 0.05 0.45 units box
+fix pour all insert/pack seed 32452843 distributiontemplate d insert_every once overlapcheck yes all_in yes volumefraction_region 0.3 region pour
+run 1
+unfix pour
+compute T all temp
+compute P all pressure T
+thermo_style custom step atoms c_P[1] c_P[2] c_P[3]
+thermo_modify format float %.17g
+thermo 500
+run 6000
+dump d all custom 1 state.txt id x y z vx vy vz fx fy fz
+dump_modify d sort id format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
+run 0
+"""
+
+
+def test_virial_of_the_plastic_kernel_is_the_stock_one(tmp_path):
+    """compute pressure with plastic contacts: the lean kernel tallies the
+    virial itself. With every ratio 1 its contacts are elastic, so the
+    pressure of each thermo step and the final state are those of the
+    elastic pour (whose virial steps run the stock kernel) to the last bit;
+    with ratio 3 the pour runs (no refusal) and its pressure differs. (The
+    deck's plastic_ratio must be above 1 to define the property; the ratio-1
+    pour defines it itself.)"""
+    out = {}
+    ones = "fix m_k2 all property/global unloadingStiffnessRatio peratomtypepair 4" + " 1" * 16
+    for name, pre, prop in (("stock", "", ""), ("ratio1", "", ones), ("ratio3", "variable plastic_ratio index 3", "")):
+        d = tmp_path / name
+        d.mkdir()
+        p = run_deck(d, POUR.format(inputs=REPO / "inputs", pre=pre, prop=prop))
+        # the rows of the pressure's thermo (the default thermo before it has the CPU time)
+        rows = [l.split() for l in p.stdout.split("P[3]", 1)[1].splitlines()
+                if l.strip() and l.split()[0].isdigit() and len(l.split()) == 5]
+        out[name] = (rows, (d / "state.txt").read_text(), p.stdout)
+    assert "plastic contacts" in out["ratio3"][2] and "plastic contacts" not in out["stock"][2]
+    assert len(out["stock"][0]) >= 12
+    assert any(float(r[4]) != 0.0 for r in out["stock"][0])   # a virial, not zeros
+    assert out["ratio1"][0] == out["stock"][0]
+    assert out["ratio1"][1] == out["stock"][1]
+    assert "plastic contacts: unloading stiffness up to 1 x kn" in out["ratio1"][2]
+    assert out["ratio3"][0] != out["stock"][0]
+
+
+def test_calibration_of_a_plastic_soil_converges(tmp_path):
+    """The triaxial test with plastic contacts: the servo adapts its gain (a
+    fixed one, tuned to the loading stiffness, overshot on every unloading
+    and never reached cal_p0), the virial is the lean kernel's, and the
+    modulus comes out."""
+    out = tmp_path / "cal"
+    env = dict(__import__("os").environ, LIGGGHTS_PFC=str(LMP))
+    p = subprocess.run([str(RUN_CALIBRATION), str(out), "plastic_ratio=3", "cal_size=0.6", "cal_strain=2e-4",
+                        "cal_p0=1e4", "cal_dt_fraction=0.2"], env=env, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    cal = json.loads((out / "calibration.json").read_text())
+    assert cal["plastic_ratio"] == 3
+    assert cal["E_Pa"] > 0 and math.isfinite(cal["E_Pa"])

@@ -281,6 +281,8 @@ def _run_one(setup, out):
         soil = setup.assignments["soil"][1]
         if soil != "seed":      # the seed's soil: calibration.json as it was
             extra["soil"] = soil
+        if setup.values.get("plastic_ratio", 1) > 1:     # plastic contacts (elastic: as it was)
+            extra["plastic_ratio"] = setup.values["plastic_ratio"]
         try:
             lines = fit_test(setup, out, screen, extra) + said
         except process.Interrupted:
