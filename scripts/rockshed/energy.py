@@ -127,8 +127,9 @@ def energy_budget(table, parameters, tolerance=DEFAULT_TOLERANCE):
         elif e_fric is not None:
             springs = ("" if tangential_measured(parameters) else
                        " and the tangential springs between spheres, not in e_elastic")
+            plastic = " - e_plastic" if e_plast is not None else ""
             definition = ("max|R|/E_in (friction measured, e_friction: R = E_mech(0) - E_mech - e_damp "
-                          "- e_rolling - e_plastic - e_friction is the numerical error" + springs + ")")
+                          "- e_rolling" + plastic + " - e_friction is the numerical error" + springs + ")")
             err = float(np.max(np.abs(residual))) / e_in
         elif tangential_measured(parameters):
             definition = ("max drawdown of R/E_in (frictional, tangential springs measured: "
