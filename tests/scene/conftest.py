@@ -36,6 +36,27 @@ TINY_DROP = ["block_radius=0.15", "block_mass=36", "h=0.2", "t_max=2.0", "rest_v
              "rest_ke_soil=1e-5"]
 
 
+# The set-up of the pour tests' decks (after their variables): the decks'
+# parameters and contact constants, a box of side L, its neighbour lists.
+POUR_SETUP = """include ${inputs}/defaults.lmp
+include ${inputs}/lib/setup.lmp
+include ${inputs}/lib/derived.lmp
+region box block -${half_L} ${half_L} -${half_L} ${half_L} -0.04 0.6 units box
+create_box ${ntypes} box
+neighbor 0.01 bin
+neigh_modify delay 0"""
+# A pour of 5 and 7 cm spheres (half of each) into the middle of a 0.6 m
+# box, inserted at once: the start of the pour tests (test_pair_gran_lean,
+# test_wall_gran_lean, test_plastic). Deck lines, no variables.
+POUR_INSERT = """fix t1 all particletemplate/sphere 10007 atom_type 1 density constant 2600 radius constant 0.025
+fix t2 all particletemplate/sphere 10009 atom_type 1 density constant 2600 radius constant 0.035
+fix d  all particledistribution/discrete/numberbased 15485863 2 t1 0.5 t2 0.5
+region pour block -0.24 0.24 -0.24 0.24 0.05 0.45 units box
+fix pour all insert/pack seed 32452843 distributiontemplate d insert_every once overlapcheck yes all_in yes volumefraction_region 0.3 region pour
+run 1
+unfix pour"""
+
+
 def lmp_command(ranks=1):
     """The command that starts the driver under test on RANKS MPI ranks
     (mpirun for more than one; as root, mpirun must be told it may run)."""

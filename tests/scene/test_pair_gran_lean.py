@@ -8,7 +8,7 @@ import json
 
 import pytest
 
-from conftest import REPO, run_deck, runs_with_and_without
+from conftest import POUR_INSERT, POUR_SETUP, REPO, run_deck, runs_with_and_without
 
 LEAN = "pair gran/lean: the lean kernel (hooke/stiffness, tangential history)"
 
@@ -27,13 +27,7 @@ def test_bed_and_drop_are_the_stock_ones_bit_for_bit(tmp_path):
 POUR = """variable inputs index {inputs}
 variable L index 0.6
 variable lean_pair index {lean}
-include ${{inputs}}/defaults.lmp
-include ${{inputs}}/lib/setup.lmp
-include ${{inputs}}/lib/derived.lmp
-region box block -${{half_L}} ${{half_L}} -${{half_L}} ${{half_L}} -0.04 0.6 units box
-create_box ${{ntypes}} box
-neighbor 0.01 bin
-neigh_modify delay 0
+{setup}
 include ${{inputs}}/lib/contact.lmp
 # viscous damping in the contacts (the seed has none): the kernel's gamma terms
 fix m_gn all property/global gamman peratomtypepair ${{ntypes}} 40 40 40 40  40 40 40 40  40 40 40 40  40 40 40 40
@@ -42,13 +36,7 @@ include ${{inputs}}/lib/walls.lmp
 fix grav  all gravity 9.81 vector 0 0 -1
 fix integ all nve/sphere
 timestep 4e-5
-fix t1 all particletemplate/sphere 10007 atom_type 1 density constant 2600 radius constant 0.025
-fix t2 all particletemplate/sphere 10009 atom_type 1 density constant 2600 radius constant 0.035
-fix d  all particledistribution/discrete/numberbased 15485863 2 t1 0.5 t2 0.5
-region pour block -0.24 0.24 -0.24 0.24 0.05 0.45 units box
-fix pour all insert/pack seed 32452843 distributiontemplate d insert_every once overlapcheck yes all_in yes volumefraction_region 0.3 region pour
-run 1
-unfix pour
+{insert}
 velocity all set 0.3 -0.2 -1.0 sum yes
 run 10000
 dump d all custom 1 state.txt id x y z vx vy vz omegax omegay omegaz fx fy fz
@@ -67,7 +55,8 @@ def test_pour_with_viscous_damping_bit_for_bit(tmp_path, ranks):
     for lean in (0, 1):
         d = tmp_path / f"lean{lean}"
         d.mkdir()
-        p = run_deck(d, POUR.format(inputs=REPO / "inputs", lean=lean), ranks=ranks)
+        deck = POUR.format(inputs=REPO / "inputs", lean=lean, setup=POUR_SETUP, insert=POUR_INSERT)
+        p = run_deck(d, deck, ranks=ranks)
         assert (LEAN in p.stdout) == (lean == 1), p.stdout[-2000:]
         state[lean] = (d / "state.txt").read_text()
     assert state[0] == state[1]
@@ -80,7 +69,7 @@ def test_pour_with_viscous_damping_bit_for_bit(tmp_path, ranks):
 def test_the_stock_kernel_runs_where_the_lean_one_does_not_apply(tmp_path):
     """Rolling resistance (a model the lean kernel does not compute): the
     style runs pair gran's own kernel and says so, naming the words."""
-    deck = POUR.format(inputs=REPO / "inputs", lean=1).replace(
+    deck = POUR.format(inputs=REPO / "inputs", lean=1, setup=POUR_SETUP, insert=POUR_INSERT).replace(
         "include ${inputs}/defaults.lmp", "variable mu_roll index 0.2\ninclude ${inputs}/defaults.lmp")
     deck = deck.replace("run 10000", "run 10")
     p = run_deck(tmp_path, deck)

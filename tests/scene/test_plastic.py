@@ -9,7 +9,8 @@ import subprocess
 
 import pytest
 
-from conftest import LMP, REPO, RUN_CALIBRATION, RUN_CASE, TINY_BED, TINY_DROP, run_case, run_deck
+from conftest import (LMP, POUR_INSERT, POUR_SETUP, REPO, RUN_CALIBRATION, RUN_CASE, TINY_BED, TINY_DROP,
+                      run_case, run_deck)
 
 # the tiny drop, 0.3 s of it
 SHORT_DROP = [a for a in TINY_DROP if not a.startswith("t_max=")] + ["t_max=0.3", "vtk=0"]
@@ -140,26 +141,14 @@ def test_pair_style_refuses_plastic_with_rolling_friction(tmp_path):
 POUR = """variable inputs index {inputs}
 variable L index 0.6
 {pre}
-include ${{inputs}}/defaults.lmp
-include ${{inputs}}/lib/setup.lmp
-include ${{inputs}}/lib/derived.lmp
-region box block -${{half_L}} ${{half_L}} -${{half_L}} ${{half_L}} -0.04 0.6 units box
-create_box ${{ntypes}} box
-neighbor 0.01 bin
-neigh_modify delay 0
+{setup}
 {prop}
 include ${{inputs}}/lib/contact.lmp
 include ${{inputs}}/lib/walls.lmp
 fix grav  all gravity 9.81 vector 0 0 -1
 fix integ all nve/sphere
 timestep 4e-5
-fix t1 all particletemplate/sphere 10007 atom_type 1 density constant 2600 radius constant 0.025
-fix t2 all particletemplate/sphere 10009 atom_type 1 density constant 2600 radius constant 0.035
-fix d  all particledistribution/discrete/numberbased 15485863 2 t1 0.5 t2 0.5
-region pour block -0.24 0.24 -0.24 0.24 0.05 0.45 units box
-fix pour all insert/pack seed 32452843 distributiontemplate d insert_every once overlapcheck yes all_in yes volumefraction_region 0.3 region pour
-run 1
-unfix pour
+{insert}
 compute T all temp
 compute P all pressure T
 thermo_style custom step atoms c_P[1] c_P[2] c_P[3]
@@ -185,7 +174,8 @@ def test_virial_of_the_plastic_kernel_is_the_stock_one(tmp_path):
     for name, pre, prop in (("stock", "", ""), ("ratio1", "", ones), ("ratio3", "variable plastic_ratio index 3", "")):
         d = tmp_path / name
         d.mkdir()
-        p = run_deck(d, POUR.format(inputs=REPO / "inputs", pre=pre, prop=prop))
+        p = run_deck(d, POUR.format(inputs=REPO / "inputs", pre=pre, prop=prop, setup=POUR_SETUP,
+                                    insert=POUR_INSERT))
         # the rows of the pressure's thermo (the default thermo before it has the CPU time)
         rows = [l.split() for l in p.stdout.split("P[3]", 1)[1].splitlines()
                 if l.strip() and l.split()[0].isdigit() and len(l.split()) == 5]

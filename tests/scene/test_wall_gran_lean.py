@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import LMP, REPO, run_deck, runs_with_and_without, same_bytes
+from conftest import LMP, POUR_INSERT, REPO, run_deck, runs_with_and_without, same_bytes
 
 LEAN = "fix wall/gran/lean wz: the lean kernel (plane, hooke/stiffness, tangential history)"
 # the kernel built with one term computed another way (tests/CMakeLists.txt)
@@ -77,14 +77,7 @@ run {steps}
 """
 NEW_BOX = """region box block -${half_L} ${half_L} -${half_L} ${half_L} -0.04 0.6 units box
 create_box ${ntypes} box"""
-INSERT = """fix t1 all particletemplate/sphere 10007 atom_type 1 density constant 2600 radius constant 0.025
-fix t2 all particletemplate/sphere 10009 atom_type 1 density constant 2600 radius constant 0.035
-fix d  all particledistribution/discrete/numberbased 15485863 2 t1 0.5 t2 0.5
-region pour block -0.24 0.24 -0.24 0.24 0.05 0.45 units box
-fix pour all insert/pack seed 32452843 distributiontemplate d insert_every once overlapcheck yes all_in yes volumefraction_region 0.3 region pour
-run 1
-unfix pour
-velocity all set 0.6 -0.4 -1.0 sum yes"""
+INSERT = POUR_INSERT + "\nvelocity all set 0.6 -0.4 -1.0 sum yes"
 
 
 def deck(lean, steps, box=NEW_BOX, start=INSERT, end="", tag="pour"):
