@@ -55,8 +55,9 @@ Examples:
   scripts/run_case.sh --check h=4 np=2           # what would run, nothing runs
 
 Expected times (one core, README.md): the reference bed is built once per
-soil in about a minute; a drop of the reference block from 10 m runs to rest in
-20 to 90 s (t_max=0.1 stops it after the impact, in a few seconds); the
+soil in about half a minute; a drop of the reference block from 10 m runs to rest
+in about 12 s on the reference packing, longer on a packing where the block
+creeps longer (t_max=0.1 stops it after the impact, in a few seconds); the
 ParaView pictures take 10-20 s (render=0 skips them); a cached bed is read
 in seconds. preset=fast is several times cheaper (docs/speed-accuracy.md).
 
