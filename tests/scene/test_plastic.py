@@ -72,6 +72,25 @@ def test_head_on_restitution_and_plastic_work(tmp_path, ratio):
     assert ("plastic contacts" in out) == (ratio > 1)
 
 
+def test_a_contact_that_comes_apart_starts_anew(tmp_path):
+    """With R = 4 the pair parts at 0.25 m/s each; 2.8 ms later, 1.4 mm
+    apart (still neighbours, their contact history kept), both are sent back
+    at 0.25 m/s. A new contact loads from zero overlap, so it too parts at
+    1 / sqrt(R) of its approach speed; one that kept the first contact's
+    largest overlap would carry no force below its residual overlap and let
+    the spheres through. (LIGGGHTS also clears the history of a pair apart:
+    with the kernel's own reset taken out this still passes, even with no
+    neighbour-list rebuild between the collisions.)"""
+    body = HEAD_ON.format(inputs=REPO / "inputs", ratio=4).replace(
+        "run 40000\n",
+        "run 24000\nvelocity a set 0.25 0 0\nvelocity b set -0.25 0 0\nrun 20000\n")
+    d = tmp_path / "twice"
+    d.mkdir()
+    p = run_deck(d, body)
+    line = next(l for l in p.stdout.splitlines() if l.startswith("RESULT"))
+    assert float(line.split()[1]) == pytest.approx(0.5 / 2, rel=1e-4)
+
+
 def test_two_ranks_count_a_contact_across_them_once(tmp_path):
     """On two ranks the spheres are on either side of the split (x = 0): the
     pair is computed on both, its plastic work counted on one."""
